@@ -1,6 +1,9 @@
 //! Command-line interface: one module per sub-command, each only argument parsing and wiring.
 
+mod bench;
+mod bench_cfdnet;
 mod bench_eval;
+mod bench_net;
 mod bench_sgm;
 mod bench_synth;
 mod convert;
@@ -72,10 +75,21 @@ pub enum Command {
     Eval(Box<eval::Args>),
     /// Disparity and error pictures with the KITTI devkit's colour maps.
     Viz(viz::Args),
+    /// Run a benchmark config: fog, predict (cached), evaluate; tables, figures and report.md.
+    Bench(bench::Args),
+    /// Everything at once on the embedded data (FlyingShapes + datasets/samples): fog, SGM,
+    /// DCP+SGM, the shipped CFDNet; writes a report (the README's first command).
+    Demo(bench::DemoArgs),
     /// Time fog synthesis (decode / fog / encode per pair, folder throughput) against numpy.
     BenchSynth(bench_synth::Args),
     /// Time scoring (one frame, a 200-frame folder) against the numpy reference.
     BenchEval(bench_eval::Args),
+    /// A network's inference time and peak memory (KITTI and SceneFlow sizes), next to the
+    /// official PyTorch RAFT-Stereo with --pytorch.
+    BenchNet(bench_net::Args),
+    /// CFDNet / RAFT-Stereo presets: inference and a training step with random weights, peak
+    /// memory, next to the official PyTorch code with --pytorch.
+    BenchCfdnet(bench_cfdnet::Args),
     /// SGM and block matching against OpenCV StereoSGBM on the samples, clean and fogged.
     BenchSgm(bench_sgm::Args),
 }
@@ -106,9 +120,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Viz(a) => viz::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Demo(a) => bench::demo(a),
         Command::BenchSynth(a) => bench_synth::run(a),
         Command::BenchEval(a) => bench_eval::run(a),
         Command::BenchSgm(a) => bench_sgm::run(a),
+        Command::BenchNet(a) => bench_net::run(a),
+        Command::BenchCfdnet(a) => bench_cfdnet::run(a),
     }
 }
 

@@ -1,0 +1,437 @@
+//! The benchmark config (`fogbench bench CONFIG.toml`): datasets, fog conditions, visibility
+//! sweeps, models, tables and figures. Every table is `deny_unknown_fields`, so a typo is an
+//! error that names the key instead of a silently ignored setting.
+
+use crate::error::{Result, SuiteError};
+use fogsynth::spec::FogSpec;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BenchConfig {
+    /// Heading of the report and tables.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// Fog seed: each sample's fog depends on (seed, condition, sample id) only.
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default, rename = "dataset")]
+    pub datasets: Vec<DatasetEntry>,
+    #[serde(default, rename = "condition")]
+    pub conditions: Vec<ConditionEntry>,
+    #[serde(default, rename = "sweep")]
+    pub sweeps: Vec<SweepEntry>,
+    #[serde(default, rename = "model")]
+    pub models: Vec<ModelEntry>,
+    #[serde(default)]
+    pub tables: TablesConfig,
+    #[serde(default)]
+    pub figures: FiguresConfig,
+    #[serde(default)]
+    pub output: OutputConfig,
+}
+
+/// A dataset on disk (`root`, optional `layout`, `split`, `pass`) or generated FlyingShapes.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DatasetEntry {
+    pub name: String,
+    #[serde(default)]
+    pub root: Option<PathBuf>,
+    #[serde(default)]
+    pub layout: Option<String>,
+    #[serde(default)]
+    pub split: Option<String>,
+    #[serde(default)]
+    pub pass: Option<String>,
+    #[serde(default)]
+    pub flyingshapes: Option<FlyingShapesEntry>,
+    /// Evaluation protocol (default: the layout's, see `fogbench eval --help`).
+    #[serde(default)]
+    pub protocol: Option<String>,
+    /// Metric keys shown in the tables (default: the protocol's headline metrics).
+    #[serde(default)]
+    pub metrics: Option<Vec<String>>,
+    /// Largest disparity a model should search (default: the layout's).
+    #[serde(default)]
+    pub max_disp: Option<usize>,
+    /// Depth the fog is rendered from: `gt` (the dataset's disparity, default), or for sparse
+    /// ground truth (KITTI) a dense map made by `edge-aware`, `background` or `model:SPEC`
+    /// (the model's prediction, the GT kept where it exists), cached like the fog.
+    #[serde(default)]
+    pub depth: Option<String>,
+    /// Per-condition fog replacing the condition's own for this dataset, e.g. the KITTI preset.
+    #[serde(default)]
+    pub fog: BTreeMap<String, FogSpec>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FlyingShapesEntry {
+    pub count: usize,
+    #[serde(default = "default_width")]
+    pub width: usize,
+    #[serde(default = "default_height")]
+    pub height: usize,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub max_disp: Option<f64>,
+}
+
+fn default_width() -> usize {
+    256
+}
+fn default_height() -> usize {
+    160
+}
+
+/// A column group of the tables: clean (no `fog`) or one fog condition.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConditionEntry {
+    pub name: String,
+    #[serde(default)]
+    pub fog: Option<FogSpec>,
+}
+
+/// A visibility sweep: one fog condition per visibility, for the robustness curves.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepEntry {
+    #[serde(default = "default_sweep_name")]
+    pub name: String,
+    /// Visibilities in metres (β = ln 20 / V).
+    pub visibility: Vec<f64>,
+    /// Everything else of the fog (airlight, sky, calibration, …); no density here.
+    #[serde(default)]
+    pub fog: FogSpec,
+    /// Datasets swept (default: all).
+    #[serde(default)]
+    pub datasets: Option<Vec<String>>,
+}
+
+fn default_sweep_name() -> String {
+    "visibility".into()
+}
+
+/// A table row: a registered model (`sgm`, `dcp+sgm`, `cfdnet:W.cfd`, `preds:DIR`, `cmd:…`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelEntry {
+    /// Row label (default: the spec).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Registry name with parameters; `{weights}` is replaced by `train.out/model.cfd` and
+    /// `{base}` by the folder relative paths of the config are resolved against.
+    pub spec: String,
+    /// Train the weights first when `train.out/model.cfd` does not exist (resumable).
+    #[serde(default)]
+    pub train: Option<TrainEntry>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainEntry {
+    pub config: PathBuf,
+    pub out: PathBuf,
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TablesConfig {
+    /// Rows of the ablation table (model names), e.g. the seven Table I variants.
+    #[serde(default)]
+    pub ablation: Vec<String>,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FiguresConfig {
+    /// Samples drawn in a qualitative grid, as `DATASET/SAMPLE_ID`.
+    #[serde(default)]
+    pub qualitative: Vec<String>,
+    /// The fog condition the grids show (default: the first foggy one).
+    #[serde(default)]
+    pub condition: Option<String>,
+    /// The metric of the robustness curves (default: each dataset's first metric).
+    #[serde(default)]
+    pub robustness_metric: Option<String>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Also write every prediction as `predictions/DATASET/CONDITION/MODEL/ID.pfm`.
+    #[serde(default = "yes")]
+    pub predictions: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        OutputConfig { predictions: true }
+    }
+}
+
+impl ModelEntry {
+    pub fn label(&self) -> String {
+        self.name.clone().unwrap_or_else(|| self.spec.clone())
+    }
+}
+
+/// A file-system-safe name: letters, digits, `-`, `_`, `.`; anything else becomes `_`.
+pub fn slug(s: &str) -> String {
+    let out: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let out = out.trim_matches('.').to_string();
+    if out.is_empty() { "_".into() } else { out }
+}
+
+impl BenchConfig {
+    /// Parses and checks a config; `path` only names the file in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        let fail = |reason: String| SuiteError::Config {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let cfg: BenchConfig = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
+        cfg.check().map_err(fail)?;
+        Ok(cfg)
+    }
+
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| SuiteError::ReadConfig {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// SHA-256 of the config as parsed (comments and formatting do not change it).
+    pub fn hash(&self) -> String {
+        let json = serde_json::to_string(self).unwrap_or_default();
+        hex(&Sha256::digest(json.as_bytes()))
+    }
+
+    fn check(&self) -> std::result::Result<(), String> {
+        if self.datasets.is_empty() {
+            return Err("no [[dataset]]".into());
+        }
+        if self.models.is_empty() {
+            return Err("no [[model]]".into());
+        }
+        if self.conditions.is_empty() && self.sweeps.is_empty() {
+            return Err("no [[condition]] or [[sweep]]".into());
+        }
+        unique("dataset", self.datasets.iter().map(|d| d.name.clone()))?;
+        unique("condition", self.condition_names())?;
+        unique("model", self.models.iter().map(ModelEntry::label))?;
+        for d in &self.datasets {
+            match (&d.root, &d.flyingshapes) {
+                (Some(_), Some(_)) => {
+                    return Err(format!(
+                        "dataset {}: root or flyingshapes, not both",
+                        d.name
+                    ));
+                }
+                (None, None) => {
+                    return Err(format!(
+                        "dataset {}: give root = … or flyingshapes = {{…}}",
+                        d.name
+                    ));
+                }
+                _ => {}
+            }
+            if let Some(f) = &d.flyingshapes
+                && (f.count == 0 || f.width < 32 || f.height < 32)
+            {
+                return Err(format!(
+                    "dataset {}: flyingshapes needs count ≥ 1 and a size of at least 32×32",
+                    d.name
+                ));
+            }
+            match d.depth.as_deref() {
+                None | Some("gt" | "edge-aware" | "background") => {}
+                Some(m) if m.starts_with("model:") && m.len() > 6 => {}
+                Some(m) => {
+                    return Err(format!(
+                        "dataset {}: depth {m:?} must be gt, edge-aware, background or model:SPEC",
+                        d.name
+                    ));
+                }
+            }
+            for c in d.fog.keys() {
+                if !self
+                    .conditions
+                    .iter()
+                    .any(|x| &x.name == c && x.fog.is_some())
+                {
+                    return Err(format!(
+                        "dataset {}: fog.{c} names no foggy [[condition]]",
+                        d.name
+                    ));
+                }
+            }
+        }
+        for s in &self.sweeps {
+            if s.visibility.is_empty() || s.visibility.iter().any(|v| v.is_nan() || *v <= 0.0) {
+                return Err(format!(
+                    "sweep {}: visibility must list positive metres",
+                    s.name
+                ));
+            }
+            if s.fog.preset.is_some() || s.fog.beta.is_some() || s.fog.visibility.is_some() {
+                return Err(format!(
+                    "sweep {}: the sweep sets the density; leave preset, beta and visibility out of its fog",
+                    s.name
+                ));
+            }
+            for d in s.datasets.iter().flatten() {
+                if !self.datasets.iter().any(|x| &x.name == d) {
+                    return Err(format!("sweep {}: unknown dataset {d}", s.name));
+                }
+            }
+        }
+        let labels: Vec<String> = self.models.iter().map(ModelEntry::label).collect();
+        for a in &self.tables.ablation {
+            if !labels.contains(a) {
+                return Err(format!("tables.ablation: unknown model {a:?}"));
+            }
+        }
+        for m in &self.models {
+            if m.spec.contains("{weights}") && m.train.is_none() {
+                return Err(format!(
+                    "model {}: {{weights}} needs a [model.train] table",
+                    m.label()
+                ));
+            }
+        }
+        for q in &self.figures.qualitative {
+            let ok = q
+                .split_once('/')
+                .is_some_and(|(d, _)| self.datasets.iter().any(|x| x.name == d));
+            if !ok {
+                return Err(format!(
+                    "figures.qualitative: {q:?} must be DATASET/SAMPLE_ID with a known dataset"
+                ));
+            }
+        }
+        if let Some(c) = &self.figures.condition
+            && !self.condition_names().any(|n| &n == c)
+        {
+            return Err(format!("figures.condition: unknown condition {c:?}"));
+        }
+        Ok(())
+    }
+
+    fn condition_names(&self) -> impl Iterator<Item = String> + '_ {
+        self.conditions
+            .iter()
+            .map(|c| c.name.clone())
+            .chain(self.sweeps.iter().flat_map(|s| {
+                s.visibility
+                    .iter()
+                    .map(|v| sweep_condition_name(&s.name, *v))
+            }))
+    }
+}
+
+/// The condition name of one sweep point, e.g. `visibility=40m`.
+pub fn sweep_condition_name(sweep: &str, v: f64) -> String {
+    format!("{sweep}={v}m")
+}
+
+fn unique(what: &str, names: impl Iterator<Item = String>) -> std::result::Result<(), String> {
+    let mut seen = std::collections::BTreeSet::new();
+    for n in names {
+        if n.is_empty() {
+            return Err(format!("a {what} has an empty name"));
+        }
+        if !seen.insert(n.clone()) {
+            return Err(format!("two {what}s are named {n:?}"));
+        }
+    }
+    Ok(())
+}
+
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+[[dataset]]
+name = "fs"
+flyingshapes = { count = 2 }
+[[condition]]
+name = "clean"
+[[model]]
+spec = "sgm"
+"#;
+
+    fn parse(s: &str) -> std::result::Result<BenchConfig, String> {
+        BenchConfig::parse(s, Path::new("b.toml")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn minimal_config_parses_with_defaults() {
+        let c = parse(MINIMAL).unwrap();
+        assert_eq!(c.datasets[0].flyingshapes.as_ref().unwrap().width, 256);
+        assert!(c.output.predictions);
+        assert_eq!(c.models[0].label(), "sgm");
+    }
+
+    #[test]
+    fn hash_ignores_comments_but_not_values() {
+        let a = parse(MINIMAL).unwrap().hash();
+        let b = parse(&format!("# note\n{MINIMAL}")).unwrap().hash();
+        let c = parse(&MINIMAL.replace("count = 2", "count = 3"))
+            .unwrap()
+            .hash();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn mistakes_name_the_file_and_the_problem() {
+        let e = parse(&MINIMAL.replace("spec = \"sgm\"", "spc = \"sgm\"")).unwrap_err();
+        assert!(e.contains("b.toml") && e.contains("spc"), "{e}");
+        let e = parse(&format!("{MINIMAL}[[model]]\nspec = \"sgm\"\n")).unwrap_err();
+        assert!(e.contains("two models are named \"sgm\""), "{e}");
+        let e = parse(&format!("{MINIMAL}[[sweep]]\nvisibility = [20, 0]\n")).unwrap_err();
+        assert!(e.contains("positive"), "{e}");
+        let e = parse(&format!("{MINIMAL}[tables]\nablation = [\"x\"]\n")).unwrap_err();
+        assert!(e.contains("unknown model \"x\""), "{e}");
+        let e = parse(&MINIMAL.replace("flyingshapes = { count = 2 }", "")).unwrap_err();
+        assert!(e.contains("root = …"), "{e}");
+    }
+
+    #[test]
+    fn slugs_are_safe_file_names() {
+        assert_eq!(
+            slug("cfdnet:weights/a.cfd,iters=4"),
+            "cfdnet_weights_a.cfd_iters_4"
+        );
+        assert_eq!(slug(".."), "_");
+    }
+}

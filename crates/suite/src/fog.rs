@@ -1,0 +1,151 @@
+//! The fog stage: each (dataset, foggy condition) rendered once by fogsynth into the cache,
+//! keyed by the dataset's identity, the condition's fog and the seed; fogsynth's manifest makes
+//! a rerun skip what is already there and redo what changed.
+
+use crate::config::{BenchConfig, hex};
+use crate::error::{Result, SuiteError};
+use crate::prepare::{BenchDataset, Condition, fog_for};
+use fogsynth::densify::{DensifyMethod, densify_dataset};
+use fogsynth::synth::{DisparitySource, SynthJob, run_synth};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Where one condition's fogged images of one dataset are, and the samples fogsynth rejected.
+#[derive(Clone, Debug, Default)]
+pub struct Fogged {
+    /// None: the clean condition (the dataset's own images).
+    pub dir: Option<PathBuf>,
+    pub failed: BTreeMap<String, String>,
+    pub seconds: f64,
+}
+
+/// Folder name of a fogged copy: readable prefix plus the hash of everything that shapes it.
+fn fog_dir(cache: &Path, d: &BenchDataset, cond: &Condition, key: &str) -> PathBuf {
+    let h = hex(&Sha256::digest(key.as_bytes()));
+    cache.join("fog").join(format!(
+        "{}-{}-{}",
+        crate::config::slug(&d.name),
+        crate::config::slug(&cond.name),
+        &h[..16]
+    ))
+}
+
+/// Seed of a condition: the config's seed mixed with the condition's name, so two conditions
+/// with the same fog range still draw different fog, and reordering conditions changes nothing.
+pub fn condition_seed(seed: u64, condition: &str) -> u64 {
+    stereo_io::seed::sample_seed(seed, condition)
+}
+
+/// The depth source of a dataset's fog: its GT, or a dense map written once into the cache.
+fn depth_source(
+    entry: &crate::config::DatasetEntry,
+    d: &BenchDataset,
+    cache: &Path,
+) -> Result<(DisparitySource, String)> {
+    let method_name = entry.depth.as_deref().unwrap_or("gt");
+    if method_name == "gt" {
+        return Ok((DisparitySource::GroundTruth, "gt".into()));
+    }
+    let fail = |reason: String| SuiteError::Dataset {
+        name: d.name.clone(),
+        reason: format!("depth {method_name}: {reason}"),
+    };
+    let model;
+    let method = match method_name {
+        "edge-aware" => DensifyMethod::EdgeAware,
+        "background" => DensifyMethod::Background,
+        m => {
+            let spec = m.strip_prefix("model:").unwrap_or(m);
+            model = models::build_str(spec).map_err(|e| fail(e.to_string()))?;
+            DensifyMethod::Model(model.as_ref())
+        }
+    };
+    let key = format!("densify v1\n{}\n{}", d.identity, method.name());
+    let h = hex(&Sha256::digest(key.as_bytes()));
+    let dir = cache
+        .join("dense")
+        .join(format!("{}-{}", crate::config::slug(&d.name), &h[..16]));
+    let keep_gt = matches!(method, DensifyMethod::Model(_));
+    densify_dataset(&d.data, &dir, &method, keep_gt, &|| {}).map_err(|e| fail(e.to_string()))?;
+    Ok((DisparitySource::Dense(dir), key))
+}
+
+pub fn fog_all(
+    cfg: &BenchConfig,
+    datasets: &[BenchDataset],
+    conditions: &[Condition],
+    cache: &Path,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<BTreeMap<(String, String), Fogged>> {
+    let mut out = BTreeMap::new();
+    for (d, entry) in datasets.iter().zip(&cfg.datasets) {
+        let mut depth: Option<(DisparitySource, String)> = None;
+        for c in conditions.iter().filter(|c| c.applies_to(&d.name)) {
+            let key = (d.name.clone(), c.name.clone());
+            let Some(spec) = fog_for(entry, c) else {
+                out.insert(key, Fogged::default());
+                continue;
+            };
+            let fail = |reason: String| SuiteError::Fog {
+                dataset: d.name.clone(),
+                condition: c.name.clone(),
+                reason,
+            };
+            if depth.is_none() {
+                depth = Some(depth_source(entry, d, cache)?);
+            }
+            let (source, depth_key) = depth
+                .clone()
+                .unwrap_or((DisparitySource::GroundTruth, String::new()));
+            let seed = condition_seed(cfg.seed, &c.name);
+            let plan = spec.plan(seed).map_err(|e| fail(e.to_string()))?;
+            let spec_json = serde_json::to_string(spec).map_err(|e| fail(e.to_string()))?;
+            let dir = fog_dir(
+                cache,
+                d,
+                c,
+                &format!(
+                    "fogsynth v1\n{}\n{spec_json}\nseed {seed}\n{depth_key}",
+                    d.identity
+                ),
+            );
+            let t = std::time::Instant::now();
+            let job = SynthJob {
+                dataset: &d.data,
+                out: &dir,
+                plan: &plan,
+                shard: None,
+                disparity: source,
+                keep_going: true,
+                params_list: None,
+            };
+            let report =
+                run_synth(&job, &|_| progress(&c.name)).map_err(|e| fail(e.to_string()))?;
+            out.insert(
+                key,
+                Fogged {
+                    dir: Some(dir),
+                    failed: report.failed.into_iter().collect(),
+                    seconds: t.elapsed().as_secs_f64(),
+                },
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// The left and right image paths of sample `s` under a condition.
+pub fn pair_paths(
+    data: &stereo_io::Dataset,
+    s: &stereo_io::Sample,
+    fogged: &Fogged,
+) -> (PathBuf, PathBuf) {
+    match &fogged.dir {
+        None => (s.left.clone(), s.right.clone()),
+        Some(dir) => (
+            dir.join(data.relative(&s.left)),
+            dir.join(data.relative(&s.right)),
+        ),
+    }
+}

@@ -1,0 +1,29 @@
+//! Benchmark suites: `fogbench bench CONFIG.toml` and `fogbench demo`.
+//!
+//! A TOML config names datasets (on disk, or FlyingShapes generated on the spot), fog
+//! conditions (clean, presets, fixed β or visibility, visibility sweeps), models by their
+//! registry names and the figures wanted. The run fogs each dataset once per condition through
+//! fogsynth, predicts with every model through a content-addressed cache (model identity ×
+//! input bytes), scores with the dataset's devkit protocol through metrics, and writes tables in
+//! the paper's shapes (markdown, LaTeX, CSV), a per-sample CSV, a robustness curve, qualitative
+//! grids and a report with provenance. A failing model or sample is a table cell marked failed
+//! with its reason, not an aborted run.
+//!
+//! It does not implement models, fog or metrics; it wires the crates that do.
+
+pub mod canvas;
+pub mod config;
+pub mod error;
+pub mod fog;
+pub mod grid;
+pub mod output;
+pub mod plot;
+pub mod predict;
+pub mod prepare;
+pub mod run;
+pub mod tables;
+
+pub use config::BenchConfig;
+pub use error::{Result, SuiteError};
+pub use output::{Provenance, Written, write};
+pub use run::{Cell, Hooks, Results, run};

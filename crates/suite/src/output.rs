@@ -1,0 +1,239 @@
+//! Writes a run's results folder: the tables (md, csv, tex), the per-sample CSV, the figures,
+//! copies of the predictions, and `report.md` linking them with provenance and timings. Every
+//! file goes through a temporary name and a rename.
+
+use crate::config::{BenchConfig, slug};
+use crate::error::{Result, SuiteError};
+use crate::run::Results;
+use crate::{grid, plot, tables};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use stereo_io::atomic::write_bytes_atomic;
+
+/// Where the run came from, for the report.
+#[derive(Clone, Debug, Default)]
+pub struct Provenance {
+    pub tool: String,
+    pub git_commit: Option<String>,
+    pub config: String,
+    pub command: String,
+}
+
+/// What was written, for the caller to print.
+#[derive(Debug)]
+pub struct Written {
+    pub report: PathBuf,
+    pub files: Vec<PathBuf>,
+    pub failed_cells: usize,
+}
+
+fn put(out: &Path, name: &str, bytes: &[u8], files: &mut Vec<PathBuf>) -> Result<()> {
+    let p = out.join(name);
+    write_bytes_atomic(&p, bytes)?;
+    files.push(p);
+    Ok(())
+}
+
+pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> Result<Written> {
+    std::fs::create_dir_all(out).map_err(|e| SuiteError::Write {
+        path: out.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let mut files = Vec::new();
+    let ts = tables::tables(r, &cfg.tables.ablation);
+    let md = tables::markdown(r, &ts);
+    put(out, "table.md", md.as_bytes(), &mut files)?;
+    put(out, "table.csv", tables::csv(r, &ts).as_bytes(), &mut files)?;
+    put(
+        out,
+        "table.tex",
+        tables::latex(r, &ts).as_bytes(),
+        &mut files,
+    )?;
+    put(
+        out,
+        "per_sample.csv",
+        tables::per_sample_csv(r).as_bytes(),
+        &mut files,
+    )?;
+    let robust = plot::robustness(r, cfg.figures.robustness_metric.as_deref());
+    if let Some(png) = &robust {
+        put(out, "robustness.png", png, &mut files)?;
+    }
+    let fog_ci = match &cfg.figures.condition {
+        Some(n) => r.conditions.iter().position(|c| &c.name == n),
+        None => r
+            .conditions
+            .iter()
+            .position(|c| !c.is_clean() && c.sweep.is_none())
+            .or_else(|| r.conditions.iter().position(|c| !c.is_clean())),
+    };
+    let clean_ci = r.conditions.iter().position(|c| c.is_clean());
+    let mut grids = Vec::new();
+    let mut grid_errors = Vec::new();
+    for q in &cfg.figures.qualitative {
+        let Some((dname, id)) = q.split_once('/') else {
+            continue;
+        };
+        let Some(di) = r.datasets.iter().position(|d| d.name == dname) else {
+            continue;
+        };
+        let Some(ci) = fog_ci else {
+            grid_errors.push(format!("{q}: no foggy condition to show"));
+            continue;
+        };
+        match grid::grid(r, di, id, ci, clean_ci) {
+            Ok(png) => {
+                let name = format!("qualitative-{}-{}.png", slug(dname), slug(id));
+                put(out, &name, &png, &mut files)?;
+                grids.push((q.clone(), name));
+            }
+            Err(e) => grid_errors.push(format!("{q}: {e}")),
+        }
+    }
+    if cfg.output.predictions {
+        for ((di, ci, mi, id), src) in &r.preds {
+            let dst = out
+                .join("predictions")
+                .join(slug(&r.datasets[*di].name))
+                .join(slug(&r.conditions[*ci].name))
+                .join(slug(&r.models[*mi].label))
+                .join(format!("{id}.pfm"));
+            let bytes = std::fs::read(src).map_err(|e| SuiteError::Write {
+                path: src.clone(),
+                reason: e.to_string(),
+            })?;
+            write_bytes_atomic(&dst, &bytes)?;
+        }
+    }
+    let failures = tables::failure_lines(r);
+    let report = report(cfg, r, prov, &md, robust.is_some(), &grids, &grid_errors);
+    put(out, "report.md", report.as_bytes(), &mut files)?;
+    Ok(Written {
+        report: out.join("report.md"),
+        files,
+        failed_cells: failures.len(),
+    })
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    Some(s[s.len() / 2])
+}
+
+fn report(
+    cfg: &BenchConfig,
+    r: &Results,
+    prov: &Provenance,
+    table_md: &str,
+    robust: bool,
+    grids: &[(String, String)],
+    grid_errors: &[String],
+) -> String {
+    let mut s = format!("# {}\n\n", r.title);
+    let _ = writeln!(
+        s,
+        "Files: [table.md](table.md) · [table.csv](table.csv) · [table.tex](table.tex) · \
+         [per_sample.csv](per_sample.csv){}{}\n",
+        if robust {
+            " · [robustness.png](robustness.png)"
+        } else {
+            ""
+        },
+        if cfg.output.predictions {
+            " · predictions/ (PFM, by dataset/condition/model)"
+        } else {
+            ""
+        }
+    );
+    // The tables themselves, without their top heading.
+    let body = table_md.split_once('\n').map(|x| x.1).unwrap_or(table_md);
+    s.push_str(body.trim_start());
+    s.push('\n');
+    if robust {
+        s.push_str("## Robustness\n\n![robustness](robustness.png)\n\n");
+    }
+    if !grids.is_empty() || !grid_errors.is_empty() {
+        s.push_str("## Qualitative\n\n");
+        for (q, name) in grids {
+            let _ = writeln!(s, "{q}\n\n![{q}]({name})\n");
+        }
+        for e in grid_errors {
+            let _ = writeln!(s, "- not drawn: {e}");
+        }
+        s.push('\n');
+    }
+    s.push_str("## Setup\n\n");
+    let _ = writeln!(s, "- fogbench: {}", prov.tool);
+    let _ = writeln!(
+        s,
+        "- git commit: {}",
+        prov.git_commit
+            .as_deref()
+            .unwrap_or("unknown (not run from a git checkout)")
+    );
+    let _ = writeln!(s, "- config: {} (sha256 {})", prov.config, r.config_hash);
+    let _ = writeln!(s, "- command: `{}`", prov.command);
+    let _ = writeln!(
+        s,
+        "- fog seed: {} (each condition mixes in its name)",
+        r.seed
+    );
+    s.push_str("\nDatasets:\n\n");
+    for d in &r.datasets {
+        let _ = writeln!(
+            s,
+            "- {}: {}; protocol {}; max disparity {}",
+            d.name,
+            d.source,
+            d.protocol,
+            d.max_disp
+                .map(|m| m.to_string())
+                .unwrap_or_else(|| "-".into())
+        );
+    }
+    s.push_str("\nConditions:\n\n");
+    for c in &r.conditions {
+        let fog = match &c.fog {
+            None => "clean".to_string(),
+            Some(f) => serde_json::to_string(f).unwrap_or_default(),
+        };
+        let _ = writeln!(s, "- {}: {fog}", c.name);
+    }
+    for d in &cfg.datasets {
+        for (c, f) in &d.fog {
+            let _ = writeln!(
+                s,
+                "- {c} on {}: {}",
+                d.name,
+                serde_json::to_string(f).unwrap_or_default()
+            );
+        }
+    }
+    s.push_str("\nModels:\n\n| Method | spec | pairs run | cached | median s/pair | trained (s) |\n|---|---|---:|---:|---:|---:|\n");
+    for m in &r.models {
+        let _ = writeln!(
+            s,
+            "| {} | `{}` | {} | {} | {} | {} |",
+            m.label,
+            m.spec,
+            m.seconds.len(),
+            m.cached,
+            median(&m.seconds)
+                .map(|v| format!("{v:.3}"))
+                .unwrap_or_else(|| "-".into()),
+            m.train_seconds
+                .map(|v| format!("{v:.0}"))
+                .unwrap_or_else(|| "-".into()),
+        );
+    }
+    s.push_str("\nWall time per stage:\n\n");
+    for (k, v) in &r.timings {
+        let _ = writeln!(s, "- {k}: {v:.1} s");
+    }
+    s
+}

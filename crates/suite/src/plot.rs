@@ -1,0 +1,231 @@
+//! `robustness.png`: each model's metric against fog visibility, one panel per swept dataset,
+//! with the model's clean score as a dashed line.
+
+use crate::canvas::{Canvas, Rgb};
+use crate::run::{Cell, Results};
+use crate::tables::{metric_label, value};
+
+const PALETTE: [Rgb; 8] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [23, 190, 207],
+];
+const W: i64 = 460;
+const H: i64 = 320;
+const ML: i64 = 64;
+const MR: i64 = 16;
+const MT: i64 = 36;
+const MB: i64 = 48;
+
+/// A model's curve on one dataset: (visibility, value) points and its clean value.
+struct Curve {
+    model: usize,
+    points: Vec<(f64, f64)>,
+    clean: Option<f64>,
+}
+
+/// A "nice" upper bound for the y axis and its tick step.
+fn nice_axis(max: f64) -> (f64, f64) {
+    let max = if max > 0.0 && max.is_finite() {
+        max
+    } else {
+        1.0
+    };
+    let raw = max / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    ((max / step).ceil() * step, step)
+}
+
+fn fmt_tick(v: f64) -> String {
+    if v.fract().abs() < 1e-9 {
+        format!("{v:.0}")
+    } else if (v * 10.0).fract().abs() < 1e-9 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+/// The figure, or None when no dataset has a sweep with a scored cell.
+pub fn robustness(r: &Results, metric: Option<&str>) -> Option<Vec<u8>> {
+    let mut panels = Vec::new();
+    for (di, d) in r.datasets.iter().enumerate() {
+        let key = metric
+            .map(str::to_string)
+            .or_else(|| d.metrics.first().cloned())
+            .unwrap_or_else(|| "epe".into());
+        let clean_ci = r.conditions.iter().position(|c| c.is_clean());
+        let mut curves = Vec::new();
+        for mi in 0..r.models.len() {
+            let mut points = Vec::new();
+            for (ci, c) in r.conditions.iter().enumerate() {
+                if let (Some((_, v)), Some(Cell::Scored(e))) =
+                    (&c.sweep, r.cells.get(&(di, ci, mi)))
+                    && let Some((y, _)) = value(e, &key)
+                {
+                    points.push((*v, y));
+                }
+            }
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let clean = clean_ci.and_then(|ci| match r.cells.get(&(di, ci, mi)) {
+                Some(Cell::Scored(e)) => value(e, &key).map(|x| x.0),
+                _ => None,
+            });
+            if !points.is_empty() {
+                curves.push(Curve {
+                    model: mi,
+                    points,
+                    clean,
+                });
+            }
+        }
+        if !curves.is_empty() {
+            panels.push((d.name.clone(), key, curves));
+        }
+    }
+    if panels.is_empty() {
+        return None;
+    }
+    let legend_rows = r.models.len() as i64;
+    let total_h = H + 16 + legend_rows * 14 + 8;
+    let mut c = Canvas::new(
+        (W * panels.len() as i64) as usize,
+        total_h as usize,
+        [255; 3],
+    );
+    for (pi, (name, key, curves)) in panels.iter().enumerate() {
+        let ox = pi as i64 * W;
+        panel(&mut c, ox, name, key, curves);
+    }
+    let ly = H + 8;
+    for (mi, m) in r.models.iter().enumerate() {
+        let y = ly + mi as i64 * 14;
+        let col = PALETTE[mi % PALETTE.len()];
+        c.line((ML, y + 4), (ML + 24, y + 4), 2, col);
+        c.text(ML + 32, y, &m.label, 1, [0; 3]);
+    }
+    let note = "dashed: the model on clean pairs";
+    c.text(
+        c.width as i64 - Canvas::text_width(note, 1) - 8,
+        ly,
+        note,
+        1,
+        [90; 3],
+    );
+    Some(c.png())
+}
+
+fn panel(c: &mut Canvas, ox: i64, name: &str, key: &str, curves: &[Curve]) {
+    let xs: Vec<f64> = curves
+        .iter()
+        .flat_map(|k| k.points.iter().map(|p| p.0))
+        .collect();
+    let (xmin, xmax) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let log = xmin > 0.0 && xmax / xmin >= 4.0;
+    let tx = |x: f64| if log { x.ln() } else { x };
+    let (a, b) = (tx(xmin), tx(xmax));
+    let span = if b > a { b - a } else { 1.0 };
+    let ymax = curves
+        .iter()
+        .flat_map(|k| k.points.iter().map(|p| p.1).chain(k.clean))
+        .fold(0.0f64, f64::max);
+    let (ytop, ystep) = nice_axis(ymax);
+    let (pw, ph) = (W - ML - MR, H - MT - MB);
+    let px = |x: f64| ox + ML + ((tx(x) - a) / span * pw as f64).round() as i64;
+    let py = |y: f64| MT + ph - (y / ytop * ph as f64).round() as i64;
+    let title = format!("{name}: {}", metric_label(key));
+    c.text(ox + ML, 12, &title, 1, [0; 3]);
+    // Grid and y ticks.
+    let mut y = 0.0;
+    while y <= ytop + 1e-9 {
+        let yy = py(y);
+        c.line((ox + ML, yy), (ox + ML + pw, yy), 1, [225; 3]);
+        let t = fmt_tick(y);
+        c.text(
+            ox + ML - 6 - Canvas::text_width(&t, 1),
+            yy - 4,
+            &t,
+            1,
+            [0; 3],
+        );
+        y += ystep;
+    }
+    // x ticks at the swept visibilities.
+    let mut ticks = xs.clone();
+    ticks.sort_by(f64::total_cmp);
+    ticks.dedup();
+    for x in &ticks {
+        let xx = px(*x);
+        c.line((xx, MT + ph), (xx, MT + ph + 4), 1, [0; 3]);
+        let t = fmt_tick(*x);
+        c.text(
+            xx - Canvas::text_width(&t, 1) / 2,
+            MT + ph + 8,
+            &t,
+            1,
+            [0; 3],
+        );
+    }
+    let xl = if log {
+        "visibility (m, log scale)"
+    } else {
+        "visibility (m)"
+    };
+    c.text(
+        ox + ML + pw / 2 - Canvas::text_width(xl, 1) / 2,
+        MT + ph + 24,
+        xl,
+        1,
+        [0; 3],
+    );
+    // Axes.
+    c.line((ox + ML, MT), (ox + ML, MT + ph), 1, [0; 3]);
+    c.line((ox + ML, MT + ph), (ox + ML + pw, MT + ph), 1, [0; 3]);
+    for k in curves {
+        let col = PALETTE[k.model % PALETTE.len()];
+        if let Some(cl) = k.clean {
+            c.dashed((ox + ML, py(cl)), (ox + ML + pw, py(cl)), col, 6, 4);
+        }
+        for w in k.points.windows(2) {
+            c.line((px(w[0].0), py(w[0].1)), (px(w[1].0), py(w[1].1)), 2, col);
+        }
+        for p in &k.points {
+            c.rect(px(p.0) - 3, py(p.1) - 3, 7, 7, col);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_are_rounded_up_to_nice_steps() {
+        let near = |(a, b): (f64, f64), (c, d): (f64, f64)| {
+            assert!(
+                (a - c).abs() < 1e-12 && (b - d).abs() < 1e-12,
+                "{a},{b} vs {c},{d}"
+            )
+        };
+        near(nice_axis(4.3), (5.0, 1.0));
+        near(nice_axis(23.0), (25.0, 5.0));
+        near(nice_axis(0.37), (0.4, 0.1));
+        near(nice_axis(0.0), (1.0, 0.2));
+        assert_eq!(fmt_tick(2.5), "2.5");
+        assert_eq!(fmt_tick(20.0), "20");
+    }
+}

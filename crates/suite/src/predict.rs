@@ -1,0 +1,163 @@
+//! The prediction stage with its content-addressed cache: a prediction is stored under the hash
+//! of the model's identity (name, parameters, the bytes of the files it names) and of the input
+//! images' bytes, so a rerun recomputes only what changed, whatever the config around it.
+
+use crate::config::hex;
+use crate::fog::{Fogged, pair_paths};
+use crate::prepare::{BenchDataset, BenchModel};
+use matcher::StereoInput;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use stereo_io::{read_image, write_disparity};
+
+/// One prediction: where it is, or why there is none.
+#[derive(Clone, Debug)]
+pub struct Predicted {
+    pub path: std::result::Result<PathBuf, String>,
+    /// Seconds the model took (None when read from the cache or failed).
+    pub seconds: Option<f64>,
+    pub cached: bool,
+}
+
+fn bytes_hash(path: &Path) -> std::result::Result<String, String> {
+    std::fs::read(path)
+        .map(|b| hex(&Sha256::digest(&b)))
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// Cache key of a model on a pair (with the clean pair for models that need it).
+pub fn cache_key(
+    model: &BenchModel,
+    max_disp: Option<usize>,
+    inputs: &[&Path],
+) -> std::result::Result<String, String> {
+    let mut h = Sha256::new();
+    h.update(b"fogbench prediction v1\n");
+    h.update(model.identity.as_bytes());
+    h.update(format!("\nmax_disp {max_disp:?}\n").as_bytes());
+    for p in inputs {
+        h.update(bytes_hash(p)?.as_bytes());
+        h.update(b"\n");
+    }
+    Ok(hex(&h.finalize()))
+}
+
+/// Runs (or finds in the cache) `model` on sample `s` under a condition.
+pub fn predict_one(
+    model: &BenchModel,
+    d: &BenchDataset,
+    s: &stereo_io::Sample,
+    fogged: &Fogged,
+    cache: &Path,
+) -> Predicted {
+    let failed = |reason: String| Predicted {
+        path: Err(reason),
+        seconds: None,
+        cached: false,
+    };
+    let m = match &model.matcher {
+        Ok(m) => m,
+        Err(e) => return failed(e.clone()),
+    };
+    if let Some(reason) = fogged.failed.get(&s.id) {
+        return failed(format!("fog: {reason}"));
+    }
+    let (left, right) = pair_paths(&d.data, s, fogged);
+    let needs_clean = m.needs_clean_pair();
+    let mut inputs: Vec<&Path> = vec![&left, &right];
+    if needs_clean {
+        inputs.extend([s.left.as_path(), s.right.as_path()]);
+    }
+    let key = match cache_key(model, d.max_disp, &inputs) {
+        Ok(k) => k,
+        Err(e) => return failed(e),
+    };
+    let path = cache
+        .join("pred")
+        .join(&key[..2])
+        .join(format!("{key}.pfm"));
+    if model.cacheable && path.is_file() {
+        return Predicted {
+            path: Ok(path),
+            seconds: None,
+            cached: true,
+        };
+    }
+    let run = || -> std::result::Result<f64, String> {
+        let (l, r) = (
+            read_image(&left).map_err(|e| e.to_string())?,
+            read_image(&right).map_err(|e| e.to_string())?,
+        );
+        let clean = if needs_clean {
+            Some((
+                read_image(&s.left).map_err(|e| e.to_string())?,
+                read_image(&s.right).map_err(|e| e.to_string())?,
+            ))
+        } else {
+            None
+        };
+        let mut input = StereoInput::new(&l, &r);
+        input.id = Some(&s.id);
+        input.max_disp = d.max_disp;
+        input.clean = clean.as_ref().map(|(a, b)| (a, b));
+        let t = std::time::Instant::now();
+        let disp = m.predict(&input).map_err(|e| e.to_string())?;
+        let secs = t.elapsed().as_secs_f64();
+        if (disp.width, disp.height) != (l.width, l.height) {
+            return Err(format!(
+                "returned {}x{} for a {}x{} pair",
+                disp.width, disp.height, l.width, l.height
+            ));
+        }
+        write_disparity(&path, &disp, None).map_err(|e| e.to_string())?;
+        Ok(secs)
+    };
+    match run() {
+        Ok(secs) => Predicted {
+            path: Ok(path),
+            seconds: Some(secs),
+            cached: false,
+        },
+        Err(e) => failed(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(identity: &str) -> BenchModel {
+        BenchModel {
+            label: "m".into(),
+            spec: "m".into(),
+            matcher: Err("not built".into()),
+            identity: identity.into(),
+            cacheable: true,
+            train_seconds: None,
+        }
+    }
+
+    #[test]
+    fn keys_follow_content_not_paths() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b, c) = (
+            dir.path().join("a.png"),
+            dir.path().join("b.png"),
+            dir.path().join("c.png"),
+        );
+        std::fs::write(&a, b"left").unwrap();
+        std::fs::write(&b, b"left").unwrap();
+        std::fs::write(&c, b"right").unwrap();
+        let m = model("sgm");
+        let k = cache_key(&m, Some(64), &[&a, &c]).unwrap();
+        assert_eq!(k, cache_key(&m, Some(64), &[&b, &c]).unwrap());
+        assert_ne!(k, cache_key(&m, Some(64), &[&c, &a]).unwrap());
+        assert_ne!(k, cache_key(&m, Some(32), &[&a, &c]).unwrap());
+        assert_ne!(
+            k,
+            cache_key(&model("sgm file 00"), Some(64), &[&a, &c]).unwrap()
+        );
+        let e = cache_key(&m, None, &[&dir.path().join("missing.png")]).unwrap_err();
+        assert!(e.contains("missing.png"), "{e}");
+    }
+}

@@ -1,0 +1,295 @@
+//! From the config to what the run works on: opened datasets (FlyingShapes generated into the
+//! cache), the fog conditions per dataset, and built models (trained first where asked).
+
+use crate::config::{BenchConfig, DatasetEntry, ModelEntry, hex, sweep_condition_name};
+use crate::error::{Result, SuiteError};
+use fogsynth::spec::FogSpec;
+use matcher::Matcher;
+use metrics::Protocol;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
+
+/// A dataset ready to benchmark.
+pub struct BenchDataset {
+    pub name: String,
+    pub data: stereo_io::Dataset,
+    pub protocol: Protocol,
+    pub protocol_name: String,
+    pub metrics: Option<Vec<String>>,
+    pub max_disp: Option<usize>,
+    /// What identifies its content for the fog cache (root, layout, split, generator settings).
+    pub identity: String,
+    /// How it was made, for the report.
+    pub source: String,
+}
+
+/// One column group: clean, or a fog drawn from `fog` (the dataset's override applied).
+#[derive(Clone, Debug)]
+pub struct Condition {
+    pub name: String,
+    pub fog: Option<FogSpec>,
+    /// The sweep it belongs to and its visibility in metres.
+    pub sweep: Option<(String, f64)>,
+    pub datasets: Option<Vec<String>>,
+}
+
+impl Condition {
+    pub fn applies_to(&self, dataset: &str) -> bool {
+        self.datasets
+            .as_ref()
+            .is_none_or(|d| d.iter().any(|x| x == dataset))
+    }
+
+    pub fn is_clean(&self) -> bool {
+        self.fog.is_none()
+    }
+}
+
+/// A table row: the model, or why it could not be built.
+pub struct BenchModel {
+    pub label: String,
+    pub spec: String,
+    pub matcher: std::result::Result<Box<dyn Matcher>, String>,
+    /// Name and parameters plus the hash of every file the spec names (weights, scripts).
+    pub identity: String,
+    /// External predictions are read, not cached.
+    pub cacheable: bool,
+    pub train_seconds: Option<f64>,
+}
+
+pub fn conditions(cfg: &BenchConfig) -> Vec<Condition> {
+    let mut out: Vec<Condition> = cfg
+        .conditions
+        .iter()
+        .map(|c| Condition {
+            name: c.name.clone(),
+            fog: c.fog.clone(),
+            sweep: None,
+            datasets: None,
+        })
+        .collect();
+    for s in &cfg.sweeps {
+        for &v in &s.visibility {
+            let mut fog = s.fog.clone();
+            fog.visibility = Some(fogsynth::spec::Amount::Value(v));
+            out.push(Condition {
+                name: sweep_condition_name(&s.name, v),
+                fog: Some(fog),
+                sweep: Some((s.name.clone(), v)),
+                datasets: s.datasets.clone(),
+            });
+        }
+    }
+    out
+}
+
+/// The fog of `cond` on dataset `d`: the dataset's per-condition override, else the condition's.
+pub fn fog_for<'a>(d: &'a DatasetEntry, cond: &'a Condition) -> Option<&'a FogSpec> {
+    cond.fog.as_ref()?;
+    d.fog.get(&cond.name).or(cond.fog.as_ref())
+}
+
+fn ds_err(name: &str, reason: impl std::fmt::Display) -> SuiteError {
+    SuiteError::Dataset {
+        name: name.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Opens (or generates) every dataset of the config.
+pub fn datasets(
+    cfg: &BenchConfig,
+    cache: &Path,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<BenchDataset>> {
+    let mut out = Vec::new();
+    for d in &cfg.datasets {
+        let (root, layout, identity, source) = match (&d.root, &d.flyingshapes) {
+            (_, Some(f)) => {
+                let mut sc = flyingshapes::scene::SceneConfig::for_size(f.width, f.height);
+                if let Some(m) = f.max_disp {
+                    sc.max_disp = m;
+                }
+                let identity = format!(
+                    "flyingshapes v{} {}x{} count {} seed {} max_disp {}",
+                    flyingshapes::GENERATOR_VERSION,
+                    f.width,
+                    f.height,
+                    f.count,
+                    f.seed,
+                    sc.max_disp
+                );
+                let dir = cache.join("data").join(format!(
+                    "flyingshapes-{}x{}-n{}-s{}-{}",
+                    f.width,
+                    f.height,
+                    f.count,
+                    f.seed,
+                    &short_hash(&identity)[..8]
+                ));
+                flyingshapes::write_dataset(&dir, &sc, f.seed, f.count, progress)
+                    .map_err(|e| ds_err(&d.name, e))?;
+                let source = format!(
+                    "FlyingShapes, {} scenes {}×{}, seed {}",
+                    f.count, f.width, f.height, f.seed
+                );
+                (dir, Some(LayoutKind::FlyingShapes), identity, source)
+            }
+            (Some(root), None) => {
+                let layout = d
+                    .layout
+                    .as_deref()
+                    .map(LayoutKind::parse)
+                    .transpose()
+                    .map_err(|e| ds_err(&d.name, e))?;
+                let canon = stereo_io::atomic::canonical_or_self(root);
+                let identity = format!(
+                    "root {} layout {:?} split {:?} pass {:?}",
+                    canon.display(),
+                    d.layout,
+                    d.split,
+                    d.pass
+                );
+                (
+                    root.clone(),
+                    layout,
+                    identity,
+                    format!("{}", root.display()),
+                )
+            }
+            (None, None) => return Err(ds_err(&d.name, "no root and no flyingshapes")),
+        };
+        let opts = LayoutOptions {
+            pass: d.pass.clone(),
+            sceneflow_baseline: None,
+        };
+        let mut data = layout::discover(&root, layout, &opts).map_err(|e| ds_err(&d.name, e))?;
+        if let Some(s) = &d.split {
+            split::apply(&mut data, s).map_err(|e| ds_err(&d.name, e))?;
+        }
+        if data.samples.is_empty() {
+            return Err(ds_err(
+                &d.name,
+                format!("no samples under {}", root.display()),
+            ));
+        }
+        let desc = stereo_io::descriptor::for_layout(data.layout);
+        let protocol_name = d
+            .protocol
+            .clone()
+            .or(desc.protocol)
+            .unwrap_or_else(|| "all".into());
+        let protocol =
+            Protocol::parse(&protocol_name, Some(data.layout)).map_err(|e| ds_err(&d.name, e))?;
+        out.push(BenchDataset {
+            name: d.name.clone(),
+            protocol_name: protocol.name(),
+            protocol,
+            metrics: d.metrics.clone(),
+            max_disp: d.max_disp.or(desc.max_disp),
+            identity,
+            source: format!(
+                "{source} ({} layout, {} samples)",
+                data.layout,
+                data.samples.len()
+            ),
+            data,
+        });
+    }
+    Ok(out)
+}
+
+/// SHA-256 of a string, as hex.
+pub fn short_hash(s: &str) -> String {
+    hex(&Sha256::digest(s.as_bytes()))
+}
+
+/// SHA-256 of a file's bytes, as hex.
+pub fn file_hash(path: &Path) -> std::io::Result<String> {
+    Ok(hex(&Sha256::digest(std::fs::read(path)?)))
+}
+
+/// Files a spec names (weights, scripts): tokens of the spec that are existing files.
+fn named_files(spec: &str) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = spec
+        .split([':', ',', ' ', '=', '\'', '"'])
+        .map(PathBuf::from)
+        .filter(|p| !p.as_os_str().is_empty() && p.is_file())
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// Builds every model, training the ones with a `[model.train]` table whose weights are missing.
+pub fn models(
+    cfg: &BenchConfig,
+    base: &Path,
+    on_train: &mut dyn FnMut(&str, usize, usize),
+) -> Result<Vec<BenchModel>> {
+    let mut out = Vec::new();
+    for m in &cfg.models {
+        let label = m.label();
+        let (spec, train_seconds) = match &m.train {
+            Some(t) => {
+                let out_dir = base.join(&t.out);
+                let weights = out_dir.join("model.cfd");
+                let secs = if weights.is_file() {
+                    None
+                } else {
+                    Some(train(m, &label, &base.join(&t.config), &out_dir, on_train)?)
+                };
+                (
+                    m.spec.replace("{weights}", &weights.to_string_lossy()),
+                    secs,
+                )
+            }
+            None => (m.spec.clone(), None),
+        };
+        let spec = spec.replace("{base}", &base.to_string_lossy());
+        let matcher = models::build_str(&spec).map_err(|e| e.to_string());
+        let mut identity = match &matcher {
+            Ok(mm) => mm.name(),
+            Err(_) => spec.clone(),
+        };
+        for f in named_files(&spec) {
+            let h = file_hash(&f).unwrap_or_else(|e| format!("unreadable: {e}"));
+            identity.push_str(&format!(" file {h}"));
+        }
+        out.push(BenchModel {
+            label,
+            cacheable: !spec.starts_with("preds:"),
+            spec,
+            matcher,
+            identity,
+            train_seconds,
+        });
+    }
+    Ok(out)
+}
+
+fn train(
+    m: &ModelEntry,
+    label: &str,
+    config: &Path,
+    out: &Path,
+    on_train: &mut dyn FnMut(&str, usize, usize),
+) -> Result<f64> {
+    let fail = |e: cfdnet::CfdError| SuiteError::Train {
+        model: label.to_string(),
+        reason: e.to_string(),
+    };
+    let sets = m.train.as_ref().map(|t| t.set.clone()).unwrap_or_default();
+    let t = cfdnet::train::Trainer::new(config, out, &sets).map_err(fail)?;
+    let total = t.cfg.steps;
+    let resume = t.checkpoint_path().exists();
+    let mut step = |l: &cfdnet::train::StepLog| on_train(label, l.step, total);
+    let s = t.run(resume, None, &mut step).map_err(fail)?;
+    Ok(s.seconds)
+}
+
+/// The layout-independent relative path of `file` inside `data`'s root.
+pub fn relative(data: &stereo_io::Dataset, file: &Path) -> PathBuf {
+    data.relative(file).to_path_buf()
+}

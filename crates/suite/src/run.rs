@@ -1,0 +1,262 @@
+//! The whole benchmark: prepare, fog, predict, evaluate; then the outputs are written from the
+//! [`Results`] this returns (see `output`).
+
+use crate::config::BenchConfig;
+use crate::error::Result;
+use crate::fog::{Fogged, fog_all};
+use crate::predict::predict_one;
+use crate::prepare::{self, BenchDataset, BenchModel, Condition};
+use metrics::EvalReport;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What the caller sees of a run while it goes.
+pub struct Hooks<'a> {
+    /// The number of steps (fogged samples, predictions, evaluations), once it is known.
+    pub total: &'a (dyn Fn(u64) + Sync),
+    /// One step done, with what it was.
+    pub tick: &'a (dyn Fn(&str) + Sync),
+    /// A model is training: (model, step, steps).
+    pub training: &'a mut dyn FnMut(&str, usize, usize),
+}
+
+/// A table cell: scored, or failed with the reason.
+#[derive(Clone, Debug)]
+pub enum Cell {
+    Scored(EvalReport),
+    Failed(String),
+}
+
+/// A model's row, as the report describes it.
+#[derive(Clone, Debug)]
+pub struct ModelInfo {
+    pub label: String,
+    pub spec: String,
+    pub identity: String,
+    pub build_error: Option<String>,
+    /// Seconds per pair of the predictions computed in this run.
+    pub seconds: Vec<f64>,
+    pub cached: usize,
+    pub train_seconds: Option<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct DatasetInfo {
+    pub name: String,
+    pub protocol: String,
+    /// Table columns under each condition.
+    pub metrics: Vec<String>,
+    pub source: String,
+    pub ids: Vec<String>,
+    pub max_disp: Option<usize>,
+}
+
+/// Everything a run produced, indexed by (dataset, condition, model) positions.
+pub struct Results {
+    pub title: String,
+    pub config_hash: String,
+    pub seed: u64,
+    pub datasets: Vec<DatasetInfo>,
+    pub conditions: Vec<Condition>,
+    pub models: Vec<ModelInfo>,
+    pub cells: BTreeMap<(usize, usize, usize), Cell>,
+    /// Per-sample failures of a cell: (sample id, reason).
+    pub failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>>,
+    /// Prediction files by (dataset, condition, model, sample id).
+    pub preds: BTreeMap<(usize, usize, usize, String), PathBuf>,
+    pub fogged: BTreeMap<(String, String), Fogged>,
+    /// Wall time per stage.
+    pub timings: Vec<(String, f64)>,
+    /// The opened datasets, for figures (sample paths, GT).
+    pub data: Vec<BenchDataset>,
+}
+
+/// Headline metrics of a protocol, as the paper's tables show them.
+pub fn default_metrics(protocol: &str, available: &[String]) -> Vec<String> {
+    let want: &[&str] = match protocol {
+        p if p.starts_with("dssmd") => &["epe", "p1"],
+        p if p.starts_with("kitti2012") => &["epe_noc", "bad3_noc"],
+        p if p.starts_with("kitti") => &["epe", "d1"],
+        p if p.starts_with("middlebury") => &["avgerr_nonocc", "bad2_nonocc"],
+        p if p.starts_with("eth3d") => &["avgerr", "bad1"],
+        p if p.starts_with("pixelaccurate") || p == "depth" => {
+            &["rmse", "mae", "srd", "ard", "silog", "delta3"]
+        }
+        _ => &["epe", "bad3"],
+    };
+    let picked: Vec<String> = want
+        .iter()
+        .filter(|k| available.iter().any(|a| a == *k))
+        .map(|k| k.to_string())
+        .collect();
+    if picked.is_empty() {
+        available.iter().take(2).cloned().collect()
+    } else {
+        picked
+    }
+}
+
+/// Runs the benchmark; `base` resolves the relative paths of the config, `cache` holds
+/// generated data, fog and predictions.
+pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> Result<Results> {
+    let mut timings = Vec::new();
+    let t = std::time::Instant::now();
+    let models = prepare::models(cfg, base, hooks.training)?;
+    timings.push((
+        "models (build, train)".to_string(),
+        t.elapsed().as_secs_f64(),
+    ));
+
+    let t = std::time::Instant::now();
+    let mut cfg_resolved = cfg.clone();
+    for d in &mut cfg_resolved.datasets {
+        if let Some(r) = &d.root {
+            d.root = Some(base.join(r));
+        }
+    }
+    let datasets = prepare::datasets(&cfg_resolved, cache, &|| {})?;
+    let conditions = prepare::conditions(cfg);
+    timings.push(("datasets".to_string(), t.elapsed().as_secs_f64()));
+
+    let mut total = 0u64;
+    for d in &datasets {
+        let n = d.data.samples.len() as u64;
+        for c in conditions.iter().filter(|c| c.applies_to(&d.name)) {
+            total +=
+                if c.is_clean() { 0 } else { n } + n * models.len() as u64 + models.len() as u64;
+        }
+    }
+    (hooks.total)(total);
+
+    let t = std::time::Instant::now();
+    let fogged = fog_all(cfg, &datasets, &conditions, cache, &|c| {
+        (hooks.tick)(&format!("fog {c}"))
+    })?;
+    timings.push(("fog".to_string(), t.elapsed().as_secs_f64()));
+
+    let t = std::time::Instant::now();
+    let mut infos: Vec<ModelInfo> = models.iter().map(model_info).collect();
+    let mut preds = BTreeMap::new();
+    let mut failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>> = BTreeMap::new();
+    for (mi, m) in models.iter().enumerate() {
+        for (di, d) in datasets.iter().enumerate() {
+            for (ci, c) in conditions.iter().enumerate() {
+                let Some(f) = fogged.get(&(d.name.clone(), c.name.clone())) else {
+                    continue;
+                };
+                // Samples one after another: every model parallelises inside a pair.
+                for s in &d.data.samples {
+                    let p = predict_one(m, d, s, f, cache);
+                    if let Some(secs) = p.seconds {
+                        infos[mi].seconds.push(secs);
+                    }
+                    infos[mi].cached += p.cached as usize;
+                    match p.path {
+                        Ok(path) => {
+                            preds.insert((di, ci, mi, s.id.clone()), path);
+                        }
+                        Err(e) => failures
+                            .entry((di, ci, mi))
+                            .or_default()
+                            .push((s.id.clone(), one_line(&e))),
+                    }
+                    (hooks.tick)(&format!("{} {}", m.label, s.id));
+                }
+            }
+        }
+    }
+    timings.push(("predict".to_string(), t.elapsed().as_secs_f64()));
+
+    let t = std::time::Instant::now();
+    let mut cells = BTreeMap::new();
+    let mut infos_ds = Vec::new();
+    for (di, d) in datasets.iter().enumerate() {
+        let ids: Vec<String> = d.data.samples.iter().map(|s| s.id.clone()).collect();
+        let by_id: BTreeMap<&str, &stereo_io::Sample> =
+            d.data.samples.iter().map(|s| (s.id.as_str(), s)).collect();
+        let mut available: Vec<String> = Vec::new();
+        for (ci, c) in conditions.iter().enumerate() {
+            if !fogged.contains_key(&(d.name.clone(), c.name.clone())) {
+                continue;
+            }
+            for mi in 0..models.len() {
+                let cell = match failures.get(&(di, ci, mi)) {
+                    Some(f) => Cell::Failed(format!(
+                        "{} of {} samples failed: {}",
+                        f.len(),
+                        ids.len(),
+                        f[0].1
+                    )),
+                    None => {
+                        let load = |id: &str| {
+                            let path = &preds[&(di, ci, mi, id.to_string())];
+                            metrics::load::from_dataset(by_id[id], path, None, None).map(Some)
+                        };
+                        match metrics::evaluate(&d.protocol, &ids, &load, &|| {}) {
+                            Ok(r) => {
+                                if available.is_empty() {
+                                    available = r.summary.iter().map(|(k, _)| k.clone()).collect();
+                                }
+                                Cell::Scored(r)
+                            }
+                            Err(e) => Cell::Failed(one_line(&e.to_string())),
+                        }
+                    }
+                };
+                cells.insert((di, ci, mi), cell);
+                (hooks.tick)(&format!("eval {}", d.name));
+            }
+        }
+        infos_ds.push(DatasetInfo {
+            name: d.name.clone(),
+            protocol: d.protocol_name.clone(),
+            metrics: d
+                .metrics
+                .clone()
+                .unwrap_or_else(|| default_metrics(&d.protocol_name, &available)),
+            source: d.source.clone(),
+            ids,
+            max_disp: d.max_disp,
+        });
+    }
+    timings.push(("evaluate".to_string(), t.elapsed().as_secs_f64()));
+
+    Ok(Results {
+        title: cfg
+            .title
+            .clone()
+            .unwrap_or_else(|| "fogbench benchmark".into()),
+        config_hash: cfg.hash(),
+        seed: cfg.seed,
+        datasets: infos_ds,
+        conditions,
+        models: infos,
+        cells,
+        failures,
+        preds,
+        fogged,
+        timings,
+        data: datasets,
+    })
+}
+
+/// A reason on one line (commands' stderr has several), for table cells and CSV rows.
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+fn model_info(m: &BenchModel) -> ModelInfo {
+    ModelInfo {
+        label: m.label.clone(),
+        spec: m.spec.clone(),
+        identity: m.identity.clone(),
+        build_error: m.matcher.as_ref().err().cloned(),
+        seconds: Vec::new(),
+        cached: 0,
+        train_seconds: m.train_seconds,
+    }
+}

@@ -1,0 +1,169 @@
+//! `fogbench bench CONFIG.toml`: the benchmark tables, figures and report of a config, and
+//! `fogbench demo`, the same on the embedded demo config with nothing downloaded.
+
+use anyhow::Context;
+use clap::Parser;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use suite::{BenchConfig, Hooks, Provenance};
+
+#[derive(Parser, Debug)]
+pub struct Args {
+    /// The benchmark config (see docs/benchmark.md). Relative paths in it are relative to the
+    /// current folder.
+    pub config: PathBuf,
+    /// Results folder (default: results/<config name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Cache of generated data, fog and predictions (default: results/cache next to --out).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+}
+
+#[derive(Parser, Debug)]
+pub struct DemoArgs {
+    /// Results folder.
+    #[arg(long, default_value = "results/demo")]
+    pub out: PathBuf,
+    /// Cache folder (default: results/cache next to --out).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// FlyingShapes scenes generated for the demo.
+    #[arg(long, default_value_t = 8)]
+    pub count: usize,
+}
+
+const DEMO: &str = include_str!("../../benchmarks/demo.toml");
+
+fn git_commit(dir: &Path) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .arg("-C")
+        .arg(dir)
+        .args(["rev-parse", "HEAD"])
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let mut c = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    let dirty = std::process::Command::new("git")
+        .arg("-C")
+        .arg(dir)
+        .args(["status", "--porcelain", "--untracked-files=no"])
+        .output()
+        .ok()
+        .is_some_and(|o| !o.stdout.is_empty());
+    if dirty {
+        c.push_str(" (with uncommitted changes)");
+    }
+    Some(c)
+}
+
+fn default_cache(out: &Path) -> PathBuf {
+    out.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map(|p| p.join("cache"))
+        .unwrap_or_else(|| PathBuf::from("cache"))
+}
+
+fn execute(
+    cfg: &BenchConfig,
+    base: &Path,
+    out: &Path,
+    cache: &Path,
+    config_name: String,
+) -> anyhow::Result<()> {
+    let pb = super::progress::bar(0, "bench");
+    let train_bar: Mutex<Option<indicatif::ProgressBar>> = Mutex::new(None);
+    let mut training = |model: &str, step: usize, steps: usize| {
+        let mut b = train_bar.lock().expect("bar lock");
+        let bar = b.get_or_insert_with(|| super::progress::bar(steps as u64, "train"));
+        bar.set_message(model.to_string());
+        bar.set_position(step as u64);
+    };
+    let mut hooks = Hooks {
+        total: &|n| pb.set_length(n),
+        tick: &|what| {
+            pb.set_message(what.to_string());
+            pb.inc(1)
+        },
+        training: &mut training,
+    };
+    let t = std::time::Instant::now();
+    let results = suite::run(cfg, base, cache, &mut hooks)?;
+    pb.finish_and_clear();
+    let prov = Provenance {
+        tool: format!("{} {}", env!("CARGO_PKG_NAME"), env!("CARGO_PKG_VERSION")),
+        git_commit: git_commit(base).or_else(|| git_commit(Path::new("."))),
+        config: config_name,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let w = suite::write(cfg, &results, out, &prov)
+        .with_context(|| format!("writing results into {}", out.display()))?;
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap_or_default();
+    println!("{table}");
+    println!(
+        "{} cells failed; report {} ({} files, {:.0} s)",
+        w.failed_cells,
+        w.report.display(),
+        w.files.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let cfg = BenchConfig::read(&a.config)?;
+    let stem = a
+        .config
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "bench".into());
+    let out = a.out.unwrap_or_else(|| Path::new("results").join(&stem));
+    stereo_io::ensure_not_input(&out, &[&a.config])?;
+    let cache = a.cache.unwrap_or_else(|| default_cache(&out));
+    execute(
+        &cfg,
+        Path::new("."),
+        &out,
+        &cache,
+        a.config.display().to_string(),
+    )
+}
+
+/// The folder holding `datasets/samples` and `weights`: the current one in a checkout, else the
+/// checkout this binary was built from.
+fn demo_base() -> anyhow::Result<PathBuf> {
+    let here = PathBuf::from(".");
+    if here.join("datasets/samples").is_dir() {
+        return Ok(here);
+    }
+    let built = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    anyhow::ensure!(
+        built.join("datasets/samples").is_dir(),
+        "the demo needs datasets/samples/ of a fogbench checkout; run it from the repository root"
+    );
+    Ok(built)
+}
+
+pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(a.count >= 1, "--count must be at least 1");
+    let mut cfg = BenchConfig::parse(DEMO, Path::new("benchmarks/demo.toml"))?;
+    for d in &mut cfg.datasets {
+        if let Some(f) = &mut d.flyingshapes {
+            f.count = a.count;
+        }
+    }
+    let base = demo_base()?;
+    let cache = a.cache.clone().unwrap_or_else(|| default_cache(&a.out));
+    execute(
+        &cfg,
+        &base,
+        &a.out,
+        &cache,
+        format!(
+            "benchmarks/demo.toml (embedded), FlyingShapes count {}",
+            a.count
+        ),
+    )
+}

@@ -1,0 +1,235 @@
+//! `fogbench bench` on a tiny config (2 FlyingShapes scenes, 2 fog levels, SGM and BM, a
+//! failing external command): table shape, numbers equal to `fogbench eval` run by hand, a rerun
+//! served from the cache with identical output, the failure reported; and `fogbench demo`.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const CONFIG: &str = r#"
+title = "tiny"
+seed = 3
+
+[[dataset]]
+name = "fs"
+flyingshapes = { count = 2, width = 96, height = 64, seed = 5 }
+protocol = "sceneflow"
+metrics = ["epe", "bad3"]
+max_disp = 24
+
+[[condition]]
+name = "clean"
+
+[[condition]]
+name = "light"
+fog = { visibility = 120, airlight = 0.9 }
+
+[[condition]]
+name = "dense"
+fog = { visibility = 25, airlight = 0.9 }
+
+[[model]]
+name = "SGM"
+spec = "sgm:disp=24"
+
+[[model]]
+name = "BM"
+spec = "bm:disp=24"
+
+[[model]]
+name = "broken"
+spec = "cmd:sh -c 'echo no disparity here >&2; exit 3' {left} {right} {out}"
+
+[figures]
+qualitative = ["fs/000001"]
+"#;
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The value of (condition, method, metric) in table.csv's main table.
+fn csv_value(csv: &str, method: &str, condition: &str, metric: &str) -> Option<f64> {
+    csv.lines().skip(1).find_map(|l| {
+        let f: Vec<&str> = l.split(',').collect();
+        (f[0] == "main" && f[2] == method && f[3] == condition && f[4] == metric)
+            .then(|| f[5].parse().ok())
+            .flatten()
+    })
+}
+
+fn generated_root(cache: &Path) -> PathBuf {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(cache.join("data"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(dirs.len(), 1, "{dirs:?}");
+    dirs.remove(0)
+}
+
+#[test]
+fn bench_tables_match_eval_rerun_hits_the_cache_and_failures_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("tiny.toml");
+    std::fs::write(&cfg, CONFIG).unwrap();
+    let (out, cache) = (dir.path().join("res"), dir.path().join("cache"));
+    let run = || ok(&["bench", s(&cfg), "--out", s(&out), "--cache", s(&cache)]);
+    let o = run();
+    assert!(stdout(&o).contains("3 cells failed"), "{}", stdout(&o));
+
+    // Shape: one row per model, clean and both fog levels × EPE and bad-3.
+    let md = read(&out.join("table.md"));
+    assert!(md.contains(
+        "| Method | clean EPE ↓ | clean bad3 (%) ↓ | light EPE ↓ | light bad3 (%) ↓ | dense EPE ↓ | dense bad3 (%) ↓ |"
+    ), "{md}");
+    for m in ["| SGM |", "| BM |", "| broken |"] {
+        assert_eq!(md.matches(m).count(), 1, "{m} in\n{md}");
+    }
+    // The failing command is a row of "failed" cells with the reason listed.
+    let broken = md.lines().find(|l| l.starts_with("| broken |")).unwrap();
+    assert_eq!(broken.matches("failed").count(), 6, "{broken}");
+    assert!(
+        md.contains("## Failed") && md.contains("broken on fs / dense: 2 of 2 samples failed"),
+        "{md}"
+    );
+    assert!(
+        md.contains("exit") || md.contains("status"),
+        "reason missing:\n{md}"
+    );
+
+    // Every number equals `fogbench eval` on the written predictions.
+    let csv = read(&out.join("table.csv"));
+    let root = generated_root(&cache);
+    for cond in ["clean", "light", "dense"] {
+        for (label, slug) in [("SGM", "SGM"), ("BM", "BM")] {
+            let preds = out.join("predictions/fs").join(cond).join(slug);
+            let j: serde_json::Value = serde_json::from_slice(
+                &ok(&[
+                    "eval",
+                    "--root",
+                    s(&root),
+                    "--pred",
+                    s(&preds),
+                    "--protocol",
+                    "sceneflow",
+                    "--json",
+                    "-",
+                ])
+                .stdout,
+            )
+            .unwrap();
+            for key in ["epe", "bad3"] {
+                let by_hand = j[key].as_f64().unwrap();
+                let table = csv_value(&csv, label, cond, key).unwrap();
+                assert!(
+                    (by_hand - table).abs() <= 1e-12 * by_hand.abs().max(1.0),
+                    "{label} {cond} {key}: table {table} vs eval {by_hand}"
+                );
+            }
+        }
+    }
+    // Fog hurts: SGM's EPE grows from clean to dense fog.
+    let epe = |c| csv_value(&csv, "SGM", c, "epe").unwrap();
+    assert!(
+        epe("dense") > epe("clean"),
+        "{} vs {}",
+        epe("dense"),
+        epe("clean")
+    );
+
+    // Per-sample rows: 3 models × 3 conditions × 2 samples, the broken ones failed.
+    let ps = read(&out.join("per_sample.csv"));
+    assert_eq!(ps.lines().count(), 1 + 18, "{ps}");
+    assert_eq!(
+        ps.lines()
+            .filter(|l| l.contains(",broken,") && l.contains("failed"))
+            .count(),
+        6
+    );
+    let grid = out.join("qualitative-fs-000001.png");
+    let img = image::open(&grid).unwrap();
+    assert_eq!(img.width() as usize, 3 * (96 + 4) + 4);
+    let report = read(&out.join("report.md"));
+    for want in [
+        "sha256",
+        "fog seed: 3",
+        "table.csv",
+        "qualitative-fs-000001.png",
+        "| SGM | `sgm:disp=24` | 6 | 0 |",
+    ] {
+        assert!(report.contains(want), "{want} not in report:\n{report}");
+    }
+
+    // A rerun computes nothing it has and writes identical tables.
+    let before: Vec<Vec<u8>> = ["table.md", "table.csv", "table.tex", "per_sample.csv"]
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    run();
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("| SGM | `sgm:disp=24` | 0 | 6 |"),
+        "{report}"
+    );
+    assert!(report.contains("| BM | `bm:disp=24` | 0 | 6 |"), "{report}");
+    for (f, b) in ["table.md", "table.csv", "table.tex", "per_sample.csv"]
+        .iter()
+        .zip(&before)
+    {
+        assert_eq!(
+            &std::fs::read(out.join(f)).unwrap(),
+            b,
+            "{f} changed on rerun"
+        );
+    }
+}
+
+#[test]
+fn bench_config_errors_name_the_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, CONFIG.replace("metrics = ", "metrix = ")).unwrap();
+    let e = fails(&["bench", s(&cfg), "--out", s(&dir.path().join("o"))]);
+    assert!(e.contains("bad.toml") && e.contains("metrix"), "{e}");
+    std::fs::write(&cfg, CONFIG.replace("count = 2", "count = 0")).unwrap();
+    let e = fails(&["bench", s(&cfg), "--out", s(&dir.path().join("o"))]);
+    assert!(e.contains("count ≥ 1"), "{e}");
+}
+
+#[test]
+fn demo_writes_the_report_with_every_model_and_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let o = ok(&["demo", "--out", s(&out), "--count", "1"]);
+    assert!(stdout(&o).contains("0 cells failed"), "{}", stdout(&o));
+    let md = read(&out.join("table.md"));
+    for ds in [
+        "flyingshapes",
+        "sceneflow",
+        "kitti2015",
+        "kitti2012",
+        "middlebury2014",
+    ] {
+        assert!(md.contains(&format!("## {ds} (")), "{ds} missing:\n{md}");
+    }
+    for m in [
+        "SGM",
+        "DCP+SGM",
+        "CFDNet tiny (student)",
+        "CFDNet tiny (teacher*)",
+    ] {
+        // One row in each of the five dataset tables and in the sweep table.
+        assert_eq!(md.matches(&format!("| {m} |")).count(), 6, "{m}:\n{md}");
+    }
+    for f in [
+        "robustness.png",
+        "report.md",
+        "qualitative-kitti2015-000046_10.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
