@@ -186,6 +186,30 @@ fn bench_tables_match_eval_rerun_hits_the_cache_and_failures_are_reported() {
             "{f} changed on rerun"
         );
     }
+
+    // Recomputed from nothing on one thread: the same bytes.
+    let (out1, cache1) = (dir.path().join("res1"), dir.path().join("cache1"));
+    ok(&[
+        "--threads",
+        "1",
+        "bench",
+        s(&cfg),
+        "--out",
+        s(&out1),
+        "--cache",
+        s(&cache1),
+    ]);
+    assert!(read(&out1.join("report.md")).contains("| SGM | `sgm:disp=24` | 6 | 0 |"));
+    for (f, b) in ["table.md", "table.csv", "table.tex", "per_sample.csv"]
+        .iter()
+        .zip(&before)
+    {
+        assert_eq!(
+            &std::fs::read(out1.join(f)).unwrap(),
+            b,
+            "{f} differs on one thread"
+        );
+    }
 }
 
 #[test]

@@ -30,25 +30,36 @@ pub enum Airlight {
 #[serde(deny_unknown_fields)]
 pub struct FogSpec {
     /// `dssmd-sceneflow` or `dssmd-kitti`: the first author's β and airlight sets.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
     /// β in 1/m, fixed or `LO:HI`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub beta: Option<Amount>,
     /// Visibility in metres (β = ln 20 / V), fixed or `LO:HI`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub visibility: Option<Amount>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub airlight: Option<Airlight>,
     /// `preset` (the preset's fixed f and B, its default) or `dataset` (each sample's own).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub calibration: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub focal: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<f64>,
     /// `infinite`, `clamp:D` or `nearest`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sky: Option<String>,
     /// `planar` or `ray`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub distance: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub linear: bool,
     /// `R,EPS`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub guided: Option<String>,
     /// `homogeneous`, `height:…` or `noise:…`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub beta_profile: Option<String>,
 }
 
