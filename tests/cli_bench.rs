@@ -62,6 +62,14 @@ fn csv_value(csv: &str, method: &str, condition: &str, metric: &str) -> Option<f
     })
 }
 
+/// The files that must not change between runs of the same config and inputs.
+fn tables_of(out: &Path) -> Vec<(&'static str, String)> {
+    ["table.md", "table.csv", "table.tex", "per_sample.csv"]
+        .into_iter()
+        .map(|f| (f, read(&out.join(f))))
+        .collect()
+}
+
 fn generated_root(cache: &Path) -> PathBuf {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(cache.join("data"))
         .unwrap()
@@ -165,10 +173,7 @@ fn bench_tables_match_eval_rerun_hits_the_cache_and_failures_are_reported() {
     }
 
     // A rerun computes nothing it has and writes identical tables.
-    let before: Vec<Vec<u8>> = ["table.md", "table.csv", "table.tex", "per_sample.csv"]
-        .iter()
-        .map(|f| std::fs::read(out.join(f)).unwrap())
-        .collect();
+    let before = tables_of(&out);
     run();
     let report = read(&out.join("report.md"));
     assert!(
@@ -176,16 +181,7 @@ fn bench_tables_match_eval_rerun_hits_the_cache_and_failures_are_reported() {
         "{report}"
     );
     assert!(report.contains("| BM | `bm:disp=24` | 0 | 6 |"), "{report}");
-    for (f, b) in ["table.md", "table.csv", "table.tex", "per_sample.csv"]
-        .iter()
-        .zip(&before)
-    {
-        assert_eq!(
-            &std::fs::read(out.join(f)).unwrap(),
-            b,
-            "{f} changed on rerun"
-        );
-    }
+    assert_eq!(tables_of(&out), before, "tables changed on rerun");
 
     // Recomputed from nothing on one thread: the same bytes.
     let (out1, cache1) = (dir.path().join("res1"), dir.path().join("cache1"));
@@ -200,16 +196,7 @@ fn bench_tables_match_eval_rerun_hits_the_cache_and_failures_are_reported() {
         s(&cache1),
     ]);
     assert!(read(&out1.join("report.md")).contains("| SGM | `sgm:disp=24` | 6 | 0 |"));
-    for (f, b) in ["table.md", "table.csv", "table.tex", "per_sample.csv"]
-        .iter()
-        .zip(&before)
-    {
-        assert_eq!(
-            &std::fs::read(out1.join(f)).unwrap(),
-            b,
-            "{f} differs on one thread"
-        );
-    }
+    assert_eq!(tables_of(&out1), before, "tables differ on one thread");
 }
 
 #[test]
