@@ -9,6 +9,21 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// `predict --model MODEL` on one pair, expected to fail; its stderr.
+fn predict_fails(model: &str, l: &Path, r: &Path, out: &str) -> String {
+    fails(&[
+        "predict",
+        "--model",
+        model,
+        "--left",
+        s(l),
+        "--right",
+        s(r),
+        "--out",
+        out,
+    ])
+}
+
 #[test]
 fn every_model_runs_on_every_sample_dataset() {
     let dir = tempfile::tempdir().unwrap();
@@ -121,53 +136,28 @@ fn predictions_and_commands_from_elsewhere() {
     let d = stereo_io::read_disparity(&o1, None).unwrap();
     assert!(d.data.iter().all(|&v| v == 12.5));
     // A failing command reports its stderr; a hanging one times out; garbage is rejected.
-    let e = fails(&[
-        "predict",
-        "--model",
+    let e = predict_fails(
         "cmd:echo broken >&2; exit 3",
-        "--left",
-        s(&l),
-        "--right",
-        s(&r),
-        "--out",
+        &l,
+        &r,
         s(&dir.path().join("o2.pfm")),
-    ]);
+    );
     assert!(e.contains("exit status: 3") && e.contains("broken"), "{e}");
-    let e = fails(&[
-        "predict",
-        "--model",
+    let e = predict_fails(
         "cmd[timeout=0.5]:sleep 5",
-        "--left",
-        s(&l),
-        "--right",
-        s(&r),
-        "--out",
+        &l,
+        &r,
         s(&dir.path().join("o3.pfm")),
-    ]);
+    );
     assert!(e.contains("timed out"), "{e}");
-    let e = fails(&[
-        "predict",
-        "--model",
+    let e = predict_fails(
         "cmd:echo junk > {out}",
-        "--left",
-        s(&l),
-        "--right",
-        s(&r),
-        "--out",
+        &l,
+        &r,
         s(&dir.path().join("o4.pfm")),
-    ]);
+    );
     assert!(e.contains("did not write a readable disparity"), "{e}");
-    let e = fails(&[
-        "predict",
-        "--model",
-        "cmd:true",
-        "--left",
-        s(&l),
-        "--right",
-        s(&r),
-        "--out",
-        s(&dir.path().join("o5.pfm")),
-    ]);
+    let e = predict_fails("cmd:true", &l, &r, s(&dir.path().join("o5.pfm")));
     assert!(e.contains("did not write a readable disparity"), "{e}");
     let wrong = dir.path().join("w.sh");
     std::fs::write(
@@ -184,17 +174,12 @@ fn predictions_and_commands_from_elsewhere() {
         None,
     )
     .unwrap();
-    let e = fails(&[
-        "predict",
-        "--model",
+    let e = predict_fails(
         &format!("cmd:sh {} {{left}} {{right}} {{out}}", s(&wrong)),
-        "--left",
-        s(&l),
-        "--right",
-        s(&r),
-        "--out",
+        &l,
+        &r,
         s(&dir.path().join("o6.pfm")),
-    ]);
+    );
     assert!(e.contains("4x4") && e.contains("1242x375"), "{e}");
 }
 
@@ -241,17 +226,7 @@ fn bad_model_names_and_pairs_are_clear_errors() {
         s(&out),
     ]);
     assert!(e.contains("1242x375") && e.contains("741x497"), "{e}");
-    let e = fails(&[
-        "predict",
-        "--model",
-        "sgm",
-        "--left",
-        s(&l),
-        "--right",
-        s(&r),
-        "--out",
-        s(&l),
-    ]);
+    let e = predict_fails("sgm", &l, &r, s(&l));
     assert!(e.contains("refusing to overwrite"), "{e}");
     let o = ok(&["models"]);
     assert!(stdout(&o).contains("sgm") && stdout(&o).contains("dcp+MODEL"));

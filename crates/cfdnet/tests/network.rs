@@ -127,6 +127,18 @@ impl ModuleVisitor for HasGrad<'_> {
     }
 }
 
+/// (parameters with a gradient, parameters without), by module path.
+fn grad_paths(student: &RaftStereo, grads: &GradientsParams) -> (Vec<String>, Vec<String>) {
+    let mut hg = HasGrad {
+        grads,
+        path: PathStack::default(),
+        with: vec![],
+        without: vec![],
+    };
+    student.visit(&mut hg);
+    (hg.with, hg.without)
+}
+
 /// The student's loss terms on the synthetic quad at size (b, h, w), two iterations.
 fn losses_at(
     student: &RaftStereo,
@@ -177,13 +189,7 @@ fn student_gradients_reach_converter_and_extractor_and_never_the_teacher() {
     );
     let mut raw = terms.total.backward();
     let grads = GradientsParams::from_module(&mut raw, &student);
-    let mut hg = HasGrad {
-        grads: &grads,
-        path: PathStack::default(),
-        with: vec![],
-        without: vec![],
-    };
-    student.visit(&mut hg);
+    let (with, without) = grad_paths(&student, &grads);
     for must in [
         "converter.pa.weight",
         "converter.ca.weight",
@@ -193,9 +199,9 @@ fn student_gradients_reach_converter_and_extractor_and_never_the_teacher() {
         "update_block.gru08.convz.weight",
     ] {
         assert!(
-            hg.with.iter().any(|p| p == must),
+            with.iter().any(|p| p == must),
             "no gradient reached {must}; without: {:?}",
-            hg.without
+            without
         );
     }
     // The teacher's parameters are not in the graph at all: no gradient exists for any of them.
@@ -222,20 +228,14 @@ fn distillation_alone_moves_only_the_features_side() {
     let fused: Tensor<4> = Tensor::zeros([2 * b, tiny().feature_dim, h / 8, w / 8], &ad);
     let terms = losses_at(&student, v, fused, (b, h, w), &ad);
     let grads = GradientsParams::from_grads(terms.total.backward(), &student);
-    let mut hg = HasGrad {
-        grads: &grads,
-        path: PathStack::default(),
-        with: vec![],
-        without: vec![],
-    };
-    student.visit(&mut hg);
-    assert!(hg.with.iter().any(|p| p == "fnet.trunk.conv1.weight"));
+    let (with, without) = grad_paths(&student, &grads);
+    assert!(with.iter().any(|p| p == "fnet.trunk.conv1.weight"));
     assert!(
-        hg.without
+        without
             .iter()
             .any(|p| p == "update_block.gru08.convz.weight")
     );
-    assert!(hg.without.iter().any(|p| p == "cnet.trunk.conv1.weight"));
+    assert!(without.iter().any(|p| p == "cnet.trunk.conv1.weight"));
 }
 
 #[test]

@@ -4,10 +4,12 @@
 
 use crate::config::hex;
 use crate::fog::{Fogged, pair_paths};
-use crate::prepare::{BenchDataset, BenchModel};
+use crate::prepare::{BenchDataset, BenchModel, file_hash};
 use matcher::StereoInput;
 use sha2::{Digest, Sha256};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use stereo_io::{read_image, write_disparity};
 
 /// One prediction: where it is, or why there is none.
@@ -19,10 +21,22 @@ pub struct Predicted {
     pub cached: bool,
 }
 
-fn bytes_hash(path: &Path) -> std::result::Result<String, String> {
-    std::fs::read(path)
-        .map(|b| hex(&Sha256::digest(&b)))
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))
+/// SHA-256 of the input images, each file read once per run: every model sees the same pairs.
+#[derive(Default)]
+pub struct FileHashes(Mutex<HashMap<PathBuf, String>>);
+
+impl FileHashes {
+    pub fn get(&self, path: &Path) -> std::result::Result<String, String> {
+        if let Some(h) = self.0.lock().expect("hash memo").get(path) {
+            return Ok(h.clone());
+        }
+        let h = file_hash(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        self.0
+            .lock()
+            .expect("hash memo")
+            .insert(path.to_path_buf(), h.clone());
+        Ok(h)
+    }
 }
 
 /// Cache key of a model on a pair (with the clean pair for models that need it).
@@ -30,13 +44,14 @@ pub fn cache_key(
     model: &BenchModel,
     max_disp: Option<usize>,
     inputs: &[&Path],
+    hashes: &FileHashes,
 ) -> std::result::Result<String, String> {
     let mut h = Sha256::new();
     h.update(b"fogbench prediction v1\n");
     h.update(model.identity.as_bytes());
     h.update(format!("\nmax_disp {max_disp:?}\n").as_bytes());
     for p in inputs {
-        h.update(bytes_hash(p)?.as_bytes());
+        h.update(hashes.get(p)?.as_bytes());
         h.update(b"\n");
     }
     Ok(hex(&h.finalize()))
@@ -49,6 +64,7 @@ pub fn predict_one(
     s: &stereo_io::Sample,
     fogged: &Fogged,
     cache: &Path,
+    hashes: &FileHashes,
 ) -> Predicted {
     let failed = |reason: String| Predicted {
         path: Err(reason),
@@ -68,7 +84,7 @@ pub fn predict_one(
     if needs_clean {
         inputs.extend([s.left.as_path(), s.right.as_path()]);
     }
-    let key = match cache_key(model, d.max_disp, &inputs) {
+    let key = match cache_key(model, d.max_disp, &inputs, hashes) {
         Ok(k) => k,
         Err(e) => return failed(e),
     };
@@ -149,15 +165,16 @@ mod tests {
         std::fs::write(&b, b"left").unwrap();
         std::fs::write(&c, b"right").unwrap();
         let m = model("sgm");
-        let k = cache_key(&m, Some(64), &[&a, &c]).unwrap();
-        assert_eq!(k, cache_key(&m, Some(64), &[&b, &c]).unwrap());
-        assert_ne!(k, cache_key(&m, Some(64), &[&c, &a]).unwrap());
-        assert_ne!(k, cache_key(&m, Some(32), &[&a, &c]).unwrap());
+        let hs = FileHashes::default();
+        let k = cache_key(&m, Some(64), &[&a, &c], &hs).unwrap();
+        assert_eq!(k, cache_key(&m, Some(64), &[&b, &c], &hs).unwrap());
+        assert_ne!(k, cache_key(&m, Some(64), &[&c, &a], &hs).unwrap());
+        assert_ne!(k, cache_key(&m, Some(32), &[&a, &c], &hs).unwrap());
         assert_ne!(
             k,
-            cache_key(&model("sgm file 00"), Some(64), &[&a, &c]).unwrap()
+            cache_key(&model("sgm file 00"), Some(64), &[&a, &c], &hs).unwrap()
         );
-        let e = cache_key(&m, None, &[&dir.path().join("missing.png")]).unwrap_err();
+        let e = cache_key(&m, None, &[&dir.path().join("missing.png")], &hs).unwrap_err();
         assert!(e.contains("missing.png"), "{e}");
     }
 }

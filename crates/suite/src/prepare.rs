@@ -97,9 +97,10 @@ fn ds_err(name: &str, reason: impl std::fmt::Display) -> SuiteError {
     }
 }
 
-/// Opens (or generates) every dataset of the config.
+/// Opens (or generates) every dataset of the config; roots are relative to `base`.
 pub fn datasets(
     cfg: &BenchConfig,
+    base: &Path,
     cache: &Path,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<BenchDataset>> {
@@ -137,13 +138,14 @@ pub fn datasets(
                 (dir, Some(LayoutKind::FlyingShapes), identity, source)
             }
             (Some(root), None) => {
+                let root = base.join(root);
                 let layout = d
                     .layout
                     .as_deref()
                     .map(LayoutKind::parse)
                     .transpose()
                     .map_err(|e| ds_err(&d.name, e))?;
-                let canon = stereo_io::atomic::canonical_or_self(root);
+                let canon = stereo_io::atomic::canonical_or_self(&root);
                 let identity = format!(
                     "root {} layout {:?} split {:?} pass {:?}",
                     canon.display(),
@@ -287,9 +289,4 @@ fn train(
     let mut step = |l: &cfdnet::train::StepLog| on_train(label, l.step, total);
     let s = t.run(resume, None, &mut step).map_err(fail)?;
     Ok(s.seconds)
-}
-
-/// The layout-independent relative path of `file` inside `data`'s root.
-pub fn relative(data: &stereo_io::Dataset, file: &Path) -> PathBuf {
-    data.relative(file).to_path_buf()
 }

@@ -4,7 +4,7 @@
 use crate::config::BenchConfig;
 use crate::error::Result;
 use crate::fog::{Fogged, fog_all};
-use crate::predict::predict_one;
+use crate::predict::{FileHashes, predict_one};
 use crate::prepare::{self, BenchDataset, BenchModel, Condition};
 use metrics::EvalReport;
 use std::collections::BTreeMap;
@@ -108,13 +108,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     ));
 
     let t = std::time::Instant::now();
-    let mut cfg_resolved = cfg.clone();
-    for d in &mut cfg_resolved.datasets {
-        if let Some(r) = &d.root {
-            d.root = Some(base.join(r));
-        }
-    }
-    let datasets = prepare::datasets(&cfg_resolved, cache, &|| {})?;
+    let datasets = prepare::datasets(cfg, base, cache, &|| {})?;
     let conditions = prepare::conditions(cfg);
     timings.push(("datasets".to_string(), t.elapsed().as_secs_f64()));
 
@@ -138,6 +132,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     let mut infos: Vec<ModelInfo> = models.iter().map(model_info).collect();
     let mut preds = BTreeMap::new();
     let mut failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>> = BTreeMap::new();
+    let hashes = FileHashes::default();
     for (mi, m) in models.iter().enumerate() {
         for (di, d) in datasets.iter().enumerate() {
             for (ci, c) in conditions.iter().enumerate() {
@@ -146,7 +141,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
                 };
                 // Samples one after another: every model parallelises inside a pair.
                 for s in &d.data.samples {
-                    let p = predict_one(m, d, s, f, cache);
+                    let p = predict_one(m, d, s, f, cache, &hashes);
                     if let Some(secs) = p.seconds {
                         infos[mi].seconds.push(secs);
                     }
