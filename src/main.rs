@@ -13,6 +13,13 @@ use clap::Parser;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
+    // Past a file-size limit (ulimit -f) the default action of SIGXFSZ kills the process
+    // between writing a temporary file and renaming it. Ignored, the write fails with EFBIG
+    // instead: the writer removes its temporary file and the command reports the error.
+    // SAFETY: setting a signal's disposition to SIG_IGN before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let cli = cmd::Cli::parse();
     if let Err(e) = cmd::run(cli) {
         eprintln!("error: {e:#}");

@@ -64,7 +64,11 @@ fn every_model_runs_on_every_sample_dataset() {
                 "--out",
                 s(&out),
             ]);
-            assert!(stdout(&o).contains("0 predicted, 1 already there"));
+            assert!(
+                stdout(&o).contains("0 predicted, 1 up to date"),
+                "{}",
+                stdout(&o)
+            );
         }
     }
 }

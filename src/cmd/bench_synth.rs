@@ -49,7 +49,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let dense_dir = scratch.path().join("dense");
         let dense = if s.disp_right.is_none() {
             let m = fogsynth::densify::DensifyMethod::Background;
-            fogsynth::densify::densify_dataset(&ds, &dense_dir, &m, false, &|| {})?;
+            fogsynth::densify::densify_dataset(&ds, &dense_dir, &m, &m.name(), false, &|| {})?;
             Some((
                 fogsynth::synth::dense_path(&dense_dir, &ds, &s.left),
                 fogsynth::synth::dense_path(&dense_dir, &ds, &s.right),

@@ -14,6 +14,15 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     stereo_io::ensure_not_input(&a.output, &[&a.input])?;
+    if let Some(t) = &a.transmission {
+        stereo_io::ensure_not_input(t, &[&a.input])?;
+        anyhow::ensure!(
+            stereo_io::atomic::canonical_or_self(t)
+                != stereo_io::atomic::canonical_or_self(&a.output),
+            "--transmission {} is the output image too; one would be lost",
+            t.display()
+        );
+    }
     let img = stereo_io::read_image(&a.input)?;
     let d = baselines::dcp::dehaze(&img, &baselines::DcpParams::default());
     stereo_io::write_image(&a.output, &d.image)?;

@@ -37,7 +37,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         (None, other) => anyhow::bail!("unknown densify method {other:?} (background, edge-aware)"),
     };
     let pb = super::progress::bar(ds.samples.len() as u64, "densify");
-    let rep = densify_dataset(&ds, &a.out, &method, a.keep_gt, &|| pb.inc(1))?;
+    let identity = match &a.model {
+        Some(spec) => ::models::identity(spec, model.as_deref()),
+        None => method.name(),
+    };
+    let rep = densify_dataset(&ds, &a.out, &method, &identity, a.keep_gt, &|| pb.inc(1))?;
     pb.finish_and_clear();
     println!(
         "densified {} samples with {} ({} already done) into {}",

@@ -79,11 +79,50 @@ fn files_in(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// The report files may not land on anything eval reads: a prediction, a GT file, anything in
+/// the dataset root or among the predictions, nor on each other.
+fn check_outputs(a: &Args) -> anyhow::Result<()> {
+    let outs: Vec<(&str, &Path)> = [("--json", &a.json), ("--csv", &a.csv)]
+        .into_iter()
+        .filter_map(|(n, p)| p.as_deref().map(|p| (n, p)))
+        .filter(|(_, p)| p.as_os_str() != "-")
+        .collect();
+    if let [(_, j), (_, c)] = outs.as_slice() {
+        anyhow::ensure!(
+            stereo_io::atomic::canonical_or_self(j) != stereo_io::atomic::canonical_or_self(c),
+            "--json and --csv name the same file {}; one report would be lost",
+            j.display()
+        );
+    }
+    for (flag, out) in outs {
+        for (what, input) in [
+            ("--pred", Some(&a.pred)),
+            ("--gt", a.gt.as_ref()),
+            ("--root", a.root.as_ref()),
+        ] {
+            let Some(input) = input else { continue };
+            let inside = if input.is_dir() {
+                stereo_io::atomic::is_within(out, input)
+            } else {
+                stereo_io::atomic::ensure_not_input(out, &[input]).is_err()
+            };
+            anyhow::ensure!(
+                !inside,
+                "{flag} {}: refusing to write into the data eval reads ({what} {}); choose a path outside it",
+                out.display(),
+                input.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 pub fn run(a: Args) -> anyhow::Result<()> {
     anyhow::ensure!(
         ["md", "csv", "latex"].contains(&a.format.as_str()),
         "--format must be md, csv or latex"
     );
+    check_outputs(&a)?;
     let calib = match (a.focal, a.baseline) {
         (Some(f), Some(b)) => {
             let c = Calibration::new(f, b, 0.0, "command line");
@@ -116,7 +155,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         pb = super::progress::bar(ids.len() as u64, "eval");
         let load = |id: &str| -> metrics::Result<Option<metrics::EvalSample>> {
             let s = by_id[id];
-            match find_prediction(&a.pred, id) {
+            match find_prediction(&a.pred, id)? {
                 Some(p) => from_dataset(s, &p, a.pred_format, calib.as_ref()).map(Some),
                 None if missing_ok => Ok(None),
                 None => Err(metrics::MetricsError::MissingPrediction {
@@ -159,7 +198,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 ids.iter().cloned().zip(files).collect();
             pb = super::progress::bar(ids.len() as u64, "eval");
             let load = |id: &str| -> metrics::Result<Option<metrics::EvalSample>> {
-                match find_prediction(&a.pred, id) {
+                match find_prediction(&a.pred, id)? {
                     Some(p) => {
                         from_files(id, &p, &map[id], a.pred_format, a.gt_format, calib.as_ref())
                             .map(Some)

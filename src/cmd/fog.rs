@@ -80,6 +80,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let (cx, cy) = p.split_once(',').context("--principal takes CX,CY")?;
         calib.cx = cx.trim().parse().context("bad CX")?;
         calib.cy = cy.trim().parse().context("bad CY")?;
+        // NaN is how a calibration says "image centre"; given explicitly it is a typo.
+        anyhow::ensure!(
+            calib.cx.is_finite() && calib.cy.is_finite(),
+            "--principal {p}: CX and CY must be finite pixel coordinates"
+        );
     }
     calib.validate()?;
     let left = read_image(&a.left)?;

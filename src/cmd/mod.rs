@@ -94,8 +94,23 @@ pub enum Command {
     BenchSgm(bench_sgm::Args),
 }
 
+/// The most worker threads a command starts: past this, start-up alone takes seconds to
+/// minutes (it grows faster than linearly) and nothing runs faster.
+pub const MAX_THREADS: usize = 1024;
+
+/// A thread count from the command line: 1 ..= [`MAX_THREADS`].
+pub fn check_threads(flag: &str, n: usize) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (1..=MAX_THREADS).contains(&n),
+        "{flag} {n}: give 1 to {MAX_THREADS} threads (this machine has {})",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    Ok(())
+}
+
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Some(n) = cli.threads {
+        check_threads("--threads", n)?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

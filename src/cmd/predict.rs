@@ -5,7 +5,8 @@ use anyhow::Context;
 use clap::Parser;
 use matcher::StereoInput;
 use std::path::PathBuf;
-use stereo_io::{DispFormat, read_image, write_disparity};
+use stereo_io::provenance::{self, Ledger, Status};
+use stereo_io::{DispFormat, read_image, write_disparity, write_disparity_bytes};
 
 #[derive(Parser, Debug)]
 pub struct Args {
@@ -30,7 +31,7 @@ pub struct Args {
     /// Largest disparity to search (default: the model's, capped by the dataset's).
     #[arg(long)]
     pub max_disp: Option<usize>,
-    /// Redo samples whose output exists.
+    /// Redo every sample, replacing what OUT holds (also files another model wrote).
     #[arg(long)]
     pub overwrite: bool,
 }
@@ -67,15 +68,40 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let max_disp = a
         .max_disp
         .or(stereo_io::descriptor::for_layout(ds.layout).max_disp);
+    // Resume knows what produced each file: this model with these parameters from these
+    // images, recorded in OUT/provenance.csv; anything else in OUT is not ours to replace.
+    let producer = format!(
+        "predict {} max_disp={} format={}",
+        ::models::identity(&a.model, Some(model.as_ref())),
+        max_disp
+            .map(|d| d.to_string())
+            .unwrap_or_else(|| "model".into()),
+        a.format.extension()
+    );
+    let ledger = Ledger::open(&a.out)?;
     let pb = super::progress::bar(ds.samples.len() as u64, "predict");
-    let (mut done, mut skipped) = (0, 0);
+    let (mut done, mut skipped, mut redone) = (0, 0, 0);
     // Samples run one after another: every model parallelises inside a pair.
     for s in &ds.samples {
-        let out = a.out.join(format!("{}.{}", s.id, a.format.extension()));
-        if out.is_file() && !a.overwrite {
-            skipped += 1;
-            pb.inc(1);
-            continue;
+        let rel = format!("{}.{}", s.id, a.format.extension());
+        let out = a.out.join(&rel);
+        let inputs = provenance::hash_files(&[&s.left, &s.right], "")?;
+        match ledger.status(&rel, &out, &producer, &inputs) {
+            Status::Fresh if !a.overwrite => {
+                skipped += 1;
+                pb.inc(1);
+                continue;
+            }
+            Status::Foreign(by) if !a.overwrite => {
+                pb.finish_and_clear();
+                anyhow::bail!(
+                    "{}: already there, written by {by}, not by {producer}; \
+                     pass --overwrite to replace it or choose another --out",
+                    out.display()
+                );
+            }
+            Status::Stale => redone += 1,
+            _ => {}
         }
         let (l, r) = s.read_pair()?;
         let mut input = StereoInput::new(&l, &r);
@@ -84,13 +110,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let d = model
             .predict(&input)
             .with_context(|| format!("{} on sample {}", model.name(), s.id))?;
-        write_disparity(&out, &d, Some(a.format))?;
+        let bytes = write_disparity_bytes(&out, &d, a.format)?;
+        ledger.record(&rel, &producer, &inputs, &provenance::sha256_hex(&bytes))?;
         done += 1;
         pb.inc(1);
     }
+    ledger.finish()?;
     pb.finish_and_clear();
+    let redone = if redone > 0 {
+        format!(" ({redone} redone: inputs or file changed)")
+    } else {
+        String::new()
+    };
     println!(
-        "{}: {done} predicted, {skipped} already there, in {} ({} layout)",
+        "{}: {done} predicted{redone}, {skipped} up to date, in {} ({} layout)",
         model.name(),
         a.out.display(),
         ds.layout

@@ -181,7 +181,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let run = || run_synth(&job, &|_| pb.inc(1));
     let report = match a.jobs {
         Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
+            .num_threads({
+                super::check_threads("--jobs", j)?;
+                j
+            })
             .build()
             .context("cannot start the worker pool")?
             .install(run),

@@ -2,7 +2,7 @@
 //! variant (see docs/cfdnet.md for every key); `--resume` continues exactly.
 
 use anyhow::Context;
-use cfdnet::train::Trainer;
+use cfdnet::train::{Start, Trainer};
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -14,9 +14,13 @@ pub struct Args {
     /// Output folder: checkpoint.cfd (resumable), model.cfd (final weights), log.csv.
     #[arg(long)]
     pub out: PathBuf,
-    /// Continue from OUT/checkpoint.cfd (same config required).
-    #[arg(long)]
+    /// Continue from OUT/checkpoint.cfd (same config required; an error if there is none).
+    #[arg(long, conflicts_with = "overwrite")]
     pub resume: bool,
+    /// Delete an earlier run in OUT (checkpoint, weights, log) and start anew. Without it or
+    /// --resume, a folder that holds a run is an error.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Stop after this many steps of this run (the checkpoint allows --resume later).
     #[arg(long)]
     pub stop_after: Option<usize>,
@@ -28,6 +32,11 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let t = Trainer::new(&a.config, &a.out, &a.set)?;
     stereo_io::ensure_not_input(&t.weights_path(), &[&a.config])?;
+    let start = match (a.resume, a.overwrite) {
+        (true, _) => Start::Resume,
+        (_, true) => Start::Overwrite,
+        _ => Start::Fresh,
+    };
     let total = t.cfg.steps as u64;
     let pb = super::progress::bar(total, "train");
     if a.resume && t.checkpoint_path().exists() {
@@ -45,7 +54,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         pb.set_message(msg);
     };
     let s = t
-        .run(a.resume, a.stop_after, &mut on_step)
+        .run(start, a.stop_after, &mut on_step)
         .with_context(|| format!("training with {}", a.config.display()))?;
     pb.finish_and_clear();
     let last = s

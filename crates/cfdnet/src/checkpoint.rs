@@ -4,9 +4,11 @@
 //!
 //! Layout: the magic `FOGBENCH-CFDNET\n`, then three length-prefixed (u64 little-endian)
 //! sections: JSON metadata, the weights (every tensor by module path, in path order, f32
-//! little-endian), and burn's optimizer record (empty in exported weights). The weights section
-//! depends on the values alone, so the same training gives byte-identical files; burn's own
-//! record format stores each parameter's random id.
+//! little-endian), and burn's optimizer record (empty in exported weights); from format 2 on, a
+//! trailing SHA-256 of everything before it, checked on every read, so a corrupted file is
+//! refused instead of predicting garbage. Format 1 (no checksum) is still read. The weights
+//! section depends on the values alone, so the same training gives byte-identical files; burn's
+//! own record format stores each parameter's random id.
 
 use crate::config::RaftStereoConfig;
 use crate::error::CfdError;
@@ -23,6 +25,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 const MAGIC: &[u8; 16] = b"FOGBENCH-CFDNET\n";
+/// The format written: 2 adds the checksum trailer.
+pub const FORMAT: u32 = 2;
+const CHECKSUM_LEN: usize = 32;
 
 /// Which network a file holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -277,6 +282,10 @@ pub fn save(
     section(&mut out, &json);
     section(&mut out, &model);
     section(&mut out, &optim);
+    if meta.format >= 2 {
+        let sum = Sha256::digest(&out);
+        out.extend_from_slice(&sum);
+    }
     stereo_io::write_atomic(path, |f| f.write_all(&out)).map_err(CfdError::Io)
 }
 
@@ -297,21 +306,47 @@ fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Meta, &'a [u8], &'a [u8]),
     let mut take = || -> Result<&'a [u8], CfdError> {
         let len = bytes
             .get(pos..pos + 8)
-            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
             .ok_or_else(|| werr(path, "truncated file"))?;
-        let s = bytes
-            .get(pos + 8..pos + 8 + len)
-            .ok_or_else(|| werr(path, "truncated file"))?;
-        pos += 8 + len;
+        let end = usize::try_from(len)
+            .ok()
+            .and_then(|l| (pos + 8).checked_add(l))
+            .filter(|&e| e <= bytes.len())
+            .ok_or_else(|| werr(path, "truncated file (a section runs past its end)"))?;
+        let s = &bytes[pos + 8..end];
+        pos = end;
         Ok(s)
     };
     let (j, m, o) = (take()?, take()?, take()?);
     let meta: Meta = serde_json::from_slice(j).map_err(|e| werr(path, format!("metadata: {e}")))?;
-    if meta.format != 1 {
-        return Err(werr(
-            path,
-            format!("format {} is newer than this fogbench", meta.format),
-        ));
+    match meta.format {
+        1 => {
+            if pos != bytes.len() {
+                return Err(werr(path, "trailing bytes after the last section"));
+            }
+        }
+        2 => {
+            let trailer = bytes.get(pos..).unwrap_or_default();
+            if trailer.len() != CHECKSUM_LEN {
+                return Err(werr(
+                    path,
+                    "truncated or extended file: no 32-byte checksum after the last section",
+                ));
+            }
+            if Sha256::digest(&bytes[..pos]).as_slice() != trailer {
+                return Err(werr(
+                    path,
+                    "checksum mismatch: the file is corrupted (damaged on disk or in transfer); \
+                     re-download or re-train it",
+                ));
+            }
+        }
+        f => {
+            return Err(werr(
+                path,
+                format!("format {f} is newer than this fogbench"),
+            ));
+        }
     }
     meta.network.validate().map_err(|e| werr(path, e))?;
     Ok((meta, m, o))

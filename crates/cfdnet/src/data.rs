@@ -123,6 +123,14 @@ impl Pool {
                     return Err(data_err("data.count must be at least 1"));
                 }
                 let scene = SceneConfig::for_size(cfg.width, cfg.height);
+                flyingshapes::check(&scene, cfg.count).map_err(data_err)?;
+                // The pool keeps every pair: two float RGB views and two disparities a scene.
+                let pool =
+                    (cfg.count as u64).saturating_mul(cfg.width as u64 * cfg.height as u64 * 32);
+                stereo_io::memory::ensure_fits(
+                    pool,
+                    "the FlyingShapes training pool (data.count)",
+                )?;
                 let calib = flyingshapes::calibration(&scene);
                 (0..cfg.count)
                     .into_par_iter()

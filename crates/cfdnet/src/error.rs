@@ -13,6 +13,10 @@ pub enum CfdError {
     /// A training config file that does not parse or names an unknown key.
     #[error("{}: {reason}", path.display())]
     ConfigFile { path: PathBuf, reason: String },
+    /// An output folder whose contents do not allow the run asked for (an earlier run without
+    /// `--resume`, no checkpoint with it).
+    #[error("{}: {reason}", path.display())]
+    Output { path: PathBuf, reason: String },
     /// Training data that cannot be used (empty dataset, missing ground truth, crop too big).
     #[error("data: {0}")]
     Data(String),

@@ -121,7 +121,7 @@ pub fn convert_pth(input: &Path, output: &Path, strict: bool) -> Result<LoadRepo
     let device = Device::flex();
     let (net, report) = load_pth(input, strict, &device)?;
     let meta = Meta {
-        format: 1,
+        format: crate::checkpoint::FORMAT,
         kind: Kind::Student,
         stage: "raft-stereo".into(),
         network: net.config.clone(),

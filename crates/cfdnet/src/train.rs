@@ -366,6 +366,19 @@ impl StepLog {
     }
 }
 
+/// How a run treats what its output folder already holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// A new run; an earlier run's files in the folder are an error (never replaced silently).
+    Fresh,
+    /// Continue from the checkpoint, which must exist.
+    Resume,
+    /// Delete an earlier run's checkpoint, weights and log, then start anew.
+    Overwrite,
+    /// Continue when there is a checkpoint, else start anew (the benchmark runner's cache).
+    ResumeOrFresh,
+}
+
 /// What a finished run left behind.
 #[derive(Clone, Debug)]
 pub struct Summary {
@@ -543,7 +556,7 @@ impl Trainer {
 
     fn meta(&self, step: usize) -> Meta {
         Meta {
-            format: 1,
+            format: crate::checkpoint::FORMAT,
             kind: match self.stage {
                 Stage::Teacher => Kind::Teacher,
                 Stage::Student(_) => Kind::Student,
@@ -569,11 +582,67 @@ impl Trainer {
         self.out.join("log.csv")
     }
 
-    /// Trains. `resume` continues from `checkpoint.cfd`; `stop_after` ends the run after that
-    /// many steps of this invocation (as an interruption would) without exporting the weights.
+    /// The files of an earlier run in `out` (checkpoint, weights, log) that exist.
+    pub fn existing_outputs(&self) -> Vec<PathBuf> {
+        [self.checkpoint_path(), self.weights_path(), self.log_path()]
+            .into_iter()
+            .filter(|p| p.exists())
+            .collect()
+    }
+
+    /// Checks `start` against what `out` holds, and clears an earlier run for
+    /// [`Start::Overwrite`] (so that a kill right after cannot leave its checkpoint to resume).
+    fn prepare_out(&self, start: Start) -> Result<bool, CfdError> {
+        let existing = self.existing_outputs();
+        let has_checkpoint = self.checkpoint_path().exists();
+        let names = || {
+            existing
+                .iter()
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match start {
+            Start::Fresh if !existing.is_empty() => Err(CfdError::Output {
+                path: self.out.clone(),
+                reason: format!(
+                    "already holds a training run ({}); pass --resume to continue it, \
+                     --overwrite to replace it, or choose another --out",
+                    names()
+                ),
+            }),
+            Start::Resume if !has_checkpoint => Err(CfdError::Output {
+                path: self.out.clone(),
+                reason: format!(
+                    "--resume: no checkpoint.cfd to continue from{}",
+                    if existing.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (it holds {})", names())
+                    }
+                ),
+            }),
+            Start::Overwrite => {
+                for p in &existing {
+                    std::fs::remove_file(p).map_err(|e| CfdError::File {
+                        path: p.clone(),
+                        source: e,
+                    })?;
+                }
+                Ok(false)
+            }
+            Start::ResumeOrFresh => Ok(has_checkpoint),
+            Start::Fresh => Ok(false),
+            Start::Resume => Ok(true),
+        }
+    }
+
+    /// Trains. `start` says whether to continue from `checkpoint.cfd`; `stop_after` ends the
+    /// run after that many steps of this invocation (as an interruption would) without
+    /// exporting the weights.
     pub fn run(
         &self,
-        resume: bool,
+        start: Start,
         stop_after: Option<usize>,
         on_step: &mut dyn FnMut(&StepLog),
     ) -> Result<Summary, CfdError> {
@@ -617,6 +686,8 @@ impl Trainer {
                 self.cfg.stage
             )));
         }
+        // Only once the config, teacher and data are known to work is the folder touched.
+        let resume = self.prepare_out(start)?;
         std::fs::create_dir_all(&self.out).map_err(|e| CfdError::File {
             path: self.out.clone(),
             source: e,
@@ -625,7 +696,7 @@ impl Trainer {
         // Initial state: a checkpoint to resume, given weights, or a seeded initialisation.
         device.seed(self.cfg.seed);
         let meta0 = self.meta(0);
-        let (network, optim_record, start) = if resume && self.checkpoint_path().exists() {
+        let (network, optim_record, start) = if resume {
             let l = checkpoint::load(&self.checkpoint_path(), &device)?;
             if l.meta.config_sha256 != self.config_sha {
                 return Err(CfdError::Weights {

@@ -1,7 +1,7 @@
 //! Training runs at a small size: reproducibility from the seed, exact resume, config errors,
 //! every stage trains, and a single FlyingShapes pair is overfitted below 1 px.
 
-use cfdnet::train::{StepLog, Trainer};
+use cfdnet::train::{Start, StepLog, Trainer};
 use std::path::Path;
 
 fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
@@ -30,7 +30,8 @@ visibility = "20:60"
 fn run(cfg: &Path, out: &Path, resume: bool, stop: Option<usize>) -> Vec<StepLog> {
     let t = Trainer::new(cfg, out, &[]).unwrap();
     let mut logs = vec![];
-    t.run(resume, stop, &mut |l| logs.push(l.clone())).unwrap();
+    let start = if resume { Start::Resume } else { Start::Fresh };
+    t.run(start, stop, &mut |l| logs.push(l.clone())).unwrap();
     logs
 }
 
@@ -137,7 +138,7 @@ fn config_mistakes_are_errors_naming_file_and_key() {
         let msg = match Trainer::new(&p, &out, &[]) {
             Err(e) => e.to_string(),
             Ok(t) => t
-                .run(false, Some(1), &mut |_| {})
+                .run(Start::Fresh, Some(1), &mut |_| {})
                 .err()
                 .map(|e| e.to_string())
                 .unwrap_or_default(),
@@ -158,7 +159,7 @@ fn config_mistakes_are_errors_naming_file_and_key() {
     );
     let e = Trainer::new(&p, &out, &[])
         .unwrap()
-        .run(false, None, &mut |_| {})
+        .run(Start::Fresh, None, &mut |_| {})
         .err()
         .unwrap()
         .to_string();
@@ -252,7 +253,7 @@ jitter = 0.0
     let t = Trainer::new(&cfg, &dir.path().join("o"), &[]).unwrap();
     let mut first_below = None;
     let mut epes = vec![];
-    t.run(false, None, &mut |l| {
+    t.run(Start::Fresh, None, &mut |l| {
         epes.push(l.epe);
         if l.epe < 1.0 && first_below.is_none() {
             first_below = Some(l.step);

@@ -91,13 +91,36 @@ pub struct Manifest {
     pub config: SceneConfig,
 }
 
-fn check(cfg: &SceneConfig, count: usize) -> Result<(), GenerateError> {
+/// The largest side of a scene, in pixels: well past any stereo benchmark's (Middlebury's full
+/// resolution is 3000x2000), and small enough that width x height cannot overflow anything.
+pub const MAX_SIDE: usize = 16_384;
+
+/// Bytes one rendered pair holds while it is made: two float RGB views, their disparities,
+/// occlusion masks, and the encoded files (a generous 64 bytes a pixel).
+pub fn pair_bytes(width: usize, height: usize) -> u64 {
+    (width as u64) * (height as u64) * 64
+}
+
+/// Checks a scene configuration (size, object counts) for `count` scenes, and that one pair per
+/// worker thread fits in memory.
+pub fn check(cfg: &SceneConfig, count: usize) -> Result<(), GenerateError> {
     if cfg.width < 16 || cfg.height < 16 {
         return Err(GenerateError::Config(format!(
             "size {}x{} is too small (at least 16x16)",
             cfg.width, cfg.height
         )));
     }
+    if cfg.width > MAX_SIDE || cfg.height > MAX_SIDE {
+        return Err(GenerateError::Config(format!(
+            "size {}x{} is too large (at most {MAX_SIDE} on a side)",
+            cfg.width, cfg.height
+        )));
+    }
+    let at_once = rayon::current_num_threads().min(count.max(1)) as u64;
+    stereo_io::memory::ensure_fits(
+        pair_bytes(cfg.width, cfg.height) * at_once,
+        &format!("FlyingShapes {}x{} scenes", cfg.width, cfg.height),
+    )?;
     if cfg.min_objects > cfg.max_objects {
         return Err(GenerateError::Config(
             "min_objects exceeds max_objects".into(),

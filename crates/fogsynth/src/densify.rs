@@ -12,6 +12,7 @@ use crate::warp::warp_left_to_right;
 use matcher::{Matcher, StereoInput, predict_right};
 use rayon::prelude::*;
 use std::path::Path;
+use stereo_io::provenance::{self, Ledger, Status};
 use stereo_io::{Dataset, DisparityMap, Image, Sample};
 
 /// How sparse disparity becomes dense.
@@ -184,11 +185,16 @@ pub struct DensifyReport {
 }
 
 /// Densifies every sample, writing `OUT/<left image path>.pfm` and `OUT/<right image path>.pfm`
-/// (the dataset's layout mirrored). Samples whose two files exist are skipped.
+/// (the dataset's layout mirrored). `identity` names the method completely (for a model: its
+/// weights' hashes too); with the hashes of each sample's images and GT it is recorded in
+/// `OUT/provenance.csv`, and a sample is skipped only when both files match their record. Maps
+/// of another method in OUT are an error, not overwritten; a densified map without a single
+/// valid pixel is an error.
 pub fn densify_dataset(
     ds: &Dataset,
     out: &Path,
     method: &DensifyMethod,
+    identity: &str,
     keep_gt: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<DensifyReport> {
@@ -199,25 +205,18 @@ pub fn densify_dataset(
             ds.root.display()
         )));
     }
+    let producer = format!("densify {identity} keep_gt={keep_gt}");
+    let ledger = Ledger::open(out)?;
     let results: Vec<Result<bool>> = ds
         .samples
         .par_iter()
         .map(|s| {
-            let pl = crate::synth::dense_path(out, ds, &s.left);
-            let pr = crate::synth::dense_path(out, ds, &s.right);
-            let r = if pl.is_file() && pr.is_file() {
-                Ok(false)
-            } else {
-                densify_sample(s, method, keep_gt).and_then(|(l, r)| {
-                    stereo_io::write_disparity(&pl, &l, None)?;
-                    stereo_io::write_disparity(&pr, &r, None)?;
-                    Ok(true)
-                })
-            };
+            let r = densify_one(ds, out, s, method, keep_gt, &producer, &ledger);
             progress();
             r
         })
         .collect();
+    ledger.finish()?;
     let mut rep = DensifyReport::default();
     for r in results {
         if r? {
@@ -227,4 +226,67 @@ pub fn densify_dataset(
         }
     }
     Ok(rep)
+}
+
+/// One sample: skipped (false) when both maps are fresh, else densified and written (true).
+fn densify_one(
+    ds: &Dataset,
+    out: &Path,
+    s: &Sample,
+    method: &DensifyMethod,
+    keep_gt: bool,
+    producer: &str,
+    ledger: &Ledger,
+) -> Result<bool> {
+    let paths = [
+        crate::synth::dense_path(out, ds, &s.left),
+        crate::synth::dense_path(out, ds, &s.right),
+    ];
+    let rels: Vec<String> = paths
+        .iter()
+        .map(|p| {
+            let r = p.strip_prefix(out).unwrap_or(p);
+            r.components()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect::<Vec<_>>()
+                .join("/")
+        })
+        .collect();
+    let mut files: Vec<&Path> = vec![&s.left, &s.right];
+    files.extend(s.disp_left.as_deref());
+    if s.disp_left.is_none() {
+        files.extend(s.depth_gt.as_ref().map(|d| d.path.as_path()));
+    }
+    let inputs = provenance::hash_files(&files, "")?;
+    let mut fresh = true;
+    for (p, rel) in paths.iter().zip(&rels) {
+        match ledger.status(rel, p, producer, &inputs) {
+            Status::Fresh => {}
+            Status::Foreign(by) => {
+                return Err(FogError::Sample {
+                    sample: s.id.clone(),
+                    reason: format!(
+                        "{} is already there, made by {by}, not by {producer}; choose another --out",
+                        p.display()
+                    ),
+                });
+            }
+            Status::Missing | Status::Stale => fresh = false,
+        }
+    }
+    if fresh {
+        return Ok(false);
+    }
+    let (l, r) = densify_sample(s, method, keep_gt)?;
+    if !l.data.iter().any(|v| v.is_finite()) {
+        return Err(FogError::Sample {
+            sample: s.id.clone(),
+            reason: format!("{} left no valid pixel; nothing to fog with", method.name()),
+        });
+    }
+    for ((p, rel), map) in paths.iter().zip(&rels).zip([&l, &r]) {
+        let bytes = stereo_io::write_disparity_bytes(p, map, stereo_io::DispFormat::Pfm)?;
+        ledger.record(rel, producer, &inputs, &provenance::sha256_hex(&bytes))?;
+    }
+    Ok(true)
 }

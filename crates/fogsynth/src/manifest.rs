@@ -1,9 +1,8 @@
-//! `fog_manifest.csv`: one row per fogged sample, recording everything needed to reproduce it
-//! and the SHA-256 of each output, sorted by sample id so that shards, thread counts and resumed
-//! runs produce the same file.
+//! `fog_manifest.csv`: one row per fogged sample, recording everything needed to reproduce it,
+//! the SHA-256 of its inputs (images, disparities, calibration) and of each output, sorted by
+//! sample id so that shards, thread counts and resumed runs produce the same file.
 
 use crate::error::{FogError, Result};
-use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::Path;
 use stereo_io::csv;
@@ -12,7 +11,7 @@ pub const MANIFEST: &str = "fog_manifest.csv";
 /// Rows of a run in progress; merged into the manifest when the run ends.
 pub const JOURNAL_PREFIX: &str = ".fog_journal";
 
-pub const HEADER: [&str; 16] = [
+pub const HEADER: [&str; 17] = [
     "sample_id",
     "out_left",
     "out_right",
@@ -29,7 +28,10 @@ pub const HEADER: [&str; 16] = [
     "baseline",
     "sha256_left",
     "sha256_right",
+    "sha256_inputs",
 ];
+/// Rows written before the inputs' hash was recorded: read, but never up to date.
+const OLD_WIDTH: usize = 16;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
@@ -56,34 +58,57 @@ impl Row {
     pub fn sha_right(&self) -> &str {
         &self.fields[15]
     }
+    /// The inputs' hash; empty for a row of an older manifest.
+    pub fn sha_inputs(&self) -> &str {
+        self.fields.get(16).map(String::as_str).unwrap_or("")
+    }
 }
 
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let d = Sha256::digest(bytes);
-    d.iter().map(|b| format!("{b:02x}")).collect()
+fn is_sha(s: &str) -> bool {
+    s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit())
 }
 
-/// Reads the rows of a manifest (strict) or journal file (lenient: a line cut off by a kill is
-/// skipped). A missing file has no rows.
+pub use stereo_io::provenance::sha256_hex;
+
+/// Reads the rows of a manifest (strict) or journal file (lenient: a record cut off by a kill is
+/// skipped). A missing file has no rows. Fields may hold commas, quotes and newlines (sample
+/// ids come from file names).
 pub fn read_rows(path: &Path, strict: bool) -> Result<Vec<Row>> {
-    let Ok(text) = std::fs::read_to_string(path) else {
+    let Ok(bytes) = std::fs::read(path) else {
         return Ok(vec![]);
     };
+    let bad = |line: u64, why: &str| {
+        FogError::InvalidParameter(format!(
+            "{}:{line}: not a manifest row ({why})",
+            path.display()
+        ))
+    };
     let mut rows = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        if line.is_empty() || (i == 0 && line.starts_with("sample_id,")) {
+    for (i, rec) in csv::records(&bytes).enumerate() {
+        let (line, fields) = match rec {
+            Ok(r) => r,
+            Err((line, why)) if strict => return Err(bad(line, &why)),
+            // A journal's torn tail: nothing after it is trustworthy.
+            Err(_) => break,
+        };
+        if i == 0 && fields.first().is_some_and(|f| f == "sample_id") {
             continue;
         }
-        match csv::parse_line(line).filter(|f| f.len() == HEADER.len()) {
-            Some(fields) => rows.push(Row { fields }),
-            None if strict => {
-                return Err(FogError::InvalidParameter(format!(
-                    "{}:{}: not a manifest row",
-                    path.display(),
-                    i + 1
-                )));
-            }
-            None => {}
+        let problem = if fields.len() != HEADER.len() && fields.len() != OLD_WIDTH {
+            Some(format!(
+                "{} fields, expected {}",
+                fields.len(),
+                HEADER.len()
+            ))
+        } else if !fields[14..].iter().all(|f| is_sha(f)) {
+            Some("a SHA-256 field is not 64 hex digits".to_string())
+        } else {
+            None
+        };
+        match problem {
+            None => rows.push(Row { fields }),
+            Some(why) if strict => return Err(bad(line, &why)),
+            Some(_) => {}
         }
     }
     Ok(rows)

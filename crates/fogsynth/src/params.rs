@@ -162,7 +162,13 @@ impl FromStr for BetaProfile {
                     .map(|v| positive("camera_height", v))
                     .transpose()?
                     .unwrap_or(f64::NAN),
-                pitch_deg: get("pitch").unwrap_or(0.0),
+                pitch_deg: {
+                    let p = get("pitch").unwrap_or(0.0);
+                    if !(-90.0..=90.0).contains(&p) {
+                        return Err(format!("pitch must be in [-90, 90] degrees, got {p}"));
+                    }
+                    p
+                },
             }),
             _ => {
                 let amplitude = get("amp").unwrap_or(0.5);
@@ -177,12 +183,25 @@ impl FromStr for BetaProfile {
                     scale: positive("scale", get("scale").unwrap_or(10.0))?,
                     amplitude,
                     octaves: octaves as u32,
-                    step: positive("step", get("step").unwrap_or(0.5))?,
+                    step: {
+                        // Each pixel integrates depth/step samples of fractal noise; below
+                        // 5 cm a deep scene takes hours for no visible change.
+                        let step = positive("step", get("step").unwrap_or(0.5))?;
+                        if step < MIN_NOISE_STEP {
+                            return Err(format!(
+                                "step must be at least {MIN_NOISE_STEP} (scene units), got {step}"
+                            ));
+                        }
+                        step
+                    },
                 })
             }
         }
     }
 }
+
+/// The finest integration step of the `noise` profile (scene units, metres).
+pub const MIN_NOISE_STEP: f64 = 0.05;
 
 impl fmt::Display for BetaProfile {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -82,6 +82,35 @@ pub struct Draw {
 }
 
 impl FogPlan {
+    /// Checks that every draw the plan can make is valid fog, so that a bad range fails before
+    /// the first sample is written rather than at the first sample that draws out of range.
+    pub fn validate(&self) -> crate::error::Result<()> {
+        let betas: Vec<f64> = match &self.beta {
+            BetaSource::Fixed(b) => vec![*b],
+            BetaSource::Range(lo, hi) => vec![*lo, *hi],
+            BetaSource::VisibilityRange(lo, hi) => {
+                if lo.is_nan() || *lo <= 0.0 {
+                    return Err(crate::error::FogError::InvalidParameter(format!(
+                        "visibility range {lo}:{hi} must be positive"
+                    )));
+                }
+                vec![beta_from_visibility(*lo), beta_from_visibility(*hi)]
+            }
+            BetaSource::Set(v) => v.clone(),
+        };
+        let airlights: Vec<[f32; 3]> = match &self.airlight {
+            AirlightSource::Fixed(a) => vec![*a],
+            AirlightSource::Range(lo, hi) => vec![[*lo; 3], [*hi; 3]],
+            AirlightSource::Set(v) => v.iter().map(|a| [*a; 3]).collect(),
+        };
+        for &beta in &betas {
+            for &airlight in &airlights {
+                FogParams { beta, airlight }.validate()?;
+            }
+        }
+        Ok(())
+    }
+
     /// Draws the fog of sample `id`: β first, then the airlight, then the noise salt.
     pub fn draw(&self, id: &str) -> Draw {
         let mut rng = Rng::new(sample_seed(self.seed, id));

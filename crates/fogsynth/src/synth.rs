@@ -130,7 +130,49 @@ impl SynthJob<'_> {
         }))
     }
 
-    fn row(&self, s: &Sample, p: &Planned, right: RightDisparity, sha: (&str, &str)) -> Row {
+    /// The files a sample's fog is made from: both images and the disparities its depth comes
+    /// from (what exists of them).
+    fn input_files(&self, s: &Sample) -> Vec<PathBuf> {
+        let mut files = vec![s.left.clone(), s.right.clone()];
+        match &self.disparity {
+            DisparitySource::GroundTruth => {
+                files.extend(s.disp_left.iter().cloned());
+                files.extend(s.disp_right.iter().cloned());
+                if s.disp_left.is_none() {
+                    files.extend(s.depth_gt.iter().map(|d| d.path.clone()));
+                }
+            }
+            DisparitySource::Dense(dir) => {
+                files.push(dense_path(dir, self.dataset, &s.left));
+                let r = dense_path(dir, self.dataset, &s.right);
+                if r.is_file() {
+                    files.push(r);
+                }
+            }
+        }
+        files
+    }
+
+    /// SHA-256 over the content of the sample's input files and its calibration, so that a
+    /// changed image or ground truth makes the stored fog stale even when every parameter is
+    /// the same.
+    fn input_hash(&self, s: &Sample, p: &Planned) -> Result<String> {
+        let files = self.input_files(s);
+        let refs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+        Ok(stereo_io::provenance::hash_files(
+            &refs,
+            &format!("{:?}", p.calib),
+        )?)
+    }
+
+    fn row(
+        &self,
+        s: &Sample,
+        p: &Planned,
+        right: RightDisparity,
+        sha: (&str, &str),
+        inputs: &str,
+    ) -> Row {
         let a = p.params.airlight;
         Row {
             fields: vec![
@@ -153,6 +195,7 @@ impl SynthJob<'_> {
                 fmt_f(p.calib.baseline),
                 sha.0.to_string(),
                 sha.1.to_string(),
+                inputs.to_string(),
             ],
         }
     }
@@ -175,6 +218,7 @@ impl SynthJob<'_> {
             DisparitySource::Dense(dir) => {
                 let pl = dense_path(dir, self.dataset, &s.left);
                 let l = read_disparity(&pl, None)?;
+                l.ensure_any_valid(&pl)?;
                 stereo_io::layout::check_same_size(
                     &s.id,
                     "image",
@@ -194,7 +238,7 @@ impl SynthJob<'_> {
     }
 
     /// Fogs one sample and writes its two images; returns its manifest row.
-    fn process(&self, s: &Sample, p: &Planned) -> Result<Row> {
+    fn process(&self, s: &Sample, p: &Planned, inputs: &str) -> Result<Row> {
         let (left, right) = s.read_pair()?;
         let (dl, dr) = self.disparities(s, (left.width, left.height))?;
         let fogged = fog_pair(
@@ -222,14 +266,17 @@ impl SynthJob<'_> {
             || write(&fogged.right, &p.out_right, &s.right),
         );
         let sha = [sl?, sr?];
-        Ok(self.row(s, p, fogged.right_source, (&sha[0], &sha[1])))
+        Ok(self.row(s, p, fogged.right_source, (&sha[0], &sha[1]), inputs))
     }
 
     /// Whether `old` already describes outputs equal to what `p` would write.
-    fn up_to_date(&self, s: &Sample, p: &Planned, old: &Row) -> bool {
-        let expect_given = self.row(s, p, RightDisparity::Given, ("", ""));
-        let expect_warped = self.row(s, p, RightDisparity::Warped, ("", ""));
+    fn up_to_date(&self, s: &Sample, p: &Planned, inputs: &str, old: &Row) -> bool {
+        let expect_given = self.row(s, p, RightDisparity::Given, ("", ""), inputs);
+        let expect_warped = self.row(s, p, RightDisparity::Warped, ("", ""), inputs);
         if old.settings() != expect_given.settings() && old.settings() != expect_warped.settings() {
+            return false;
+        }
+        if old.sha_inputs() != inputs {
             return false;
         }
         let matches = |path: &Path, sha: &str| {
@@ -243,6 +290,9 @@ impl SynthJob<'_> {
 
 /// Runs a fogging job. `progress` is called once per sample with its id.
 pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<SynthReport> {
+    if job.params_list.is_none() {
+        job.plan.validate()?;
+    }
     let root = &job.dataset.root;
     if stereo_io::atomic::is_within(job.out, root) {
         return Err(FogError::InvalidParameter(format!(
@@ -269,16 +319,24 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         None => format!("{JOURNAL_PREFIX}.csv"),
     };
     let journal_path = job.out.join(&journal_name);
-    let journal = Mutex::new(
-        std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&journal_path)
+    let mut journal_file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&journal_path)
+        .map_err(|e| stereo_io::IoError::Write {
+            path: journal_path.clone(),
+            source: e,
+        })?;
+    // A run killed mid-line leaves a torn record; end it so the next row starts clean.
+    if std::fs::read(&journal_path).is_ok_and(|b| b.last().is_some_and(|&c| c != b'\n')) {
+        journal_file
+            .write_all(b"\n")
             .map_err(|e| stereo_io::IoError::Write {
                 path: journal_path.clone(),
                 source: e,
-            })?,
-    );
+            })?;
+    }
+    let journal = Mutex::new(journal_file);
     let stop = AtomicBool::new(false);
     #[derive(PartialEq)]
     enum Outcome {
@@ -298,12 +356,13 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
                 let Some(p) = job.plan_sample(s)? else {
                     return Ok((Outcome::Unlisted, None));
                 };
+                let inputs = job.input_hash(s, &p)?;
                 if let Some(old) = existing.get(&s.id)
-                    && job.up_to_date(s, &p, old)
+                    && job.up_to_date(s, &p, &inputs, old)
                 {
                     return Ok((Outcome::Skipped, Some(old.clone())));
                 }
-                let row = job.process(s, &p)?;
+                let row = job.process(s, &p, &inputs)?;
                 let line = stereo_io::csv::line(&row.fields);
                 let mut j = journal.lock().expect("journal lock");
                 j.write_all(line.as_bytes())

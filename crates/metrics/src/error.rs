@@ -27,6 +27,10 @@ pub enum MetricsError {
         protocol: String,
         what: String,
     },
+    #[error(
+        "sample {id}: more than one prediction ({paths}); remove all but one, or name the file"
+    )]
+    AmbiguousPrediction { id: String, paths: String },
     #[error("nothing to evaluate: {0}")]
     Empty(String),
 }

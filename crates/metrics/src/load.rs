@@ -11,16 +11,32 @@ pub const PRED_EXTS: [&str; 5] = ["pfm", "png", "npy", "exr", "npz"];
 
 /// The prediction of sample `id` in `dir`: `DIR/<id>.<ext>`, else `DIR/<last id component>.<ext>`
 /// (KITTI submissions are flat `disp_0/000046_10.png`), for ext in pfm, png, npy, exr, npz.
-pub fn find_prediction(dir: &Path, id: &str) -> Option<PathBuf> {
+/// Two candidates under the same stem (`000000.pfm` and `000000.npy`) are an error: picking one
+/// silently could score a stale file.
+pub fn find_prediction(dir: &Path, id: &str) -> Result<Option<PathBuf>> {
     let last = id.rsplit('/').next().unwrap_or(id);
-    [id, last]
-        .iter()
-        .flat_map(|stem| {
-            PRED_EXTS
-                .iter()
-                .map(move |e| dir.join(format!("{stem}.{e}")))
-        })
-        .find(|p| p.is_file())
+    for stem in [id, last] {
+        let found: Vec<PathBuf> = PRED_EXTS
+            .iter()
+            .map(|e| dir.join(format!("{stem}.{e}")))
+            .filter(|p| p.is_file())
+            .collect();
+        match found.len() {
+            0 => continue,
+            1 => return Ok(found.into_iter().next()),
+            _ => {
+                return Err(MetricsError::AmbiguousPrediction {
+                    id: id.to_string(),
+                    paths: found
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            }
+        }
+    }
+    Ok(None)
 }
 
 /// A prediction file: disparity in any format, or metric depth in a PixelAccurateDepth `.npz`
@@ -95,6 +111,7 @@ pub fn from_files(
         || read_prediction(pred_path, pred_format),
     );
     let (gt, (pred, is_depth)) = (gt?, pred?);
+    gt.ensure_any_valid(gt_path)?;
     check_size(id, pred_path, &pred, &gt)?;
     let mut e = EvalSample::new(id, pred, gt);
     e.pred_is_depth = is_depth;

@@ -1,8 +1,20 @@
 //! Models computed elsewhere: a folder of predictions, or a command run once per pair.
 
 use matcher::{MatchError, Matcher, StereoInput};
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+
+/// How much of a command's standard error is kept for the error message.
+const STDERR_KEEP: usize = 64 * 1024;
+
+/// SIGKILL to every process of group `pgid` (the command's group leader is `sh`).
+fn kill_group(pgid: i32) {
+    // SAFETY: kill(2) with a negative pid signals a process group; no memory is involved.
+    unsafe {
+        libc::kill(-pgid, libc::SIGKILL);
+    }
+}
 use std::time::{Duration, Instant};
 use stereo_io::{DisparityMap, read_disparity, write_image};
 
@@ -105,20 +117,42 @@ impl Matcher for CommandModel {
             .replace("{left}", &quote(&l))
             .replace("{right}", &quote(&r))
             .replace("{out}", &quote(&out));
+        // Its own process group, so that a timeout (or the end of the command) stops the
+        // script and every child it started, not just the `sh` wrapper.
         let mut child = Command::new("sh")
             .arg("-c")
             .arg(&cmd)
+            .process_group(0)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
             .map_err(|e| model_err(&name, format!("cannot start sh: {e}")))?;
+        let group = child.id() as i32;
+        // Read stderr while it runs: a chatty command would otherwise fill the pipe and block.
+        let reader = child.stderr.take().map(|mut s| {
+            std::thread::spawn(move || {
+                use std::io::Read;
+                let mut tail: Vec<u8> = Vec::new();
+                let mut buf = [0u8; 8192];
+                while let Ok(n) = s.read(&mut buf) {
+                    if n == 0 {
+                        break;
+                    }
+                    tail.extend_from_slice(&buf[..n]);
+                    if tail.len() > STDERR_KEEP {
+                        tail.drain(..tail.len() - STDERR_KEEP);
+                    }
+                }
+                String::from_utf8_lossy(&tail).into_owned()
+            })
+        });
         let start = Instant::now();
         let status = loop {
             match child.try_wait() {
                 Ok(Some(s)) => break s,
                 Ok(None) if start.elapsed() > self.timeout => {
-                    let _ = child.kill();
+                    kill_group(group);
                     let _ = child.wait();
                     return Err(model_err(
                         &name,
@@ -133,11 +167,9 @@ impl Matcher for CommandModel {
                 Err(e) => return Err(model_err(&name, format!("waiting for the command: {e}"))),
             }
         };
-        let mut stderr = String::new();
-        if let Some(mut s) = child.stderr.take() {
-            use std::io::Read;
-            let _ = s.read_to_string(&mut stderr);
-        }
+        // Whatever it left running in the background goes too.
+        kill_group(group);
+        let stderr = reader.and_then(|r| r.join().ok()).unwrap_or_default();
         let tail: String = stderr
             .lines()
             .rev()

@@ -6,7 +6,9 @@
 //! (`baselines`, `cfdnet`); this crate only knows their names and parameters.
 
 mod external;
+mod identity;
 mod registry;
 
 pub use external::{CommandModel, Predictions};
+pub use identity::{identity, named_files};
 pub use registry::{MODEL_NAMES, ModelsError, build, build_str, describe};

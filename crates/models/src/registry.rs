@@ -232,8 +232,12 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
                     format!("ext={ext}: the command's output must be pfm, npy, png or exr"),
                 ));
             }
-            if timeout.is_nan() || timeout <= 0.0 {
-                return Err(bad(spec, "timeout must be positive"));
+            // A week bounds it: past that a Duration stops being representable anyway.
+            if !(timeout > 0.0 && timeout <= 604_800.0) {
+                return Err(bad(
+                    spec,
+                    "timeout must be positive seconds, at most 604800 (a week)",
+                ));
             }
             Ok(Box::new(CommandModel {
                 template: spec.arg.clone().unwrap_or_default(),

@@ -5,14 +5,66 @@
 //! half-way (even by SIGKILL) leaves at most a `.name.tmp…` file, never a truncated output. Files
 //! are not fsync'ed one by one (that would dominate dataset runs); a power cut can lose the
 //! latest outputs, which the resume logic then redoes.
+//!
+//! A process that dies between the two steps (SIGKILL, a file-size limit) leaves its temporary
+//! file behind. The first write of a process into a folder therefore sweeps that folder of
+//! temporary files whose writing process no longer exists.
 
 use crate::error::{IoError, Result};
+use std::collections::BTreeSet;
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
+/// Folders this process has already swept of dead processes' temporary files.
+static SWEPT: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+/// The writer's process id of a temporary name `.NAME.tmpPID-N`, if it is one.
+fn temp_owner(file_name: &str) -> Option<u32> {
+    let rest = file_name.strip_prefix('.')?;
+    let (_, tail) = rest.rsplit_once(".tmp")?;
+    let (pid, n) = tail.split_once('-')?;
+    if n.is_empty() || !n.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+/// Removes the temporary files in `dir` left by processes that have ended (Linux: a process
+/// is alive while `/proc/PID` exists; elsewhere nothing is removed).
+pub fn sweep_stale_temps(dir: &Path) -> usize {
+    if !Path::new("/proc/self").exists() {
+        return 0;
+    }
+    let Ok(rd) = fs::read_dir(dir) else { return 0 };
+    let me = std::process::id();
+    let mut removed = 0;
+    for e in rd.flatten() {
+        let name = e.file_name();
+        let Some(pid) = temp_owner(&name.to_string_lossy()) else {
+            continue;
+        };
+        if pid != me
+            && !Path::new(&format!("/proc/{pid}")).exists()
+            && e.file_type().is_ok_and(|t| t.is_file())
+            && fs::remove_file(e.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+fn sweep_once(dir: &Path) {
+    let key = dir.to_path_buf();
+    let first = SWEPT.lock().map(|mut s| s.insert(key)).unwrap_or(false);
+    if first {
+        sweep_stale_temps(dir);
+    }
+}
 
 fn temp_name(path: &Path) -> PathBuf {
     let name = path
@@ -28,9 +80,12 @@ pub fn write_atomic<F>(path: &Path, fill: F) -> Result<()>
 where
     F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
 {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        fs::create_dir_all(parent).map_err(|e| IoError::write(parent, e))?;
-    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    fs::create_dir_all(parent).map_err(|e| IoError::write(parent, e))?;
+    sweep_once(parent);
     let tmp = temp_name(path);
     let result = (|| -> std::io::Result<()> {
         let file = fs::File::create(&tmp)?;
@@ -100,6 +155,29 @@ mod tests {
         assert!(err.is_err());
         assert!(!p.exists());
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn dead_writers_temporaries_are_swept_on_first_write() {
+        assert_eq!(temp_owner(".a.png.tmp123-4"), Some(123));
+        assert_eq!(temp_owner("a.png.tmp123-4"), None);
+        assert_eq!(temp_owner(".a.png.tmp123-"), None);
+        assert_eq!(temp_owner(".notes.tmp"), None);
+        let dir = tempfile::tempdir().unwrap();
+        // PID 0 is never a process that could still be writing (no /proc/0 on Linux).
+        let dead = dir.path().join(".x.pfm.tmp0-7");
+        let live = dir
+            .path()
+            .join(format!(".y.pfm.tmp{}-999", std::process::id()));
+        let other = dir.path().join(".keep.tmp");
+        for p in [&dead, &live, &other] {
+            fs::write(p, b"partial").unwrap();
+        }
+        write_bytes_atomic(&dir.path().join("z.bin"), b"ok").unwrap();
+        if Path::new("/proc/self").exists() {
+            assert!(!dead.exists(), "a dead writer's temporary is removed");
+        }
+        assert!(live.exists() && other.exists(), "others are left alone");
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! Minimal RFC 4180 CSV: quoting on write (fields with `,`, `"` or newlines), and a line parser
-//! for the manifests fogbench itself writes.
+//! RFC 4180 CSV for the manifests and ledgers fogbench writes: quoting on write (fields with
+//! `,`, `"` or newlines), and a record reader (the csv crate) that honours quoted newlines.
 
 /// One field, quoted if needed.
 pub fn field(s: &str) -> String {
@@ -21,31 +21,21 @@ pub fn line<S: AsRef<str>>(fields: &[S]) -> String {
     out
 }
 
-/// Splits one line into fields (quotes honoured); `None` if a quote is left open.
-pub fn parse_line(line: &str) -> Option<Vec<String>> {
-    let line = line.trim_end_matches(['\n', '\r']);
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    while let Some(c) = chars.next() {
-        match (quoted, c) {
-            (true, '"') if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
+/// The records of a CSV text, each with the line it starts on. Quoted fields may hold commas,
+/// quotes and newlines. A malformed record yields `Err` with its line and the reason.
+pub fn records(bytes: &[u8]) -> impl Iterator<Item = Result<(u64, Vec<String>), (u64, String)>> {
+    ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(bytes)
+        .into_records()
+        .map(|r| match r {
+            Ok(rec) => {
+                let line = rec.position().map(|p| p.line()).unwrap_or(0);
+                Ok((line, rec.iter().map(str::to_string).collect()))
             }
-            (true, '"') => quoted = false,
-            (true, c) => cur.push(c),
-            (false, '"') if cur.is_empty() => quoted = true,
-            (false, ',') => out.push(std::mem::take(&mut cur)),
-            (false, c) => cur.push(c),
-        }
-    }
-    if quoted {
-        return None;
-    }
-    out.push(cur);
-    Some(out)
+            Err(e) => Err((e.position().map(|p| p.line()).unwrap_or(0), e.to_string())),
+        })
 }
 
 #[cfg(test)]
@@ -57,7 +47,15 @@ mod tests {
         let f = ["a", "b,c", "say \"hi\"", ""];
         let l = line(&f);
         assert_eq!(l, "a,\"b,c\",\"say \"\"hi\"\"\",\n");
-        assert_eq!(parse_line(&l).unwrap(), f);
-        assert!(parse_line("\"open").is_none());
+        let back: Vec<_> = records(l.as_bytes()).collect();
+        assert_eq!(
+            back,
+            vec![Ok((1, f.iter().map(|s| s.to_string()).collect()))]
+        );
+        let nl = ["a\nb", "c"];
+        let two = format!("{}{}", line(&nl), line(&["d", "e"]));
+        let back: Vec<_> = records(two.as_bytes()).map(|r| r.unwrap()).collect();
+        assert_eq!(back[0].1, ["a\nb", "c"]);
+        assert_eq!(back[1], (3, vec!["d".to_string(), "e".to_string()]));
     }
 }

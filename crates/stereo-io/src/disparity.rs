@@ -51,6 +51,19 @@ impl DisparityMap {
         &self.data[y * self.width..(y + 1) * self.width]
     }
 
+    /// Fails when no pixel is valid: a ground truth like that scores 0 % error over 0 pixels,
+    /// fogs to white and densifies to nothing, so every consumer refuses it by name.
+    pub fn ensure_any_valid(&self, path: &Path) -> Result<()> {
+        if self.data.iter().any(|v| v.is_finite()) {
+            return Ok(());
+        }
+        Err(IoError::NoValidPixels {
+            path: path.to_path_buf(),
+            width: self.width,
+            height: self.height,
+        })
+    }
+
     /// Fraction of finite pixels.
     pub fn valid_fraction(&self) -> f64 {
         if self.data.is_empty() {
@@ -157,12 +170,18 @@ pub fn read_disparity(path: &Path, format: Option<DispFormat>) -> Result<Dispari
     match format {
         DispFormat::Pfm => {
             let p = pfm::read(path)?;
-            let mut data: Vec<f32> = if p.channels == 1 {
-                p.data
-            } else {
-                // A 3-channel PFM (flow files) carries the x component first.
-                p.data.chunks_exact(p.channels).map(|c| c[0]).collect()
-            };
+            if p.channels != 1 {
+                // A colour `PF` file is an image or a flow field, not a disparity map; taking
+                // one channel of it would score the wrong quantity without a word.
+                return Err(bad(
+                    path,
+                    format!(
+                        "a {}-channel PFM (`PF`) is not a disparity map; disparities are 1-channel `Pf` files",
+                        p.channels
+                    ),
+                ));
+            }
+            let mut data = p.data;
             for (i, v) in data.iter_mut().enumerate() {
                 if v.is_nan() {
                     return Err(bad(
@@ -181,7 +200,17 @@ pub fn read_disparity(path: &Path, format: Option<DispFormat>) -> Result<Dispari
             Ok(DisparityMap::from_vec(p.width, p.height, data))
         }
         DispFormat::KittiPng => {
-            let (w, h, vals) = read_png_u16(path)?;
+            let (w, h, vals, bits) = read_png_u16(path)?;
+            if bits != 16 {
+                return Err(bad(
+                    path,
+                    format!(
+                        "KITTI disparity PNGs are 16-bit (value/256), this one is {bits}-bit; \
+                         an 8-bit map would be read 256 times too small (give its format explicitly \
+                         if it is a Middlebury 2006 map)"
+                    ),
+                ));
+            }
             let data = vals
                 .into_iter()
                 .map(|v| if v == 0 { f32::NAN } else { v as f32 / 256.0 })
@@ -189,7 +218,7 @@ pub fn read_disparity(path: &Path, format: Option<DispFormat>) -> Result<Dispari
             Ok(DisparityMap::from_vec(w, h, data))
         }
         DispFormat::Middlebury2006 { scale } => {
-            let (w, h, vals) = read_png_u16(path)?;
+            let (w, h, vals, _) = read_png_u16(path)?;
             let data = vals
                 .into_iter()
                 .map(|v| if v == 0 { f32::NAN } else { v as f32 / scale })
@@ -218,8 +247,8 @@ fn finite_or_nan(mut d: Vec<f32>) -> Vec<f32> {
     d
 }
 
-/// Reads a single-channel PNG as raw integer samples (8- or 16-bit).
-fn read_png_u16(path: &Path) -> Result<(usize, usize, Vec<u16>)> {
+/// Reads a single-channel PNG as raw integer samples (8- or 16-bit), with its bit depth.
+fn read_png_u16(path: &Path) -> Result<(usize, usize, Vec<u16>, u8)> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
     let img =
         image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
@@ -229,9 +258,11 @@ fn read_png_u16(path: &Path) -> Result<(usize, usize, Vec<u16>)> {
             }
         })?;
     let (w, h) = (img.width() as usize, img.height() as usize);
-    let vals = match img {
-        image::DynamicImage::ImageLuma16(b) => b.into_raw(),
-        image::DynamicImage::ImageLuma8(b) => b.into_raw().into_iter().map(u16::from).collect(),
+    let (vals, bits) = match img {
+        image::DynamicImage::ImageLuma16(b) => (b.into_raw(), 16),
+        image::DynamicImage::ImageLuma8(b) => {
+            (b.into_raw().into_iter().map(u16::from).collect(), 8)
+        }
         other => {
             return Err(bad(
                 path,
@@ -242,7 +273,34 @@ fn read_png_u16(path: &Path) -> Result<(usize, usize, Vec<u16>)> {
             ));
         }
     };
-    Ok((w, h, vals))
+    Ok((w, h, vals, bits))
+}
+
+/// Integer PNG formats cannot hold every disparity: a value past the largest code would be
+/// written saturated and still read back as valid, so it is refused instead.
+fn check_png_range(
+    map: &DisparityMap,
+    scale: f32,
+    max_code: f32,
+    what: &str,
+) -> std::io::Result<()> {
+    let limit = max_code / scale;
+    match map
+        .data
+        .iter()
+        .position(|&d| d.is_finite() && (d * scale).round() > max_code)
+    {
+        None => Ok(()),
+        Some(i) => Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "disparity {} at x={}, y={} exceeds what a {what} holds ({limit:.3} px); write PFM, .npy or EXR instead",
+                map.data[i],
+                i % map.width.max(1),
+                i / map.width.max(1)
+            ),
+        )),
+    }
 }
 
 /// Encodes `map` in `format` in memory.
@@ -259,6 +317,7 @@ pub fn encode_disparity(map: &DisparityMap, format: DispFormat) -> std::io::Resu
             pfm::encode_gray(map.width, map.height, &d)
         }
         DispFormat::KittiPng => {
+            check_png_range(map, 256.0, 65535.0, "KITTI uint16 PNG")?;
             let vals: Vec<u8> = map
                 .data
                 .iter()
@@ -278,6 +337,7 @@ pub fn encode_disparity(map: &DisparityMap, format: DispFormat) -> std::io::Resu
             out
         }
         DispFormat::Middlebury2006 { scale } => {
+            check_png_range(map, scale, 255.0, "Middlebury 2006 8-bit PNG")?;
             let vals: Vec<u8> = map
                 .data
                 .iter()
@@ -306,11 +366,22 @@ pub fn write_disparity(path: &Path, map: &DisparityMap, format: Option<DispForma
         Some(f) => f,
         None => DispFormat::from_path(path)?,
     };
-    if format == DispFormat::Exr {
-        return exr_disp::write(path, map.width, map.height, &map.data);
-    }
-    let bytes = encode_disparity(map, format).map_err(|e| IoError::write(path, e))?;
-    write_bytes_atomic(path, &bytes)
+    write_disparity_bytes(path, map, format).map(|_| ())
+}
+
+/// Writes `map` in `format` and returns the bytes written (for hashing).
+pub fn write_disparity_bytes(
+    path: &Path,
+    map: &DisparityMap,
+    format: DispFormat,
+) -> Result<Vec<u8>> {
+    let bytes = if format == DispFormat::Exr {
+        exr_disp::encode(path, map.width, map.height, &map.data)?
+    } else {
+        encode_disparity(map, format).map_err(|e| IoError::write(path, e))?
+    };
+    write_bytes_atomic(path, &bytes)?;
+    Ok(bytes)
 }
 
 #[cfg(test)]
@@ -367,15 +438,31 @@ mod tests {
             &DisparityMap::from_vec(4, 3, m.data[1..].iter().copied().chain([0.0]).collect()),
             0.5 / 256.0,
         );
-        // Middlebury 2006 with scale 2: half-pixel steps, values above 127.5 saturate.
+        // Middlebury 2006 with scale 2: half-pixel steps; values above 127.5 px do not fit
+        // and are refused (saturated, they would read back as valid wrong disparities).
         let f = DispFormat::parse("mb2006:2").unwrap();
         let p = dir.path().join("m.png");
-        write_disparity(&p, &m, Some(f)).unwrap();
+        let e = write_disparity(&p, &m, Some(f)).unwrap_err().to_string();
+        assert!(e.contains("m.png") && e.contains("255.99"), "{e}");
+        assert!(!p.exists());
+        let fits = DisparityMap::from_vec(
+            4,
+            3,
+            m.data
+                .iter()
+                .map(|&v| if v > 127.5 { 127.5 } else { v })
+                .collect(),
+        );
+        write_disparity(&p, &fits, Some(f)).unwrap();
         let mb = read_disparity(&p, Some(f)).unwrap();
         assert_eq!(mb.data[1], 1.5);
         assert_eq!(mb.data[4], 100.0);
         assert_eq!(mb.data[5], 127.5);
         assert!(mb.data[3].is_nan());
+        // KITTI's range ends at 65535/256 px.
+        let over = DisparityMap::from_vec(1, 1, vec![256.0]);
+        let e = write_disparity(&dir.path().join("o.png"), &over, None).unwrap_err();
+        assert!(e.to_string().contains("255.996"), "{e}");
     }
 
     #[test]

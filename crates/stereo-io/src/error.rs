@@ -45,6 +45,14 @@ pub enum IoError {
     WouldOverwriteInput { path: PathBuf },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// Ground truth without a single valid pixel: scoring, fog and densification would all
+    /// silently produce nothing from it.
+    #[error("{path}: ground truth has no valid pixel ({width}x{height}, all invalid)")]
+    NoValidPixels {
+        path: PathBuf,
+        width: usize,
+        height: usize,
+    },
 }
 
 pub type Result<T, E = IoError> = std::result::Result<T, E>;

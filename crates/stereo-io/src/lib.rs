@@ -5,7 +5,9 @@
 //! NumPy and OpenEXR disparity), parses every calibration format of the supported datasets, and
 //! enumerates the samples of SceneFlow, KITTI 2012/2015, Middlebury 2006/2014, ETH3D,
 //! PixelAccurateDepth and FlyingShapes from a root folder. Every writer is atomic (temporary
-//! file, then rename) and every error names the file and what is wrong.
+//! file, then rename) and every error names the file and what is wrong. It also keeps the
+//! records that make resuming safe (`provenance`: who made each output from which inputs) and
+//! checks memory estimates before large buffers are allocated (`memory`).
 //!
 //! It is not for processing: fog, metrics and matching live in their own crates.
 
@@ -19,11 +21,15 @@ pub mod formats;
 pub mod image;
 pub mod info;
 pub mod layout;
+pub mod memory;
+pub mod provenance;
 pub mod seed;
 
 pub use atomic::{ensure_not_input, write_atomic};
 pub use calib::Calibration;
-pub use disparity::{DispFormat, DisparityMap, read_disparity, write_disparity};
+pub use disparity::{
+    DispFormat, DisparityMap, read_disparity, write_disparity, write_disparity_bytes,
+};
 pub use error::{IoError, Result};
 pub use image::{BitDepth, Image, read_image, write_image};
 pub use layout::{Dataset, LayoutKind, LayoutOptions, Sample, discover};

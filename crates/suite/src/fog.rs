@@ -52,22 +52,24 @@ fn depth_source(
         reason: format!("depth {method_name}: {reason}"),
     };
     let model;
-    let method = match method_name {
-        "edge-aware" => DensifyMethod::EdgeAware,
-        "background" => DensifyMethod::Background,
+    let (method, identity) = match method_name {
+        "edge-aware" => (DensifyMethod::EdgeAware, "edge-aware".to_string()),
+        "background" => (DensifyMethod::Background, "background".to_string()),
         m => {
             let spec = m.strip_prefix("model:").unwrap_or(m);
             model = models::build_str(spec).map_err(|e| fail(e.to_string()))?;
-            DensifyMethod::Model(model.as_ref())
+            let id = models::identity(spec, Some(model.as_ref()));
+            (DensifyMethod::Model(model.as_ref()), id)
         }
     };
-    let key = format!("densify v1\n{}\n{}", d.identity, method.name());
+    let key = format!("densify v1\n{}\n{identity}", d.identity);
     let h = hex(&Sha256::digest(key.as_bytes()));
     let dir = cache
         .join("dense")
         .join(format!("{}-{}", crate::config::slug(&d.name), &h[..16]));
     let keep_gt = matches!(method, DensifyMethod::Model(_));
-    densify_dataset(&d.data, &dir, &method, keep_gt, &|| {}).map_err(|e| fail(e.to_string()))?;
+    densify_dataset(&d.data, &dir, &method, &identity, keep_gt, &|| {})
+        .map_err(|e| fail(e.to_string()))?;
     Ok((DisparitySource::Dense(dir), key))
 }
 

@@ -7,7 +7,7 @@ use fogsynth::spec::FogSpec;
 use matcher::Matcher;
 use metrics::Protocol;
 use sha2::{Digest, Sha256};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
 
 /// A dataset ready to benchmark.
@@ -212,18 +212,6 @@ pub fn file_hash(path: &Path) -> std::io::Result<String> {
     Ok(hex(&Sha256::digest(std::fs::read(path)?)))
 }
 
-/// Files a spec names (weights, scripts): tokens of the spec that are existing files.
-fn named_files(spec: &str) -> Vec<PathBuf> {
-    let mut out: Vec<PathBuf> = spec
-        .split([':', ',', ' ', '=', '\'', '"'])
-        .map(PathBuf::from)
-        .filter(|p| !p.as_os_str().is_empty() && p.is_file())
-        .collect();
-    out.sort();
-    out.dedup();
-    out
-}
-
 /// Builds every model, training the ones with a `[model.train]` table whose weights are missing.
 pub fn models(
     cfg: &BenchConfig,
@@ -251,14 +239,7 @@ pub fn models(
         };
         let spec = spec.replace("{base}", &base.to_string_lossy());
         let matcher = models::build_str(&spec).map_err(|e| e.to_string());
-        let mut identity = match &matcher {
-            Ok(mm) => mm.name(),
-            Err(_) => spec.clone(),
-        };
-        for f in named_files(&spec) {
-            let h = file_hash(&f).unwrap_or_else(|e| format!("unreadable: {e}"));
-            identity.push_str(&format!(" file {h}"));
-        }
+        let identity = models::identity(&spec, matcher.as_ref().ok().map(|m| m.as_ref()));
         out.push(BenchModel {
             label,
             cacheable: !spec.starts_with("preds:"),
@@ -285,8 +266,9 @@ fn train(
     let sets = m.train.as_ref().map(|t| t.set.clone()).unwrap_or_default();
     let t = cfdnet::train::Trainer::new(config, out, &sets).map_err(fail)?;
     let total = t.cfg.steps;
-    let resume = t.checkpoint_path().exists();
     let mut step = |l: &cfdnet::train::StepLog| on_train(label, l.step, total);
-    let s = t.run(resume, None, &mut step).map_err(fail)?;
+    let s = t
+        .run(cfdnet::train::Start::ResumeOrFresh, None, &mut step)
+        .map_err(fail)?;
     Ok(s.seconds)
 }

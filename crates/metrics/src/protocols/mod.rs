@@ -277,10 +277,19 @@ pub fn evaluate(
             ids.len()
         )));
     }
+    let valid: usize = scored.iter().map(|s| s.valid_pixels).sum();
+    if valid == 0 {
+        // Every error rate would read 0 % over nothing.
+        return Err(MetricsError::Empty(format!(
+            "protocol {} leaves 0 valid ground-truth pixels in {} sample(s)",
+            protocol.name(),
+            scored.len()
+        )));
+    }
     let summary = protocol.aggregate(&scored);
     Ok(EvalReport {
         protocol: protocol.name(),
-        valid_pixels: scored.iter().map(|s| s.valid_pixels).sum(),
+        valid_pixels: valid,
         summary,
         per_sample: scored,
         missing,

@@ -11,7 +11,45 @@ fn bad(path: &Path, reason: impl Into<String>) -> IoError {
     }
 }
 
+/// The most a compressed EXR block can expand: zlib's ratio is at most 1032:1, RLE's 64:1; a
+/// header announcing more pixels than that cannot be a real file, only an allocation bomb.
+const MAX_EXPANSION: u64 = 1100;
+
+/// Checks the sizes the headers announce against the file's length and the free memory before
+/// the decoder allocates them (a 612-byte file asked for 27 GB when fuzzed).
+fn check_sizes(path: &Path) -> Result<()> {
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| IoError::open(path, e))?
+        .len();
+    let meta =
+        exr::meta::MetaData::read_from_file(path, false).map_err(|e| bad(path, e.to_string()))?;
+    let mut total: u64 = 0;
+    for h in &meta.headers {
+        let (w, hh) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
+        let bytes = w
+            .checked_mul(hh)
+            .and_then(|p| p.checked_mul(h.channels.list.len() as u64))
+            .and_then(|v| v.checked_mul(4))
+            .ok_or_else(|| bad(path, format!("layer size {w}x{hh} overflows")))?;
+        total = total.saturating_add(bytes);
+    }
+    let limit = file_len
+        .saturating_mul(MAX_EXPANSION)
+        .saturating_add(16 << 20);
+    if total > limit {
+        return Err(bad(
+            path,
+            format!(
+                "headers announce {} of pixels, more than a {file_len}-byte file can hold",
+                crate::memory::human(total)
+            ),
+        ));
+    }
+    crate::memory::ensure_fits(total.saturating_mul(2), &path.display().to_string())
+}
+
 pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
+    check_sizes(path)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -36,6 +74,11 @@ pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
 }
 
 pub fn write(path: &Path, width: usize, height: usize, data: &[f32]) -> Result<()> {
+    crate::atomic::write_bytes_atomic(path, &encode(path, width, height, data)?)
+}
+
+/// The EXR bytes of a single-channel `Z` image (`path` only names errors).
+pub fn encode(path: &Path, width: usize, height: usize, data: &[f32]) -> Result<Vec<u8>> {
     let channel = AnyChannel::new("Z", FlatSamples::F32(data.to_vec()));
     let layer = Layer::new(
         (width, height),
@@ -48,5 +91,5 @@ pub fn write(path: &Path, width: usize, height: usize, data: &[f32]) -> Result<(
     img.write()
         .to_buffered(&mut buf)
         .map_err(|e| bad(path, e.to_string()))?;
-    crate::atomic::write_bytes_atomic(path, &buf.into_inner())
+    Ok(buf.into_inner())
 }

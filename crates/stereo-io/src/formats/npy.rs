@@ -101,12 +101,14 @@ fn decode_checked(
         "u2" => 2,
         other => return Err(bad(path, format!("unsupported dtype {other:?}"))),
     };
-    if body.len() != n * size {
+    let need = n
+        .checked_mul(size)
+        .ok_or_else(|| bad(path, format!("shape {shape_s} overflows")))?;
+    if body.len() != need {
         return Err(bad(
             path,
             format!(
-                "shape {shape_s} needs {} data bytes, file has {}",
-                n * size,
+                "shape {shape_s} needs {need} data bytes, file has {}",
                 body.len()
             ),
         ));

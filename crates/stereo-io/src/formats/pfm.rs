@@ -77,12 +77,14 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Pfm> {
         .and_then(|v| v.checked_mul(channels))
         .ok_or_else(|| bad(path, "size overflows"))?;
     let body = &bytes[pos..];
-    if body.len() != n * 4 {
+    let need = n
+        .checked_mul(4)
+        .ok_or_else(|| bad(path, "size overflows"))?;
+    if body.len() != need {
         return Err(bad(
             path,
             format!(
-                "{width}x{height}x{channels} needs {} data bytes, file has {}",
-                n * 4,
+                "{width}x{height}x{channels} needs {need} data bytes, file has {}",
                 body.len()
             ),
         ));
@@ -131,6 +133,21 @@ pub fn encode_gray(width: usize, height: usize, data: &[f32]) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sizes_whose_byte_count_overflows_are_refused() {
+        // Found by fuzzing (fuzz/regressions/pfm): width x height fits a usize, x 4 bytes
+        // does not, and the unchecked product wrapped (a panic with overflow checks).
+        for header in [
+            "Pf\n988448976298894 8896\n-1\n",
+            "Pf\n4 3333333333333333332\n-1\n",
+        ] {
+            let mut b = header.as_bytes().to_vec();
+            b.extend_from_slice(&[0; 8]);
+            let e = decode(Path::new("x.pfm"), &b).unwrap_err().to_string();
+            assert!(e.contains("x.pfm") && e.contains("overflows"), "{e}");
+        }
+    }
 
     #[test]
     fn decodes_big_endian_and_trailing_spaces_bottom_up() {

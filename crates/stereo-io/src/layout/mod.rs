@@ -178,6 +178,7 @@ impl Sample {
     ) -> Result<Option<DisparityMap>> {
         let Some(p) = p else { return Ok(None) };
         let d = read_disparity(p, Some(self.disp_format))?;
+        d.ensure_any_valid(p)?;
         if let Some(s) = size {
             check_same_size(
                 &self.id,
@@ -242,7 +243,9 @@ impl Sample {
                 }
             })
             .collect();
-        Ok(DisparityMap::from_vec(n.width, n.height, data))
+        let d = DisparityMap::from_vec(n.width, n.height, data);
+        d.ensure_any_valid(&gt.path)?;
+        Ok(d)
     }
 
     /// Non-occluded mask of the left view (true = visible in both views and valid), if known.

@@ -1,0 +1,859 @@
+//! Hostile and careless input through the CLI, as a new user would give it: every case must end
+//! with a non-zero exit, a message naming the file or parameter, no output written, and every
+//! input byte-identical to before (checked by SHA-256).
+
+mod common;
+use common::*;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn sha(p: &Path) -> String {
+    let d = Sha256::digest(std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Runs a command that must fail: non-zero exit, stderr naming every `needle`, and the `inputs`
+/// unchanged; returns stderr.
+fn refused(args: &[&str], needles: &[&str], inputs: &[&Path]) -> String {
+    let before: Vec<String> = inputs.iter().map(|p| sha(p)).collect();
+    let e = fails(args);
+    for n in needles {
+        assert!(
+            e.contains(n),
+            "fogbench {args:?}: message should name {n:?}:\n{e}"
+        );
+    }
+    assert!(!e.contains("panicked"), "fogbench {args:?} panicked:\n{e}");
+    let after: Vec<String> = inputs.iter().map(|p| sha(p)).collect();
+    assert_eq!(before, after, "fogbench {args:?} changed an input");
+    e
+}
+
+/// Every hidden temporary file (`.NAME.tmp…`) below `dir`.
+fn temporaries(dir: &Path) -> Vec<PathBuf> {
+    let mut out = vec![];
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(temporaries(&p));
+        } else if p.file_name().is_some_and(|n| {
+            n.to_string_lossy().starts_with('.') && n.to_string_lossy().contains(".tmp")
+        }) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+fn generate(dir: &Path, name: &str, count: usize) -> PathBuf {
+    let fs = dir.join(name);
+    ok(&[
+        "generate",
+        "flyingshapes",
+        "--out",
+        s(&fs),
+        "--count",
+        &count.to_string(),
+        "--size",
+        "96x64",
+        "--seed",
+        "1",
+    ]);
+    fs
+}
+
+/// A 1-channel PFM (bottom-up rows, little-endian) with these values.
+fn write_pfm(p: &Path, w: usize, h: usize, v: &[f32], channels: usize) {
+    let mut b = format!(
+        "{}\n{w} {h}\n-1.0\n",
+        if channels == 3 { "PF" } else { "Pf" }
+    )
+    .into_bytes();
+    for x in v {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    std::fs::write(p, b).unwrap();
+}
+
+fn left_gt(fs: &Path, id: &str) -> PathBuf {
+    fs.join("disparity/left").join(format!("{id}.pfm"))
+}
+
+/// The pass folder (`RGB_…`) of a generated FlyingShapes set.
+fn pass(fs: &Path) -> String {
+    std::fs::read_dir(fs)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .find(|n| n.starts_with("RGB_"))
+        .expect("an RGB_ pass folder")
+}
+
+/// The left image of sample `id` of dataset `fs`, under `root` (the dataset itself, or a
+/// fogged copy that mirrors its layout).
+fn image_in(fs: &Path, root: &Path, view: &str, id: &str) -> PathBuf {
+    root.join(pass(fs)).join(view).join(format!("{id}.png"))
+}
+
+fn left_image(fs: &Path, id: &str) -> PathBuf {
+    image_in(fs, fs, "left", id)
+}
+
+/// SGM's predictions for dataset `fs` into folder `out`.
+fn sgm(fs: &Path, out: &Path) -> std::process::Output {
+    ok(&[
+        "predict",
+        "--model",
+        "sgm:disp=24",
+        "--root",
+        s(fs),
+        "--out",
+        s(out),
+    ])
+}
+
+#[test]
+fn reports_never_overwrite_their_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 2);
+    let pred = dir.path().join("pred");
+    sgm(&fs, &pred);
+    let gt = left_gt(&fs, "000000");
+    let p0 = pred.join("000000.pfm");
+    // Onto the ground truth, onto a prediction, and both reports onto one file.
+    refused(
+        &[
+            "eval",
+            "--pred",
+            s(&pred),
+            "--root",
+            s(&fs),
+            "--json",
+            s(&gt),
+        ],
+        &["--json", "000000.pfm"],
+        &[&gt, &p0],
+    );
+    refused(
+        &[
+            "eval",
+            "--pred",
+            s(&pred),
+            "--root",
+            s(&fs),
+            "--csv",
+            s(&p0),
+        ],
+        &["--csv", "000000.pfm"],
+        &[&gt, &p0],
+    );
+    refused(
+        &["eval", "--pred", s(&p0), "--gt", s(&gt), "--json", s(&gt)],
+        &["--json"],
+        &[&gt, &p0],
+    );
+    let r = dir.path().join("r.txt");
+    refused(
+        &[
+            "eval",
+            "--pred",
+            s(&pred),
+            "--root",
+            s(&fs),
+            "--json",
+            s(&r),
+            "--csv",
+            s(&r),
+        ],
+        &["--json and --csv", "r.txt"],
+        &[&gt, &p0],
+    );
+    assert!(!r.exists());
+    // Where the reports may go, they are written.
+    ok(&[
+        "eval",
+        "--pred",
+        s(&pred),
+        "--root",
+        s(&fs),
+        "--json",
+        s(&r),
+    ]);
+    assert!(
+        std::fs::read_to_string(&r)
+            .unwrap()
+            .contains("\"protocol\"")
+    );
+
+    // dehaze: the transmission onto the input, or onto the output image.
+    let img = left_image(&fs, "000000");
+    let out = dir.path().join("dehazed.png");
+    refused(
+        &["dehaze", s(&img), s(&out), "--transmission", s(&img)],
+        &["000000.png", "overwrite an input"],
+        &[&img],
+    );
+    refused(
+        &["dehaze", s(&img), s(&out), "--transmission", s(&out)],
+        &["--transmission", "dehazed.png"],
+        &[&img],
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn training_never_replaces_a_run_silently() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(
+        &cfg,
+        "stage = \"student-c\"\nsteps = 1\nbatch = 1\niters = 1\n[data]\ncount = 1\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    // --resume with nothing to resume is an error, not a fresh start.
+    refused(
+        &["train", "--config", s(&cfg), "--out", s(&out), "--resume"],
+        &["--resume", "checkpoint.cfd"],
+        &[&cfg],
+    );
+    assert!(!out.join("model.cfd").exists());
+    ok(&["train", "--config", s(&cfg), "--out", s(&out)]);
+    let files = [
+        out.join("model.cfd"),
+        out.join("checkpoint.cfd"),
+        out.join("log.csv"),
+    ];
+    let inputs: Vec<&Path> = files
+        .iter()
+        .map(PathBuf::as_path)
+        .chain([cfg.as_path()])
+        .collect();
+    refused(
+        &["train", "--config", s(&cfg), "--out", s(&out)],
+        &[
+            "already holds a training run",
+            "model.cfd",
+            "--resume",
+            "--overwrite",
+        ],
+        &inputs,
+    );
+    // Asked for, the run is replaced.
+    ok(&[
+        "train",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+        "--overwrite",
+    ]);
+    assert!(files.iter().all(|f| f.is_file()));
+}
+
+#[test]
+fn resume_knows_what_produced_each_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 2);
+    let pred = dir.path().join("pred");
+    sgm(&fs, &pred);
+    let p0 = pred.join("000000.pfm");
+    // Another model into the same folder: an error naming the file and its producer.
+    refused(
+        &[
+            "predict",
+            "--model",
+            "bm:disp=24",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&pred),
+        ],
+        &["000000.pfm", "sgm", "--overwrite"],
+        &[&p0],
+    );
+    // A file with no record (put there by hand) is not replaced either.
+    let foreign = dir.path().join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::copy(&p0, foreign.join("000001.pfm")).unwrap();
+    refused(
+        &[
+            "predict",
+            "--model",
+            "sgm:disp=24",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&foreign),
+        ],
+        &["000001.pfm", "no record"],
+        &[&foreign.join("000001.pfm")],
+    );
+    // The same model: up to date. Then a changed input image redoes exactly that sample.
+    let o = sgm(&fs, &pred);
+    assert!(
+        stdout(&o).contains("0 predicted") && stdout(&o).contains("2 up to date"),
+        "{}",
+        stdout(&o)
+    );
+    for view in ["left", "right"] {
+        std::fs::copy(
+            image_in(&fs, &fs, view, "000000"),
+            image_in(&fs, &fs, view, "000001"),
+        )
+        .unwrap();
+    }
+    let o = sgm(&fs, &pred);
+    assert!(
+        stdout(&o).contains("1 predicted (1 redone"),
+        "{}",
+        stdout(&o)
+    );
+    assert_eq!(
+        sha(&pred.join("000001.pfm")),
+        sha(&p0),
+        "same images, same map"
+    );
+
+    // synth: fog made from old images is stale once the images change.
+    let fog = dir.path().join("fog");
+    let synth = [
+        "synth",
+        "--root",
+        s(&fs),
+        "--out",
+        s(&fog),
+        "--visibility",
+        "30",
+        "--seed",
+        "3",
+    ];
+    ok(&synth);
+    let o = ok(&synth);
+    assert!(
+        stdout(&o).contains("0 fogged, 2 up to date"),
+        "{}",
+        stdout(&o)
+    );
+    let fogged = image_in(&fs, &fog, "left", "000000");
+    let before = sha(&fogged);
+    let img0 = left_image(&fs, "000000");
+    let mut bytes = image::open(&img0).unwrap().to_rgb8();
+    bytes
+        .pixels_mut()
+        .for_each(|p| p.0 = [255 - p.0[0], p.0[1], p.0[2]]);
+    bytes.save(&img0).unwrap();
+    let o = ok(&synth);
+    assert!(
+        stdout(&o).contains("1 fogged, 1 up to date"),
+        "{}",
+        stdout(&o)
+    );
+    assert_ne!(before, sha(&fogged), "re-fogged from the new image");
+}
+
+#[test]
+fn malformed_disparities_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // An 8-bit PNG is not a KITTI disparity map (it would read 256 times too small).
+    let gt8 = d.join("gt8.png");
+    image::GrayImage::from_pixel(8, 4, image::Luma([40u8]))
+        .save(&gt8)
+        .unwrap();
+    let pfm = d.join("p.pfm");
+    write_pfm(&pfm, 8, 4, &[10.0; 32], 1);
+    refused(
+        &["eval", "--pred", s(&pfm), "--gt", s(&gt8)],
+        &["gt8.png", "16-bit"],
+        &[&gt8, &pfm],
+    );
+    let conv = d.join("c.pfm");
+    refused(
+        &["convert", s(&gt8), s(&conv)],
+        &["gt8.png", "16-bit"],
+        &[&gt8],
+    );
+    assert!(!conv.exists());
+    // A 3-channel PF file is not a disparity map.
+    let pf3 = d.join("rgb.pfm");
+    write_pfm(&pf3, 8, 4, &[1.0; 96], 3);
+    refused(
+        &["eval", "--pred", s(&pfm), "--gt", s(&pf3)],
+        &["rgb.pfm", "3-channel"],
+        &[&pf3],
+    );
+    // Ground truth without one valid pixel (+inf everywhere).
+    let zero = d.join("zero.pfm");
+    write_pfm(&zero, 8, 4, &[f32::INFINITY; 32], 1);
+    refused(
+        &["eval", "--pred", s(&pfm), "--gt", s(&zero)],
+        &["zero.pfm", "no valid pixel"],
+        &[&zero],
+    );
+    // A disparity a KITTI PNG cannot hold is refused, not saturated.
+    let big = d.join("big.pfm");
+    write_pfm(&big, 8, 4, &[300.0; 32], 1);
+    let png = d.join("big.png");
+    refused(
+        &["convert", s(&big), s(&png)],
+        &["big.png", "300", "KITTI"],
+        &[&big],
+    );
+    assert!(!png.exists());
+    // Two predictions for one sample: which one was meant is not guessed.
+    let fs = generate(d, "fs", 1);
+    let pred = d.join("pred");
+    sgm(&fs, &pred);
+    ok(&[
+        "convert",
+        s(&pred.join("000000.pfm")),
+        s(&pred.join("000000.npy")),
+    ]);
+    refused(
+        &["eval", "--pred", s(&pred), "--root", s(&fs)],
+        &["000000.pfm", "000000.npy"],
+        &[],
+    );
+}
+
+#[test]
+fn empty_ground_truth_is_an_error_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 2);
+    let gt = left_gt(&fs, "000001");
+    write_pfm(&gt, 96, 64, &[f32::INFINITY; 96 * 64], 1);
+    let fog = dir.path().join("fog");
+    refused(
+        &[
+            "synth",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&fog),
+            "--visibility",
+            "30",
+        ],
+        &["000001.pfm", "no valid pixel"],
+        &[&gt],
+    );
+    assert!(
+        !image_in(&fs, &fog, "left", "000001").exists(),
+        "no white image written"
+    );
+    let dense = dir.path().join("dense");
+    refused(
+        &[
+            "densify",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&dense),
+            "--method",
+            "background",
+        ],
+        &["000001.pfm", "no valid pixel"],
+        &[&gt],
+    );
+    let pred = dir.path().join("pred");
+    sgm(&fs, &pred);
+    refused(
+        &["eval", "--pred", s(&pred), "--root", s(&fs)],
+        &["000001.pfm", "no valid pixel"],
+        &[&gt],
+    );
+}
+
+#[test]
+fn corrupted_weights_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let w = dir.path().join("student.cfd");
+    let mut b = std::fs::read(repo().join("weights/cfdnet-tiny-flyingshapes/student.cfd")).unwrap();
+    let mid = b.len() / 2;
+    for x in &mut b[mid..mid + 4096] {
+        *x ^= 0x5a;
+    }
+    std::fs::write(&w, &b).unwrap();
+    let fs = generate(dir.path(), "fs", 1);
+    let (l, r) = (
+        left_image(&fs, "000000"),
+        image_in(&fs, &fs, "right", "000000"),
+    );
+    let r = s(&r).to_string();
+    let out = dir.path().join("d.pfm");
+    let spec = format!("cfdnet:{}", s(&w));
+    let args = [
+        "predict",
+        "--model",
+        &spec,
+        "--left",
+        s(&l),
+        "--right",
+        &r,
+        "--out",
+        s(&out),
+    ];
+    refused(&args, &["student.cfd", "checksum"], &[&w]);
+    assert!(!out.exists());
+    // A file cut short, too.
+    std::fs::write(&w, &b[..b.len() - 100]).unwrap();
+    refused(&args, &["student.cfd"], &[&w]);
+}
+
+#[test]
+fn absurd_parameters_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    refused(
+        &["--threads", "100000", "models"],
+        &["--threads", "100000"],
+        &[],
+    );
+    let big = d.join("big");
+    refused(
+        &[
+            "generate",
+            "flyingshapes",
+            "--out",
+            s(&big),
+            "--count",
+            "1",
+            "--size",
+            "20000x20000",
+        ],
+        &["20000x20000", "too large"],
+        &[],
+    );
+    assert!(!big.join("flyingshapes.json").exists());
+    // Under an address-space limit, a size that would not fit is an error before allocating.
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 3000000; exec '{}' generate flyingshapes --out '{}' --count 1 --size 9000x9000",
+            bin().display(),
+            s(&d.join("mem"))
+        ))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("memory") && e.contains("9000x9000"),
+        "{e}"
+    );
+    let fs = generate(d, "fs", 1);
+    refused(
+        &[
+            "synth",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&d.join("fog")),
+            "--visibility",
+            "30",
+            "--beta-profile",
+            "noise:step=1e-9",
+        ],
+        &["step must be at least"],
+        &[],
+    );
+    // An airlight range that can leave [0, 1] fails before the first sample is written.
+    let fog2 = d.join("fog2");
+    refused(
+        &[
+            "synth",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&fog2),
+            "--visibility",
+            "30",
+            "--airlight-range",
+            "0.5:2",
+        ],
+        &["airlight", "2"],
+        &[],
+    );
+    assert!(temporaries(&fog2).is_empty() && !image_in(&fs, &fog2, "left", "000000").exists());
+    // A FlyingShapes size no machine holds, in a benchmark config.
+    let cfg = d.join("b.toml");
+    std::fs::write(
+        &cfg,
+        "[[dataset]]\nname = \"fs\"\nflyingshapes = { count = 1, width = 100000, height = 100000 }\n[[condition]]\nname = \"clean\"\n[[model]]\nname = \"SGM\"\nspec = \"sgm\"\n",
+    )
+    .unwrap();
+    refused(
+        &["bench", s(&cfg), "--out", s(&d.join("b"))],
+        &["100000x100000"],
+        &[&cfg],
+    );
+    // --principal NaN is not "the default".
+    let img = left_image(&fs, "000000");
+    let gt = left_gt(&fs, "000000");
+    let out = d.join("f.png");
+    refused(
+        &[
+            "fog",
+            "--left",
+            s(&img),
+            "--right",
+            s(&img),
+            "--disp-left",
+            s(&gt),
+            "--out-left",
+            s(&out),
+            "--out-right",
+            s(&d.join("g.png")),
+            "--visibility",
+            "30",
+            "--focal",
+            "100",
+            "--baseline",
+            "0.1",
+            "--principal",
+            "nan,nan",
+        ],
+        &["--principal", "finite"],
+        &[&img, &gt],
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_timed_out_command_model_is_stopped_with_its_children() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 1);
+    let marker = dir.path().join("still-running");
+    let spec = format!(
+        "cmd[timeout=1]:sh -c 'sleep 3; touch {}' & wait",
+        s(&marker)
+    );
+    refused(
+        &[
+            "predict",
+            "--model",
+            &spec,
+            "--root",
+            s(&fs),
+            "--out",
+            s(&dir.path().join("p")),
+        ],
+        &["timed out"],
+        &[],
+    );
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    assert!(
+        !marker.exists(),
+        "the script's child kept running after the timeout"
+    );
+}
+
+#[test]
+fn a_file_size_limit_leaves_no_temporaries() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fs");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -f 8; exec '{}' generate flyingshapes --out '{}' --count 2 --size 320x192",
+            bin().display(),
+            s(&out)
+        ))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && (e.contains("too large") || e.contains("File too large")),
+        "{e}"
+    );
+    assert_eq!(temporaries(&out), Vec::<PathBuf>::new());
+    // A temporary file left by a process that died (pid 0 never exists) goes at the next write.
+    let fs = generate(dir.path(), "fs2", 1);
+    let pred = dir.path().join("pred");
+    std::fs::create_dir_all(&pred).unwrap();
+    let stale = pred.join(".000000.pfm.tmp0-3");
+    std::fs::write(&stale, b"partial").unwrap();
+    sgm(&fs, &pred);
+    assert!(!stale.exists());
+}
+
+#[test]
+fn sample_names_with_newlines_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 2);
+    // Rename sample 000001 to a name with a newline, a comma and a quote in every folder.
+    let odd = "a\nb,\"c";
+    let mut renamed = 0;
+    for sub in walk(&fs) {
+        if sub.file_stem().is_some_and(|s| s == "000001") {
+            let ext = sub.extension().unwrap().to_string_lossy().into_owned();
+            std::fs::rename(&sub, sub.with_file_name(format!("{odd}.{ext}"))).unwrap();
+            renamed += 1;
+        }
+    }
+    assert!(renamed >= 4, "images and disparities renamed");
+    let fog = dir.path().join("fog");
+    let synth = [
+        "synth",
+        "--root",
+        s(&fs),
+        "--out",
+        s(&fog),
+        "--visibility",
+        "30",
+    ];
+    let o = ok(&synth);
+    assert!(stdout(&o).contains("2 fogged"), "{}", stdout(&o));
+    let o = ok(&synth);
+    assert!(
+        stdout(&o).contains("0 fogged, 2 up to date"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = vec![];
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn clean_errors_that_already_held() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let gt = d.join("gt.pfm");
+    write_pfm(&gt, 8, 4, &[5.0; 32], 1);
+    // A PFM cut short, and PNG bytes under a .pfm name.
+    let cut = d.join("cut.pfm");
+    std::fs::write(&cut, &std::fs::read(&gt).unwrap()[..40]).unwrap();
+    refused(
+        &["eval", "--pred", s(&cut), "--gt", s(&gt)],
+        &["cut.pfm"],
+        &[&cut, &gt],
+    );
+    let fake = d.join("fake.pfm");
+    image::GrayImage::new(8, 4)
+        .save_with_format(&fake, image::ImageFormat::Png)
+        .unwrap();
+    refused(
+        &["eval", "--pred", s(&fake), "--gt", s(&gt)],
+        &["fake.pfm"],
+        &[&fake, &gt],
+    );
+    // A pickle that would run a command when unpickled by torch.load.
+    let pth = d.join("evil.pth");
+    let mut z =
+        zip_with_pickle(b"\x80\x02cos\nsystem\nq\x00X\x05\x00\x00\x00touchq\x01\x85q\x02Rq\x03.");
+    std::fs::write(&pth, std::mem::take(&mut z)).unwrap();
+    let out = d.join("w.cfd");
+    refused(
+        &["convert-weights", s(&pth), s(&out)],
+        &["evil.pth"],
+        &[&pth],
+    );
+    assert!(!out.exists());
+}
+
+/// A PyTorch-style zip (`archive/data.pkl`) holding `pickle`.
+fn zip_with_pickle(pickle: &[u8]) -> Vec<u8> {
+    // Stored (uncompressed) single-entry zip, written by hand to keep the test free of a zip
+    // writer dependency.
+    let name = b"archive/data.pkl";
+    let crc = crc32(pickle);
+    let mut out = vec![];
+    let local = out.len() as u32;
+    out.extend_from_slice(&[0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(name.len() as u16).to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(name);
+    out.extend_from_slice(pickle);
+    let cd = out.len() as u32;
+    out.extend_from_slice(&[0x50, 0x4b, 0x01, 0x02, 20, 0, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(name.len() as u16).to_le_bytes());
+    out.extend_from_slice(&[0; 12]);
+    out.extend_from_slice(&local.to_le_bytes());
+    out.extend_from_slice(name);
+    let cd_len = out.len() as u32 - cd;
+    out.extend_from_slice(&[0x50, 0x4b, 0x05, 0x06, 0, 0, 0, 0, 1, 0, 1, 0]);
+    out.extend_from_slice(&cd_len.to_le_bytes());
+    out.extend_from_slice(&cd.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out
+}
+
+fn crc32(b: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &x in b {
+        c ^= x as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                (c >> 1) ^ 0xedb8_8320
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+#[test]
+fn bench_rescores_fog_when_the_dataset_changes() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 2);
+    let cfg = dir.path().join("b.toml");
+    std::fs::write(
+        &cfg,
+        format!("seed = 1\n[[dataset]]\nname = \"fs\"\nroot = {:?}\nprotocol = \"sceneflow\"\nmetrics = [\"epe\"]\nmax_disp = 24\n\
+         [[condition]]\nname = \"clean\"\n[[condition]]\nname = \"fog\"\nfog = {{ visibility = 30 }}\n\
+         [[model]]\nname = \"SGM\"\nspec = \"sgm:disp=24\"\n", s(&fs)),
+    )
+    .unwrap();
+    let bench = |cache: &str| {
+        let out = dir.path().join(format!("out-{cache}"));
+        ok(&[
+            "bench",
+            s(&cfg),
+            "--out",
+            s(&out),
+            "--cache",
+            s(&dir.path().join(cache)),
+        ]);
+        std::fs::read_to_string(out.join("table.csv")).unwrap()
+    };
+    let first = bench("cache");
+    // Sample 000001 becomes a copy of 000000: images and ground truth.
+    for view in ["left", "right"] {
+        std::fs::copy(
+            image_in(&fs, &fs, view, "000000"),
+            image_in(&fs, &fs, view, "000001"),
+        )
+        .unwrap();
+        let gt = |id: &str| fs.join("disparity").join(view).join(format!("{id}.pfm"));
+        std::fs::copy(gt("000000"), gt("000001")).unwrap();
+    }
+    let cached = bench("cache");
+    let fresh = bench("fresh-cache");
+    assert_ne!(first, cached, "the tables follow the new data");
+    assert_eq!(
+        cached, fresh,
+        "a warm cache serves exactly what an empty one computes"
+    );
+}
