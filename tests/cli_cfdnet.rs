@@ -164,3 +164,46 @@ fn the_shipped_tiny_weights_load_and_predict() {
 fn s_(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+#[test]
+fn devices_are_checked_by_name() {
+    let w = repo().join("weights/cfdnet-tiny-flyingshapes/student.cfd");
+    let spec = format!("cfdnet:{}", s(&w));
+    let dir = tempfile::tempdir().unwrap();
+    let fs = flyingshapes(dir.path(), 1, 2);
+    let root = ["--root", s(&fs), "--out"];
+    // A classical model has no device.
+    let e = fails(
+        &[
+            &["predict", "--model", "sgm", "--device", "wgpu"][..],
+            &root,
+            &[s(&dir.path().join("a"))],
+        ]
+        .concat(),
+    );
+    assert!(
+        e.contains("--device wgpu") && e.contains("not a network"),
+        "{e}"
+    );
+    let e = fails(
+        &[
+            &["predict", "--model", &spec, "--device", "tpu"][..],
+            &root,
+            &[s(&dir.path().join("b"))],
+        ]
+        .concat(),
+    );
+    assert!(e.contains("tpu") && e.contains("unknown device"), "{e}");
+    if !cfg!(feature = "wgpu") {
+        // This build has no wgpu: the error says how to get one.
+        let e = fails(
+            &[
+                &["predict", "--model", &spec, "--device", "wgpu"][..],
+                &root,
+                &[s(&dir.path().join("c"))],
+            ]
+            .concat(),
+        );
+        assert!(e.contains("--features wgpu"), "{e}");
+    }
+}

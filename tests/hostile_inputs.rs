@@ -764,32 +764,61 @@ fn clean_errors_that_already_held() {
         &[&pth],
     );
     assert!(!out.exists());
+    // Zip members that declare gigabytes from a few compressed bytes: refused before
+    // inflating, in a .pth and in a .npz (PixelAccurateDepth predictions).
+    let deflate_zeros = [0x63, 0x60, 0x18, 0x05, 0x00, 0x00];
+    let bomb = d.join("bomb.pth");
+    std::fs::write(
+        &bomb,
+        zip_entry(b"archive/data.pkl", &deflate_zeros, 8, 0xffff_0000),
+    )
+    .unwrap();
+    refused(
+        &["convert-weights", s(&bomb), s(&out)],
+        &["bomb.pth", "decompression bomb"],
+        &[&bomb],
+    );
+    let npz = d.join("bomb.npz");
+    std::fs::write(
+        &npz,
+        zip_entry(b"arr_0.npy", &deflate_zeros, 8, 0xffff_0000),
+    )
+    .unwrap();
+    refused(
+        &["eval", "--pred", s(&npz), "--gt", s(&gt)],
+        &["bomb.npz", "decompression bomb"],
+        &[&npz],
+    );
 }
 
-/// A PyTorch-style zip (`archive/data.pkl`) holding `pickle`.
+/// A PyTorch-style zip (`archive/data.pkl`) holding `pickle`, stored.
 fn zip_with_pickle(pickle: &[u8]) -> Vec<u8> {
-    // Stored (uncompressed) single-entry zip, written by hand to keep the test free of a zip
-    // writer dependency.
-    let name = b"archive/data.pkl";
-    let crc = crc32(pickle);
-    let mut out = vec![];
-    let local = out.len() as u32;
-    out.extend_from_slice(&[0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
-    out.extend_from_slice(&crc.to_le_bytes());
-    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
-    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
-    out.extend_from_slice(&(name.len() as u16).to_le_bytes());
+    zip_entry(b"archive/data.pkl", pickle, 0, pickle.len() as u32)
+}
+
+/// A single-entry zip written by hand (no zip writer dependency): `payload` stored under
+/// `method` (0 stored, 8 deflate), its uncompressed size declared as `declared`.
+fn zip_entry(name: &[u8], payload: &[u8], method: u16, declared: u32) -> Vec<u8> {
+    let crc = crc32(payload);
+    let m = method.to_le_bytes();
+    let sizes = |out: &mut Vec<u8>| {
+        out.extend_from_slice(&crc.to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        out.extend_from_slice(&declared.to_le_bytes());
+        out.extend_from_slice(&(name.len() as u16).to_le_bytes());
+    };
+    let mut out = vec![0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, m[0], m[1], 0, 0, 0, 0];
+    sizes(&mut out);
     out.extend_from_slice(&0u16.to_le_bytes());
     out.extend_from_slice(name);
-    out.extend_from_slice(pickle);
+    out.extend_from_slice(payload);
     let cd = out.len() as u32;
-    out.extend_from_slice(&[0x50, 0x4b, 0x01, 0x02, 20, 0, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
-    out.extend_from_slice(&crc.to_le_bytes());
-    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
-    out.extend_from_slice(&(pickle.len() as u32).to_le_bytes());
-    out.extend_from_slice(&(name.len() as u16).to_le_bytes());
+    out.extend_from_slice(&[
+        0x50, 0x4b, 0x01, 0x02, 20, 0, 20, 0, 0, 0, m[0], m[1], 0, 0, 0, 0,
+    ]);
+    sizes(&mut out);
     out.extend_from_slice(&[0; 12]);
-    out.extend_from_slice(&local.to_le_bytes());
+    out.extend_from_slice(&0u32.to_le_bytes());
     out.extend_from_slice(name);
     let cd_len = out.len() as u32 - cd;
     out.extend_from_slice(&[0x50, 0x4b, 0x05, 0x06, 0, 0, 0, 0, 1, 0, 1, 0]);

@@ -18,6 +18,22 @@ pub struct Args {
     /// Cache of generated data, fog and predictions (default: results/cache next to --out).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// Run (and train) every network model on this burn device (cpu, wgpu, cuda); the other
+    /// models are unaffected.
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+/// Puts every network of `cfg` (and its training) on `device`.
+fn on_device(cfg: &mut BenchConfig, device: &str) {
+    for m in &mut cfg.models {
+        if let Some(spec) = ::models::on_device(&m.spec, device) {
+            m.spec = spec;
+            if let Some(t) = &mut m.train {
+                t.set.push(format!("device={device:?}"));
+            }
+        }
+    }
 }
 
 #[derive(Parser, Debug)]
@@ -113,7 +129,11 @@ fn execute(
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = BenchConfig::read(&a.config)?;
+    let mut cfg = BenchConfig::read(&a.config)?;
+    if let Some(d) = &a.device {
+        cfdnet::device::device(d)?;
+        on_device(&mut cfg, d);
+    }
     let stem = a
         .config
         .file_stem()

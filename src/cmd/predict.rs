@@ -31,12 +31,24 @@ pub struct Args {
     /// Largest disparity to search (default: the model's, capped by the dataset's).
     #[arg(long)]
     pub max_disp: Option<usize>,
+    /// Run the network on this burn device (cpu, or wgpu / cuda in builds with that feature);
+    /// the same as `,device=NAME` in a cfdnet:/raft-stereo: spec.
+    #[arg(long)]
+    pub device: Option<String>,
     /// Redo every sample, replacing what OUT holds (also files another model wrote).
     #[arg(long)]
     pub overwrite: bool,
 }
 
-pub fn run(a: Args) -> anyhow::Result<()> {
+pub fn run(mut a: Args) -> anyhow::Result<()> {
+    if let Some(d) = &a.device {
+        a.model = ::models::on_device(&a.model, d).with_context(|| {
+            format!(
+                "--device {d}: {} is not a network (cfdnet:, raft-stereo:)",
+                a.model
+            )
+        })?;
+    }
     let model = super::models::build(&a.model)?;
     if let (Some(l), Some(r)) = (&a.left, &a.right) {
         stereo_io::ensure_not_input(&a.out, &[l, r])?;

@@ -27,10 +27,18 @@ pub struct Args {
     /// Override a config key: --set stage=student-c --set optim.lr=1e-3 (TOML values).
     #[arg(long, value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// The burn device to train on: cpu (burn-flex), or wgpu / cuda in builds with that
+    /// feature; the same as --set device=NAME.
+    #[arg(long)]
+    pub device: Option<String>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let t = Trainer::new(&a.config, &a.out, &a.set)?;
+    let mut sets = a.set.clone();
+    if let Some(d) = &a.device {
+        sets.push(format!("device={d:?}"));
+    }
+    let t = Trainer::new(&a.config, &a.out, &sets)?;
     stereo_io::ensure_not_input(&t.weights_path(), &[&a.config])?;
     let start = match (a.resume, a.overwrite) {
         (true, _) => Start::Resume,

@@ -155,9 +155,12 @@ type Weights = BTreeMap<String, (Vec<usize>, Vec<f32>)>;
 fn decode_weights(path: &Path, b: &[u8]) -> Result<Weights, CfdError> {
     let bad = || werr(path, "the weights section is truncated");
     let mut pos = 0usize;
+    // Every length comes from the file: sums and products are checked (found by fuzzing:
+    // fuzz/regressions/cfd; unchecked, they overflowed).
     let mut take = |n: usize| -> Result<&[u8], CfdError> {
-        let s = b.get(pos..pos + n).ok_or_else(bad)?;
-        pos += n;
+        let end = pos.checked_add(n).ok_or_else(bad)?;
+        let s = b.get(pos..end).ok_or_else(bad)?;
+        pos = end;
         Ok(s)
     };
     let u32_ = |s: &[u8]| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize;
@@ -172,8 +175,11 @@ fn decode_weights(path: &Path, b: &[u8]) -> Result<Weights, CfdError> {
             let s = take(8)?;
             dims.push(u64::from_le_bytes(s.try_into().map_err(|_| bad())?) as usize);
         }
-        let count: usize = dims.iter().product();
-        let data = take(count * 4)?
+        let bytes = dims
+            .iter()
+            .try_fold(4usize, |acc, &d| acc.checked_mul(d))
+            .ok_or_else(bad)?;
+        let data = take(bytes)?
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();

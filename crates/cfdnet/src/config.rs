@@ -189,9 +189,33 @@ impl RaftStereoConfig {
         if self.iters == 0 {
             return Err("iters must be at least 1".into());
         }
+        // A configuration read from a file must not make the network's allocation unbounded:
+        // RAFT-Stereo's widest layer has 256 channels, its deepest search 4 levels × radius 4.
+        let widths = self.hidden_dims.iter().chain(&self.encoder_dims).chain([
+            &self.feature_dim,
+            &self.motion_dim,
+            &self.head_dim,
+        ]);
+        if let Some(w) = widths.max().filter(|&&w| w > MAX_WIDTH) {
+            return Err(format!("a layer width of {w} exceeds {MAX_WIDTH}"));
+        }
+        if self.hidden_dims.len() > 3 || self.corr_levels > 8 || self.corr_radius > 32 {
+            return Err(format!(
+                "{} hidden_dims, corr_levels = {}, corr_radius = {}: at most 3, 8 and 32",
+                self.hidden_dims.len(),
+                self.corr_levels,
+                self.corr_radius
+            ));
+        }
+        if self.iters > 1000 {
+            return Err(format!("iters = {}: at most 1000", self.iters));
+        }
         Ok(())
     }
 }
+
+/// The widest layer a configuration may ask for (16× RAFT-Stereo's widest).
+pub const MAX_WIDTH: usize = 4096;
 
 #[cfg(test)]
 mod tests {

@@ -8,8 +8,8 @@
 
 use crate::error::CfdError;
 use std::collections::BTreeMap;
-use std::io::Read;
 use std::path::Path;
+use stereo_io::formats::archive::read_entry;
 
 /// A tensor of the checkpoint, converted to f32, row-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,10 +59,22 @@ fn err(path: &Path, reason: impl Into<String>) -> CfdError {
     }
 }
 
+/// Member `name` of the archive, read whole with its declared size checked (no zip bombs).
+fn member(
+    zip: &mut zip::ZipArchive<std::fs::File>,
+    name: &str,
+    archive_len: u64,
+) -> std::io::Result<Vec<u8>> {
+    let mut f = zip.by_name(name).map_err(std::io::Error::other)?;
+    let (declared, compressed) = (f.size(), f.compressed_size());
+    read_entry(&mut f, declared, compressed, archive_len)
+}
+
 /// Reads every tensor of the state dict in `path` (a top-level `state_dict` or `model` entry is
 /// unwrapped). Keys keep their names (a `module.` prefix is the caller's to strip).
 pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, CfdError> {
     let file = std::fs::File::open(path).map_err(|e| err(path, e.to_string()))?;
+    let archive_len = file.metadata().map_err(|e| err(path, e.to_string()))?.len();
     let mut zip = zip::ZipArchive::new(file).map_err(|e| {
         err(
             path,
@@ -77,9 +89,7 @@ pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, CfdEr
         .find(|n| n.ends_with("data.pkl"))
         .ok_or_else(|| err(path, "the archive has no data.pkl"))?;
     let prefix = pkl_name.trim_end_matches("data.pkl").to_string();
-    let mut pkl = Vec::new();
-    zip.by_name(&pkl_name)
-        .and_then(|mut f| f.read_to_end(&mut pkl).map_err(Into::into))
+    let pkl = member(&mut zip, &pkl_name, archive_len)
         .map_err(|e| err(path, format!("reading {pkl_name}: {e}")))?;
     let root = Unpickler::new(&pkl).run().map_err(|e| err(path, e))?;
     let root = unwrap_state_dict(root);
@@ -98,9 +108,7 @@ pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, CfdEr
         };
         if !storages.contains_key(&t.key) {
             let entry = format!("{prefix}data/{}", t.key);
-            let mut bytes = Vec::new();
-            zip.by_name(&entry)
-                .and_then(|mut f| f.read_to_end(&mut bytes).map_err(Into::into))
+            let bytes = member(&mut zip, &entry, archive_len)
                 .map_err(|e| err(path, format!("reading storage {entry}: {e}")))?;
             storages.insert(t.key.clone(), bytes);
         }

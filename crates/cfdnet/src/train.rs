@@ -817,29 +817,51 @@ impl Ctx<'_> {
             let hb = self.sampler.batch(step)?;
             let q = hb.quad(self.ad);
             let tgt = hb.target(self.ad);
-            let terms = loss(&model, &q, &tgt, &hb);
             let lr = t.cfg.optim.lr_at(step, t.cfg.steps);
-            let rec = StepLog {
-                step: step + 1,
-                lr,
-                total: scalar(&terms.total),
-                disp_clean: terms.disp_clean.as_ref().map(scalar),
-                disp_fog: terms.disp_fog.as_ref().map(scalar),
-                dist: terms.dist.as_ref().map(scalar),
-                cont: terms.cont.as_ref().map(scalar),
-                epe: epe(terms.last.clone().detach(), &hb.disp, &hb.valid),
-                ms: 0.0,
+            let optim = &mut *self.optim;
+            // A backend that cannot run an op panics inside burn; that becomes an error naming
+            // the device and the step, and the last checkpoint stays as it was.
+            let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
+                || -> Result<(M, StepLog), CfdError> {
+                    let terms = loss(&model, &q, &tgt, &hb);
+                    let rec = StepLog {
+                        step: step + 1,
+                        lr,
+                        total: scalar(&terms.total),
+                        disp_clean: terms.disp_clean.as_ref().map(scalar),
+                        disp_fog: terms.disp_fog.as_ref().map(scalar),
+                        dist: terms.dist.as_ref().map(scalar),
+                        cont: terms.cont.as_ref().map(scalar),
+                        epe: epe(terms.last.clone().detach(), &hb.disp, &hb.valid),
+                        ms: 0.0,
+                    };
+                    if !rec.total.is_finite() {
+                        return Err(CfdError::Data(format!(
+                            "the loss became {} at step {} (lower optim.lr?)",
+                            rec.total,
+                            step + 1
+                        )));
+                    }
+                    let mut grads = GradientsParams::from_grads(terms.total.backward(), &model);
+                    clip_global_norm(&model, &mut grads, t.cfg.optim.clip);
+                    Ok((optim.step(lr, model, grads), rec))
+                },
+            ));
+            let (stepped_model, rec) = match stepped {
+                Ok(r) => r?,
+                Err(payload) => {
+                    let why = payload
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_else(|| "unknown panic".into());
+                    return Err(CfdError::Device(
+                        t.cfg.device.clone().unwrap_or_else(|| "cpu".into()),
+                        format!("the backend failed in training step {}: {why}", step + 1),
+                    ));
+                }
             };
-            if !rec.total.is_finite() {
-                return Err(CfdError::Data(format!(
-                    "the loss became {} at step {} (lower optim.lr?)",
-                    rec.total,
-                    step + 1
-                )));
-            }
-            let mut grads = GradientsParams::from_grads(terms.total.backward(), &model);
-            clip_global_norm(&model, &mut grads, t.cfg.optim.clip);
-            model = self.optim.step(lr, model, grads);
+            model = stepped_model;
             let rec = StepLog {
                 ms: t0.elapsed().as_secs_f64() * 1000.0,
                 ..rec

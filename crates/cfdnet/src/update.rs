@@ -6,8 +6,8 @@ use crate::conv::Conv;
 use crate::norm::{Init, conv};
 use burn::prelude::*;
 use burn::tensor::activation::{relu, sigmoid, tanh};
-use burn::tensor::module::{avg_pool2d, interpolate};
-use burn::tensor::ops::{AvgPoolOptions, InterpolateMode, InterpolateOptions};
+use burn::tensor::module::avg_pool2d;
+use burn::tensor::ops::AvgPoolOptions;
 
 /// Correlation features and the current flow → motion features (`encoder`).
 #[derive(Module, Debug)]
@@ -122,15 +122,43 @@ pub fn pool2x(x: Tensor<4>) -> Tensor<4> {
     )
 }
 
-/// Bilinear resize with aligned corners to `like`'s size (`interp`).
+/// Bilinear resize with aligned corners to `like`'s size (`interp`), written as two small
+/// matrix products (along W, then along H). Forward it equals burn's aligned-corner bilinear
+/// `interpolate`; unlike it, every backend differentiates it (burn's JIT backends, wgpu and
+/// cuda, have no bilinear-interpolate backward).
 pub fn interp(x: Tensor<4>, like: &Tensor<4>) -> Tensor<4> {
-    let [_, _, h, w] = like.dims();
-    interpolate(
-        x,
-        InterpolateOptions::new(InterpolateMode::Bilinear)
-            .with_align_corners(true)
-            .with_output_size([h, w]),
-    )
+    let [b, c, hi, wi] = x.dims();
+    let [_, _, ho, wo] = like.dims();
+    let device = x.device();
+    // [B·C·hi, wi] × [wi, wo], then the same along H on the transposed result.
+    let y = x
+        .reshape([b * c * hi, wi])
+        .matmul(resize_matrix(wi, wo, &device))
+        .reshape([b, c, hi, wo]);
+    y.swap_dims(2, 3)
+        .reshape([b * c * wo, hi])
+        .matmul(resize_matrix(hi, ho, &device))
+        .reshape([b, c, wo, ho])
+        .swap_dims(2, 3)
+}
+
+/// `[n_in, n_out]`: column j holds the linear-interpolation weights of output j, which samples
+/// the input at `j·(n_in − 1)/(n_out − 1)` (aligned corners; one output samples the first).
+fn resize_matrix(n_in: usize, n_out: usize, device: &Device) -> Tensor<2> {
+    let mut m = vec![0f32; n_in * n_out];
+    for j in 0..n_out {
+        let src = if n_out > 1 {
+            j as f64 * (n_in - 1) as f64 / (n_out - 1) as f64
+        } else {
+            0.0
+        };
+        let i0 = (src.floor() as usize).min(n_in - 1);
+        let i1 = (i0 + 1).min(n_in - 1);
+        let a = (src - i0 as f64) as f32;
+        m[i0 * n_out + j] += 1.0 - a;
+        m[i1 * n_out + j] += a;
+    }
+    Tensor::from_data(TensorData::new(m, [n_in, n_out]), device)
 }
 
 impl UpdateBlock {
@@ -203,5 +231,44 @@ impl UpdateBlock {
             .forward(relu(self.mask.conv1.forward(h)))
             .mul_scalar(0.25);
         (mask, delta)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::tensor::module::interpolate;
+    use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
+
+    #[test]
+    fn matrix_resize_equals_aligned_corner_bilinear_interpolate() {
+        let device = Device::flex();
+        for (hi, wi, ho, wo) in [
+            (3, 5, 6, 10),
+            (4, 7, 7, 13),
+            (5, 5, 2, 3),
+            (1, 4, 3, 1),
+            (6, 9, 6, 9),
+        ] {
+            let n = 2 * 3 * hi * wi;
+            let v: Vec<f32> = (0..n)
+                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 7.0)
+                .collect();
+            let x: Tensor<4> = Tensor::from_data(TensorData::new(v, [2, 3, hi, wi]), &device);
+            let like: Tensor<4> = Tensor::zeros([2, 3, ho, wo], &device);
+            let want = interpolate(
+                x.clone(),
+                InterpolateOptions::new(InterpolateMode::Bilinear)
+                    .with_align_corners(true)
+                    .with_output_size([ho, wo]),
+            );
+            let got = interp(x, &like);
+            assert_eq!(got.dims(), [2, 3, ho, wo]);
+            let diff: f32 = (got - want).abs().max().into_scalar();
+            assert!(
+                diff <= 1e-5,
+                "{hi}x{wi} -> {ho}x{wo}: max difference {diff}"
+            );
+        }
     }
 }

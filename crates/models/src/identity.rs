@@ -28,3 +28,47 @@ pub fn identity(spec: &str, built: Option<&dyn Matcher>) -> String {
     }
     id
 }
+
+/// The networks, the models that run on a burn device.
+const NETWORKS: [&str; 2] = ["cfdnet", "raft-stereo"];
+
+/// `spec` with its network run on burn device `device` (`cpu`, `wgpu`, `cuda`, …): a
+/// `device=` parameter set or replaced; `None` when the model is not a network (SGM, `cmd:`, …
+/// run on the CPU whatever the device). `dcp+` compositions keep their prefix.
+pub fn on_device(spec: &str, device: &str) -> Option<String> {
+    let body = spec.strip_prefix("dcp+").unwrap_or(spec);
+    let name = body.split([':', '[', ',']).next().unwrap_or(body);
+    if !NETWORKS.contains(&name) || !body.contains(':') {
+        return None;
+    }
+    let mut parts: Vec<&str> = spec
+        .split(',')
+        .filter(|p| !p.trim_start().starts_with("device="))
+        .collect();
+    let d = format!("device={device}");
+    parts.push(&d);
+    Some(parts.join(","))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::on_device;
+
+    #[test]
+    fn device_goes_to_networks_only() {
+        assert_eq!(
+            on_device("cfdnet:w.cfd", "wgpu").as_deref(),
+            Some("cfdnet:w.cfd,device=wgpu")
+        );
+        assert_eq!(
+            on_device("raft-stereo:w.pth,device=cpu,iters=7", "wgpu").as_deref(),
+            Some("raft-stereo:w.pth,iters=7,device=wgpu")
+        );
+        assert_eq!(
+            on_device("dcp+cfdnet:w.cfd", "cuda").as_deref(),
+            Some("dcp+cfdnet:w.cfd,device=cuda")
+        );
+        assert_eq!(on_device("sgm:disp=64", "wgpu"), None);
+        assert_eq!(on_device("cmd:run cfdnet:x", "wgpu"), None);
+    }
+}

@@ -10,5 +10,5 @@ mod identity;
 mod registry;
 
 pub use external::{CommandModel, Predictions};
-pub use identity::{identity, named_files};
+pub use identity::{identity, named_files, on_device};
 pub use registry::{MODEL_NAMES, ModelsError, build, build_str, describe};

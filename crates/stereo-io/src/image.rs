@@ -125,8 +125,45 @@ pub fn read_image(path: &Path) -> Result<Image> {
     decode_image(path, &bytes)
 }
 
+/// Pixels an encoded byte may stand for: above what any real image reaches (deflate is at most
+/// 1032:1, and a 1-bit PNG packs 8 pixels a byte; a flat JPEG block costs a few bits), far below
+/// a crafted header's claim (775 bytes of JPEG announcing 16724×19012, which decoded to 20 GB of
+/// float buffers).
+const MAX_PIXELS_PER_BYTE: u64 = 8 * 1100;
+
+/// Checks an encoded image's announced size against its length and the free memory (as
+/// 32-bit floats, how fogbench holds images) before it is decoded.
+pub(crate) fn check_announced_size(path: &Path, bytes: &[u8]) -> Result<()> {
+    let Ok((w, h)) = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|_| ())
+        .and_then(|r| r.into_dimensions().map_err(|_| ()))
+    else {
+        // The decoder itself will say what is wrong.
+        return Ok(());
+    };
+    let pixels = w as u64 * h as u64;
+    let limit = (bytes.len() as u64)
+        .saturating_mul(MAX_PIXELS_PER_BYTE)
+        .saturating_add(1 << 20);
+    if pixels > limit {
+        return Err(IoError::Image {
+            path: path.to_path_buf(),
+            reason: format!(
+                "announces {w}x{h} pixels, more than {} bytes of image data can encode",
+                bytes.len()
+            ),
+        });
+    }
+    crate::memory::ensure_fits(
+        pixels.saturating_mul(3 * 4 * 2),
+        &path.display().to_string(),
+    )
+}
+
 /// Decodes an encoded image held in memory; `path` only names it in errors.
 pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image> {
+    check_announced_size(path, bytes)?;
     let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| IoError::Image {
@@ -299,6 +336,7 @@ pub fn write_image(path: &Path, img: &Image) -> Result<()> {
 /// Low-bit-depth PNGs are expanded to 0..255 by the decoder (a 1-bit 1 reads as 255).
 pub fn read_gray8(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
+    check_announced_size(path, &bytes)?;
     let img = image::load_from_memory(&bytes).map_err(|e| IoError::Image {
         path: path.to_path_buf(),
         reason: e.to_string(),

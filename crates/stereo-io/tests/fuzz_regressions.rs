@@ -1,19 +1,43 @@
 //! Inputs the fuzzers found (`fuzz/`), each kept as a file and read through the public API:
 //! every one must be a clean error naming the file, with no panic and no huge allocation.
+//!
+//! - `pfm-size-overflow-*.pfm`: width × height × channels fits a usize but × 4 bytes does not;
+//!   the unchecked product wrapped (a panic where overflow is checked).
+//! - `exr-alloc-*.exr`: headers announcing gigabytes to terabytes of pixels in a file of a few
+//!   hundred bytes; the decoder allocated them (out of memory, or an allocation past what the
+//!   allocator supports). Now refused from the header before decoding.
+//! - `jpeg-size-bomb.jpg`: 775 bytes of JPEG announcing 16724×19012 pixels; decoded, then held
+//!   as floats, it took 20 GB. Now refused from the header.
 
 use std::path::Path;
-use stereo_io::read_disparity;
-
-fn refused(name: &str, needle: &str) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fuzz-regressions")
-        .join(name);
-    let e = read_disparity(&p, None).expect_err(name).to_string();
-    assert!(e.contains(name) && e.contains(needle), "{name}: {e}");
-}
+use stereo_io::{read_disparity, read_image};
 
 #[test]
-fn exr_header_announcing_gigabytes_is_refused_before_allocating() {
-    // 612 bytes whose header asked the decoder for 27 GB (an out-of-memory abort before).
-    refused("exr-alloc-bomb.exr", "OpenEXR");
+fn every_fuzz_finding_is_a_clean_error() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-regressions");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        let (err, want) = if name.ends_with(".jpg") {
+            let e = read_image(&p).map(|_| ()).expect_err(&name).to_string();
+            (e, "announces 16724x19012")
+        } else {
+            let e = read_disparity(&p, None)
+                .map(|_| ())
+                .expect_err(&name)
+                .to_string();
+            (
+                e,
+                if name.ends_with(".pfm") {
+                    "overflows"
+                } else {
+                    "headers announce"
+                },
+            )
+        };
+        assert!(err.contains(&name) && err.contains(want), "{name}: {err}");
+        n += 1;
+    }
+    assert!(n >= 29, "the findings are all there ({n})");
 }

@@ -224,18 +224,17 @@ pub fn read_npz_array(path: &Path, name: &str) -> Result<NpyArray> {
 }
 
 fn npz_entry(path: &Path, name: &str) -> Result<Vec<u8>> {
-    use std::io::Read;
     let file = std::fs::File::open(path).map_err(|e| IoError::open(path, e))?;
+    let len = file.metadata().map_err(|e| IoError::open(path, e))?.len();
     let mut zip =
         zip::ZipArchive::new(file).map_err(|e| bad(path, format!("not a .npz archive: {e}")))?;
     let entry = format!("{name}.npy");
     let mut f = zip
         .by_name(&entry)
         .map_err(|_| bad(path, format!("archive has no array {entry:?}")))?;
-    let mut bytes = Vec::new();
-    f.read_to_end(&mut bytes)
-        .map_err(|e| bad(path, format!("cannot inflate {entry}: {e}")))?;
-    Ok(bytes)
+    let (declared, compressed) = (f.size(), f.compressed_size());
+    super::archive::read_entry(&mut f, declared, compressed, len)
+        .map_err(|e| bad(path, format!("cannot inflate {entry}: {e}")))
 }
 
 #[cfg(test)]
