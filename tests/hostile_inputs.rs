@@ -104,6 +104,13 @@ fn left_image(fs: &Path, id: &str) -> PathBuf {
     image_in(fs, fs, "left", id)
 }
 
+/// `synth` of dataset `fs` into `out` at 30 m visibility, with `extra` arguments.
+fn synth_args<'a>(fs: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["synth", "--root", fs, "--out", out, "--visibility", "30"];
+    a.extend_from_slice(extra);
+    a
+}
+
 /// SGM's predictions for dataset `fs` into folder `out`.
 fn sgm(fs: &Path, out: &Path) -> std::process::Output {
     ok(&[
@@ -322,17 +329,7 @@ fn resume_knows_what_produced_each_file() {
 
     // synth: fog made from old images is stale once the images change.
     let fog = dir.path().join("fog");
-    let synth = [
-        "synth",
-        "--root",
-        s(&fs),
-        "--out",
-        s(&fog),
-        "--visibility",
-        "30",
-        "--seed",
-        "3",
-    ];
+    let synth = synth_args(s(&fs), s(&fog), &["--seed", "3"]);
     ok(&synth);
     let o = ok(&synth);
     assert!(
@@ -430,15 +427,7 @@ fn empty_ground_truth_is_an_error_everywhere() {
     write_pfm(&gt, 96, 64, &[f32::INFINITY; 96 * 64], 1);
     let fog = dir.path().join("fog");
     refused(
-        &[
-            "synth",
-            "--root",
-            s(&fs),
-            "--out",
-            s(&fog),
-            "--visibility",
-            "30",
-        ],
+        &synth_args(s(&fs), s(&fog), &[]),
         &["000001.pfm", "no valid pixel"],
         &[&gt],
     );
@@ -547,34 +536,18 @@ fn absurd_parameters_are_bounded() {
     );
     let fs = generate(d, "fs", 1);
     refused(
-        &[
-            "synth",
-            "--root",
+        &synth_args(
             s(&fs),
-            "--out",
             s(&d.join("fog")),
-            "--visibility",
-            "30",
-            "--beta-profile",
-            "noise:step=1e-9",
-        ],
+            &["--beta-profile", "noise:step=1e-9"],
+        ),
         &["step must be at least"],
         &[],
     );
     // An airlight range that can leave [0, 1] fails before the first sample is written.
     let fog2 = d.join("fog2");
     refused(
-        &[
-            "synth",
-            "--root",
-            s(&fs),
-            "--out",
-            s(&fog2),
-            "--visibility",
-            "30",
-            "--airlight-range",
-            "0.5:2",
-        ],
+        &synth_args(s(&fs), s(&fog2), &["--airlight-range", "0.5:2"]),
         &["airlight", "2"],
         &[],
     );
@@ -697,15 +670,7 @@ fn sample_names_with_newlines_resume() {
     }
     assert!(renamed >= 4, "images and disparities renamed");
     let fog = dir.path().join("fog");
-    let synth = [
-        "synth",
-        "--root",
-        s(&fs),
-        "--out",
-        s(&fog),
-        "--visibility",
-        "30",
-    ];
+    let synth = synth_args(s(&fs), s(&fog), &[]);
     let o = ok(&synth);
     assert!(stdout(&o).contains("2 fogged"), "{}", stdout(&o));
     let o = ok(&synth);
