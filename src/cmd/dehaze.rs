@@ -1,4 +1,5 @@
-//! `fogbench dehaze`: dark-channel-prior dehazing of one image (the stage of `dcp+MODEL`).
+//! `fogbench dehaze`: dehazing of one image, by the dark-channel prior (the stage of
+//! `dcp+MODEL`, the default) or a trained FFA-Net / AOD-Net (`--model ffa:W`, `aod:W`).
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -7,9 +8,12 @@ use std::path::PathBuf;
 pub struct Args {
     pub input: PathBuf,
     pub output: PathBuf,
-    /// Also write the refined transmission as a grey PNG.
+    /// Also write the refined transmission as a grey PNG (dcp only).
     #[arg(long)]
     pub transmission: Option<PathBuf>,
+    /// `dcp` (default), `ffa:WEIGHTS` or `aod:WEIGHTS` (`,device=…` allowed).
+    #[arg(long, default_value = "dcp")]
+    pub model: String,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -24,6 +28,32 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     let img = stereo_io::read_image(&a.input)?;
+    if a.model != "dcp" {
+        let st = matcher::ModelSpec::parse_stage(&a.model)?;
+        anyhow::ensure!(
+            matcher::LEARNED_STAGES.contains(&st.name.as_str()) && st.arg.is_some(),
+            "--model {}: dcp, ffa:WEIGHTS or aod:WEIGHTS",
+            a.model
+        );
+        anyhow::ensure!(
+            a.transmission.is_none(),
+            "--transmission is the dark-channel prior's; {} estimates none",
+            st.name
+        );
+        st.check_keys(&["device"])?;
+        let device: String = st.get("device", "cpu".to_string())?;
+        let path = PathBuf::from(st.arg.clone().unwrap_or_default());
+        let want = if st.name == "ffa" {
+            "ffa-net"
+        } else {
+            "aod-net"
+        };
+        let d = dehaze::inference::Dehazer::open_as(&path, &device, want)?;
+        let out = d.dehaze(&img)?;
+        stereo_io::write_image(&a.output, &out)?;
+        println!("{} dehazed -> {}", st.name, a.output.display());
+        return Ok(());
+    }
     let d = baselines::dcp::dehaze(&img, &baselines::DcpParams::default());
     stereo_io::write_image(&a.output, &d.image)?;
     if let Some(t) = &a.transmission {

@@ -65,11 +65,11 @@ pub enum Command {
     Predict(Box<predict::Args>),
     /// List the models `--model` accepts, with their parameters.
     Models,
-    /// Train CFDNet (teacher or a student variant) or RAFT-Stereo from a TOML config.
+    /// Train CFDNet (teacher or a student variant), RAFT-Stereo, AOD-Net or FFA-Net from a TOML config.
     Train(train::Args),
     /// Convert an official RAFT-Stereo .pth to fogbench's .cfd weight format.
     ConvertWeights(convert_weights::Args),
-    /// Dark-channel-prior dehazing of one image.
+    /// Dehaze one image: dark-channel prior, or a trained FFA-Net / AOD-Net (--model ffa:W).
     Dehaze(dehaze::Args),
     /// Score predictions under a devkit's protocol (KITTI, Middlebury, ETH3D, SceneFlow, …).
     Eval(Box<eval::Args>),

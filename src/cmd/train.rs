@@ -1,17 +1,19 @@
-//! `fogbench train --config FILE.toml --out DIR`: trains the CFDNet teacher or a student
-//! variant (see docs/cfdnet.md for every key); `--resume` continues exactly.
+//! `fogbench train --config FILE.toml --out DIR`: trains the network the config names
+//! (`network`: the CFDNet teacher or a student variant by default, `aod-net`, `ffa-net`; see
+//! docs/cfdnet.md and docs/baselines.md for every key); `--resume` continues exactly.
 
 use anyhow::Context;
-use cfdnet::train::{Start, Trainer};
 use clap::Parser;
 use std::path::PathBuf;
+use train::Start;
 
 #[derive(Parser, Debug)]
 pub struct Args {
     /// The training config (TOML). Paths in it are relative to its folder.
     #[arg(long)]
     pub config: PathBuf,
-    /// Output folder: checkpoint.cfd (resumable), model.cfd (final weights), log.csv.
+    /// Output folder: checkpoint.cfd (resumable), model.cfd (final weights), log.csv, and with
+    /// a [validate] table best.cfd (the best validated step) and training.png (the curves).
     #[arg(long)]
     pub out: PathBuf,
     /// Continue from OUT/checkpoint.cfd (same config required; an error if there is none).
@@ -38,53 +40,78 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(d) = &a.device {
         sets.push(format!("device={d:?}"));
     }
-    let t = Trainer::new(&a.config, &a.out, &sets)?;
-    stereo_io::ensure_not_input(&t.weights_path(), &[&a.config])?;
+    let t = models::training::trainer(&a.config, &a.out, &sets).map_err(|e| anyhow::anyhow!(e))?;
+    let r = t.run_config();
+    stereo_io::ensure_not_input(&r.weights_path(), &[&a.config])?;
     let start = match (a.resume, a.overwrite) {
         (true, _) => Start::Resume,
         (_, true) => Start::Overwrite,
         _ => Start::Fresh,
     };
-    let total = t.cfg.steps as u64;
-    let pb = super::progress::bar(total, "train");
-    if a.resume && t.checkpoint_path().exists() {
-        let m = cfdnet::checkpoint::read_meta(&t.checkpoint_path())?;
-        pb.set_position(m.step as u64);
-    }
-    let mut on_step = |l: &cfdnet::train::StepLog| {
+    let steps = r.cfg.steps;
+    let pb = super::progress::bar(steps as u64, "train");
+    let mut on_step = |l: &train::StepLog| {
         pb.set_position(l.step as u64);
-        let mut msg = format!("loss {:.3} epe {:.2}", l.total, l.epe);
-        for (n, v) in [("dist", l.dist), ("cont", l.cont)] {
+        let mut msg = format!("loss {:.3}", l.total);
+        for (n, v) in &l.values {
             if let Some(v) = v {
                 msg.push_str(&format!(" {n} {v:.3}"));
             }
         }
+        if l.validated() {
+            pb.println(format!("step {}: validation {}", l.step, scores(&l.val)));
+        }
         pb.set_message(msg);
     };
     let s = t
-        .run(start, a.stop_after, &mut on_step)
+        .train(start, a.stop_after, &mut on_step)
+        .map_err(|e| anyhow::anyhow!(e))
         .with_context(|| format!("training with {}", a.config.display()))?;
     pb.finish_and_clear();
     let last = s
         .last
         .as_ref()
-        .map(|l| format!(", last loss {:.3}, EPE {:.2} px", l.total, l.epe))
+        .map(|l| {
+            let epe = l
+                .get("epe")
+                .map(|e| format!(", EPE {e:.2} px"))
+                .unwrap_or_default();
+            let psnr = l
+                .get("psnr")
+                .map(|e| format!(", PSNR {e:.2} dB"))
+                .unwrap_or_default();
+            format!(", last loss {:.4}{epe}{psnr}", l.total)
+        })
         .unwrap_or_default();
-    if s.resumed_from + s.steps_run >= t.cfg.steps {
+    if s.resumed_from + s.steps_run >= steps {
         println!(
             "trained {} ({} steps, {:.0} s{last}) -> {}",
-            t.cfg.stage,
+            t.label(),
             s.steps_run,
             s.seconds,
             s.weights.display()
         );
     } else {
         println!(
-            "stopped at step {} of {} ({:.0} s{last}); continue with --resume",
+            "stopped at step {} of {steps} ({:.0} s{last}); continue with --resume",
             s.resumed_from + s.steps_run,
-            t.cfg.steps,
             s.seconds
         );
     }
+    if let Some((step, v)) = &s.best {
+        println!(
+            "best validation at step {step}: {} -> {}",
+            scores(v),
+            r.best_path().display()
+        );
+    }
     Ok(())
+}
+
+/// "val_epe_clean 1.23, val_bad3_clean 4.5, …" with the `val_` prefix dropped.
+fn scores(v: &train::Values) -> String {
+    v.iter()
+        .filter_map(|(n, x)| x.map(|x| format!("{} {x:.3}", n.trim_start_matches("val_"))))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -13,22 +13,14 @@ pub enum CfdError {
     /// A training config file that does not parse or names an unknown key.
     #[error("{}: {reason}", path.display())]
     ConfigFile { path: PathBuf, reason: String },
-    /// An output folder whose contents do not allow the run asked for (an earlier run without
-    /// `--resume`, no checkpoint with it).
-    #[error("{}: {reason}", path.display())]
-    Output { path: PathBuf, reason: String },
-    /// Training data that cannot be used (empty dataset, missing ground truth, crop too big).
+    /// Data a network cannot use (a validation pair it cannot predict).
     #[error("data: {0}")]
     Data(String),
-    #[error("{}: {source}", path.display())]
-    File {
-        path: PathBuf,
-        source: std::io::Error,
-    },
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
     #[error(transparent)]
-    Fog(#[from] fogsynth::FogError),
-    #[error("device {0:?} is not available: {1}")]
-    Device(String, String),
+    Record(#[from] netcore::RecordError),
+    /// The shared training loop's errors (config, data, output folder, device, files).
+    #[error(transparent)]
+    Train(#[from] ::train::TrainError),
 }

@@ -4,32 +4,35 @@
 //!
 //! One file per part of the architecture figure: [`extractor`], [`converter`], [`corr`],
 //! [`update`], [`upsample`], [`model`], [`teacher`], [`student`], [`loss`], and around them the
-//! training loop ([`train`], [`data`]), checkpoints and the PyTorch weight reader. It is not a
-//! general training framework and holds no dataset code of its own: samples come from
-//! `stereo-io` layouts or the FlyingShapes generator, fog from `fogsynth`.
+//! training stages on the shared loop ([`train`], [`task`], [`validate`]), checkpoints and the PyTorch
+//! weight reader. It holds no training loop, data pipeline or dataset code of its own: those are
+//! `crates/train`'s, samples come from `stereo-io` layouts or the FlyingShapes generator, fog
+//! from `fogsynth`.
 
 pub mod checkpoint;
 pub mod config;
-pub mod conv;
+pub use netcore::conv;
 pub mod converter;
 pub mod corr;
-pub mod data;
-pub mod device;
 pub mod error;
 pub mod extractor;
 pub mod inference;
 pub mod loss;
 pub mod model;
 pub mod norm;
-pub mod paths;
+pub use netcore::paths;
 pub mod pth;
 pub mod student;
+pub mod task;
 pub mod teacher;
 pub mod train;
 pub mod update;
 pub mod upsample;
+pub mod validate;
 pub mod weights;
 
+/// Device selection lives in the shared training crate; re-exported for callers of this crate.
+pub use ::train::device;
 pub use config::{ConverterKind, NormKind, RaftStereoConfig};
 pub use error::CfdError;
 pub use model::RaftStereo;

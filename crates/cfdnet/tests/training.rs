@@ -47,7 +47,16 @@ type Losses = Vec<(
 
 fn losses(l: &[StepLog]) -> Losses {
     l.iter()
-        .map(|s| (s.step, s.total, s.disp_clean, s.disp_fog, s.dist, s.cont))
+        .map(|s| {
+            (
+                s.step,
+                s.total,
+                s.get("disp_clean"),
+                s.get("disp_fog"),
+                s.get("dist"),
+                s.get("cont"),
+            )
+        })
         .collect()
 }
 
@@ -72,7 +81,10 @@ fn same_seed_same_first_20_losses_and_resume_continues_exactly() {
     let b = run(&cfg, &dir.path().join("b"), false, None);
     assert_eq!(a.len(), 20);
     assert_eq!(losses(&a), losses(&b));
-    assert!(a.iter().all(|s| s.cont.is_some() && s.dist.is_none()));
+    assert!(
+        a.iter()
+            .all(|s| s.get("cont").is_some() && s.get("dist").is_none())
+    );
     // Interrupted after 7 steps (checkpoint at 4 and at the interruption), then resumed.
     let c_out = dir.path().join("c");
     let first = run(&cfg, &c_out, false, Some(7));
@@ -121,8 +133,8 @@ fn config_mistakes_are_errors_naming_file_and_key() {
         ),
         ("stage = \"student-dist\"\n", "give teacher"),
         (
-            "stage = \"student-c\"\n[optim]\nschedule = \"cosine\"\n",
-            "optim.schedule",
+            "stage = \"student-c\"\n[optim]\nschedule = \"warm\"\n",
+            "unknown variant `warm`",
         ),
         (
             "stage = \"student-c\"\n[augment]\ncrop = [50, 96]\n",
@@ -177,7 +189,7 @@ fn teacher_and_every_student_variant_train_from_a_config() {
     let t = run(&t_cfg, &dir.path().join("teacher"), false, None);
     assert!(
         t.iter()
-            .all(|s| s.total.is_finite() && s.disp_clean.is_none())
+            .all(|s| s.total.is_finite() && s.get("disp_clean").is_none())
     );
     let meta = cfdnet::checkpoint::read_meta(&dir.path().join("teacher/model.cfd")).unwrap();
     assert_eq!(
@@ -199,6 +211,12 @@ fn teacher_and_every_student_variant_train_from_a_config() {
         let l = run(&cfg, &dir.path().join(stage), false, None);
         let s = &l[0];
         let has = |x: Option<f32>| x.is_some_and(f32::is_finite);
+        let (disp_clean, disp_fog, dist, cont) = (
+            s.get("disp_clean"),
+            s.get("disp_fog"),
+            s.get("dist"),
+            s.get("cont"),
+        );
         let want = match stage {
             "student-c" | "raft-stereo" => (true, false, false, false),
             "student-f" => (false, true, false, false),
@@ -208,14 +226,14 @@ fn teacher_and_every_student_variant_train_from_a_config() {
             _ => (true, true, true, true),
         };
         assert_eq!(
-            (has(s.disp_clean), has(s.disp_fog), has(s.dist), has(s.cont)),
+            (has(disp_clean), has(disp_fog), has(dist), has(cont)),
             want,
             "{stage}"
         );
-        let sum = s.disp_clean.unwrap_or(0.0)
-            + s.disp_fog.unwrap_or(0.0)
-            + 0.1 * s.dist.unwrap_or(0.0)
-            + 0.1 * s.cont.unwrap_or(0.0);
+        let sum = disp_clean.unwrap_or(0.0)
+            + disp_fog.unwrap_or(0.0)
+            + 0.1 * dist.unwrap_or(0.0)
+            + 0.1 * cont.unwrap_or(0.0);
         assert!(
             (sum - s.total).abs() < 1e-3 * s.total.abs().max(1.0),
             "{stage}: {sum} vs {}",
@@ -254,8 +272,9 @@ jitter = 0.0
     let mut first_below = None;
     let mut epes = vec![];
     t.run(Start::Fresh, None, &mut |l| {
-        epes.push(l.epe);
-        if l.epe < 1.0 && first_below.is_none() {
+        let epe = l.get("epe").unwrap();
+        epes.push(epe);
+        if epe < 1.0 && first_below.is_none() {
             first_below = Some(l.step);
         }
     })
@@ -267,4 +286,77 @@ jitter = 0.0
     );
     assert!(epes[0] > 2.0, "the untrained network should be far off");
     assert!(tail < 1.0, "EPE of the last 10 steps {tail}");
+}
+
+/// `[validate]`: scores at every `every` steps and at the end, `best.cfd` of the best one,
+/// `training.png`, the same after an interruption, and the clean score equal to an independent
+/// evaluation of the final weights.
+#[test]
+fn validation_scores_the_held_out_set_and_keeps_the_best_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "stage = \"student-mix\"\nsteps = 7\n{BASE}\n[validate]\nevery = 3\niters = 2\n\
+         [validate.data]\ncount = 2\nwidth = 64\nheight = 48\nseed = 99\n"
+    );
+    let cfg = write(dir.path(), "v.toml", &text);
+    let out = dir.path().join("v");
+    let t = Trainer::new(&cfg, &out, &[]).unwrap();
+    let mut logs = vec![];
+    let s = t
+        .run(Start::Fresh, None, &mut |l| logs.push(l.clone()))
+        .unwrap();
+    let validated: Vec<usize> = logs
+        .iter()
+        .filter(|l| l.validated())
+        .map(|l| l.step)
+        .collect();
+    assert_eq!(validated, vec![3, 6, 7]);
+    let key = |l: &StepLog| (l.get("val_epe_clean").unwrap() + l.get("val_epe_fog").unwrap()) / 2.0;
+    let best = logs
+        .iter()
+        .filter(|l| l.validated())
+        .min_by(|a, b| key(a).total_cmp(&key(b)))
+        .unwrap();
+    let (best_step, best_scores) = s.best.clone().unwrap();
+    assert_eq!((best_step, &best_scores), (best.step, &best.val));
+    assert!(
+        best.get("val_bad3_fog")
+            .is_some_and(|b| (0.0..=100.0).contains(&b))
+    );
+    let meta = cfdnet::checkpoint::read_meta(&out.join("best.cfd")).unwrap();
+    assert_eq!(meta.step, best_step);
+    assert!(
+        std::fs::read(out.join("training.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+
+    // Independently: the final weights on the two clean held-out scenes, 2 iterations.
+    let m = cfdnet::inference::NetMatcher::open("m", &out.join("model.cfd"), Some(2), "cpu", true)
+        .unwrap();
+    let scene = flyingshapes::scene::SceneConfig::for_size(64, 48);
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for i in 0..2 {
+        let p = flyingshapes::render_pair(&scene, 99, i);
+        let d =
+            matcher::Matcher::predict(&m, &matcher::StereoInput::new(&p.left, &p.right)).unwrap();
+        for (a, g) in d.data.iter().zip(&p.disp_left.data) {
+            sum += f64::from((a - g).abs());
+            n += 1;
+        }
+    }
+    let clean = logs.last().unwrap().get("val_epe_clean").unwrap();
+    assert!(
+        ((sum / n as f64) as f32 - clean).abs() < 1e-4,
+        "{clean} vs {}",
+        sum / n as f64
+    );
+
+    // Interrupted after 6 steps and resumed: the same best step and scores (those of steps 3
+    // and 6 read back from the log).
+    let out2 = dir.path().join("v2");
+    let t2 = Trainer::new(&cfg, &out2, &[]).unwrap();
+    t2.run(Start::Fresh, Some(6), &mut |_| {}).unwrap();
+    let s2 = t2.run(Start::Resume, None, &mut |_| {}).unwrap();
+    assert_eq!(s2.best, s.best);
 }

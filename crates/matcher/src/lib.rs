@@ -10,7 +10,7 @@
 
 mod spec;
 
-pub use spec::{ModelSpec, SpecError};
+pub use spec::{LEARNED_STAGES, ModelSpec, SpecError};
 
 use stereo_io::{DisparityMap, Image, IoError};
 

@@ -25,13 +25,58 @@ pub struct SpecError {
 /// Kinds whose argument is a free-form string (a path or a command) rather than `k=v` pairs.
 const VERBATIM: [&str; 2] = ["preds", "cmd"];
 
+/// Dehazing stages whose argument is a weight file, up to the `+`: `ffa:W+MODEL`, `aod:W+MODEL`
+/// (so a weight path may not contain `+`).
+pub const LEARNED_STAGES: [&str; 2] = ["aod", "ffa"];
+
 impl ModelSpec {
     pub fn parse(s: &str) -> Result<Self, SpecError> {
         let err = |reason: &str| SpecError {
             spec: s.to_string(),
             reason: reason.to_string(),
         };
-        let s_trim = s.trim();
+        let mut rest = s.trim();
+        let mut peeled = vec![];
+        loop {
+            if let Some(r) = rest.strip_prefix("dcp+") {
+                peeled.push("dcp".to_string());
+                rest = r.trim_start();
+                continue;
+            }
+            let Some(k) = LEARNED_STAGES
+                .iter()
+                .find(|k| rest.strip_prefix(**k).is_some_and(|r| r.starts_with(':')))
+            else {
+                break;
+            };
+            let i = rest.find('+').ok_or_else(|| {
+                err(&format!(
+                    "{k}:WEIGHTS dehazes for a stereo model: {k}:WEIGHTS+MODEL"
+                ))
+            })?;
+            if rest[k.len() + 1..i].trim().is_empty() {
+                return Err(err(&format!("{k}: needs the dehazer's weights")));
+            }
+            peeled.push(rest[..i].trim().to_string());
+            rest = rest[i + 1..].trim_start();
+        }
+        let mut spec = Self::parse_body(s, rest)?;
+        peeled.append(&mut spec.stages);
+        spec.stages = peeled;
+        Ok(spec)
+    }
+
+    /// One stage of a composition on its own (`ffa:w.cfd,device=cpu` → name `ffa`, arg, params).
+    pub fn parse_stage(stage: &str) -> Result<Self, SpecError> {
+        Self::parse_body(stage, stage.trim())
+    }
+
+    /// A spec after its learned stages (`s` is the whole text, for errors).
+    fn parse_body(s: &str, s_trim: &str) -> Result<Self, SpecError> {
+        let err = |reason: &str| SpecError {
+            spec: s.to_string(),
+            reason: reason.to_string(),
+        };
         if s_trim.is_empty() {
             return Err(err("empty"));
         }
@@ -124,8 +169,9 @@ impl ModelSpec {
             } else {
                 format!("[{}]", params.join(","))
             };
+            let stages: String = self.stages.iter().map(|st| format!("{st}+")).collect();
             return format!(
-                "{}{bracket}:{}",
+                "{stages}{}{bracket}:{}",
                 self.name,
                 self.arg.as_deref().unwrap_or("")
             );
@@ -205,6 +251,30 @@ mod tests {
             ("5", Some("sleep 10"))
         );
         assert_eq!(s.canonical(), "cmd[timeout=5]:sleep 10");
+        // Learned dehazers take a weight path up to the '+', parameters included.
+        let s = ModelSpec::parse("ffa:w/ffa.cfd,device=cpu+dcp+cfdnet:w/s.cfd,iters=4").unwrap();
+        assert_eq!(s.stages, vec!["ffa:w/ffa.cfd,device=cpu", "dcp"]);
+        assert_eq!(
+            (s.name.as_str(), s.arg.as_deref()),
+            ("cfdnet", Some("w/s.cfd"))
+        );
+        assert_eq!(
+            s.canonical(),
+            "ffa:w/ffa.cfd,device=cpu+dcp+cfdnet:w/s.cfd,iters=4"
+        );
+        let s = ModelSpec::parse("aod:a.cfd+preds:out/x+y").unwrap();
+        assert_eq!(
+            (s.stages[0].as_str(), s.arg.as_deref()),
+            ("aod:a.cfd", Some("out/x+y"))
+        );
+        assert_eq!(s.canonical(), "aod:a.cfd+preds:out/x+y");
+        assert!(
+            ModelSpec::parse("ffa:w.cfd")
+                .unwrap_err()
+                .reason
+                .contains("ffa:WEIGHTS+MODEL")
+        );
+        assert!(ModelSpec::parse("aod:+sgm").is_err());
         let s = ModelSpec::parse("sgm:p9=1").unwrap();
         assert!(s.check_keys(&["p1"]).unwrap_err().reason.contains("p9"));
         assert!(

@@ -6,7 +6,8 @@
 //! predictions, the thresholds and the aggregation (pooled over pixels, averaged per image, or
 //! per distance bin). Samples are scored independently (in parallel) into small accumulators and
 //! then aggregated, so a 200-frame folder never sits in memory. The crate also draws the KITTI
-//! devkit's disparity and error colour maps.
+//! devkit's disparity and error colour maps, and scores dehazed images against clean ones (PSNR,
+//! SSIM as scikit-image computes them).
 //!
 //! It does not run models or fog; it reads predictions and ground truth and scores them.
 
@@ -15,6 +16,7 @@ pub mod error;
 pub mod load;
 pub mod pixel;
 pub mod protocols;
+pub mod quality;
 pub mod report;
 pub mod sample;
 pub mod viz;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// Files a spec names (weights, scripts): tokens of the spec that are existing files.
 pub fn named_files(spec: &str) -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = spec
-        .split([':', ',', ' ', '=', '\'', '"'])
+        .split([':', ',', ' ', '=', '\'', '"', '+'])
         .map(PathBuf::from)
         .filter(|p| !p.as_os_str().is_empty() && p.is_file())
         .collect();
@@ -34,20 +34,22 @@ const NETWORKS: [&str; 2] = ["cfdnet", "raft-stereo"];
 
 /// `spec` with its network run on burn device `device` (`cpu`, `wgpu`, `cuda`, …): a
 /// `device=` parameter set or replaced; `None` when the model is not a network (SGM, `cmd:`, …
-/// run on the CPU whatever the device). `dcp+` compositions keep their prefix.
+/// run on the CPU whatever the device). Dehazing stages (`dcp+`, `ffa:W+`) keep their place.
 pub fn on_device(spec: &str, device: &str) -> Option<String> {
-    let body = spec.strip_prefix("dcp+").unwrap_or(spec);
+    let parsed = matcher::ModelSpec::parse(spec).ok()?;
+    let prefix: String = parsed.stages.iter().map(|s| format!("{s}+")).collect();
+    let body = spec.trim().strip_prefix(prefix.as_str()).unwrap_or(spec);
     let name = body.split([':', '[', ',']).next().unwrap_or(body);
     if !NETWORKS.contains(&name) || !body.contains(':') {
         return None;
     }
-    let mut parts: Vec<&str> = spec
+    let mut parts: Vec<&str> = body
         .split(',')
         .filter(|p| !p.trim_start().starts_with("device="))
         .collect();
     let d = format!("device={device}");
     parts.push(&d);
-    Some(parts.join(","))
+    Some(format!("{prefix}{}", parts.join(",")))
 }
 
 #[cfg(test)]
@@ -67,6 +69,10 @@ mod tests {
         assert_eq!(
             on_device("dcp+cfdnet:w.cfd", "cuda").as_deref(),
             Some("dcp+cfdnet:w.cfd,device=cuda")
+        );
+        assert_eq!(
+            on_device("ffa:f.cfd,device=cpu+cfdnet:w.cfd,device=cpu", "wgpu").as_deref(),
+            Some("ffa:f.cfd,device=cpu+cfdnet:w.cfd,device=wgpu")
         );
         assert_eq!(on_device("sgm:disp=64", "wgpu"), None);
         assert_eq!(on_device("cmd:run cfdnet:x", "wgpu"), None);

@@ -1,13 +1,15 @@
-//! The model registry: from a name such as `sgm:paths=8`, `dcp+sgm`, `preds:DIR`,
-//! `cmd:python run.py {left} {right} {out}` or `cfdnet:WEIGHTS` to a ready [`Matcher`].
+//! The model registry: from a name such as `sgm:paths=8`, `dcp+sgm`, `ffa:W+raft-stereo:P`,
+//! `preds:DIR`, `cmd:python run.py {left} {right} {out}` or `cfdnet:WEIGHTS` to a ready
+//! [`Matcher`], and from a training config to the crate that trains it ([`training`]).
 //!
 //! It also holds the models defined outside fogbench: predictions computed by another program
 //! (`preds:`) and a command run per pair (`cmd:`). The models themselves live in their crates
-//! (`baselines`, `cfdnet`); this crate only knows their names and parameters.
+//! (`baselines`, `cfdnet`, `dehaze`); this crate only knows their names and parameters.
 
 mod external;
 mod identity;
 mod registry;
+pub mod training;
 
 pub use external::{CommandModel, Predictions};
 pub use identity::{identity, named_files, on_device};

@@ -19,12 +19,14 @@ pub enum ModelsError {
 }
 
 /// Every name the registry knows, for errors and `fogbench models`.
-pub const MODEL_NAMES: [&str; 7] = [
+pub const MODEL_NAMES: [&str; 9] = [
     "sgm",
     "bm",
     "cfdnet:WEIGHTS",
     "raft-stereo:PATH",
     "dcp+MODEL",
+    "ffa:WEIGHTS+MODEL",
+    "aod:WEIGHTS+MODEL",
     "preds:DIR",
     "cmd[timeout=S,ext=E]:COMMAND",
 ];
@@ -51,6 +53,14 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         (
             "dcp+MODEL",
             "dark-channel-prior dehazing (He et al. 2009) of both views, then MODEL",
+        ),
+        (
+            "ffa:WEIGHTS[,device=cpu]+MODEL",
+            "FFA-Net (Qin et al. 2020) trained by `fogbench train` dehazes both views, then MODEL",
+        ),
+        (
+            "aod:WEIGHTS[,device=cpu]+MODEL",
+            "AOD-Net (Li et al. 2017) trained by `fogbench train` dehazes both views, then MODEL",
         ),
         (
             "preds:DIR",
@@ -198,20 +208,53 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     Ok(Box::new(m))
 }
 
+/// `ffa:W` / `aod:W` before `inner`: the weights must hold that network.
+fn learned_dehazer(
+    spec: &ModelSpec,
+    stage: &ModelSpec,
+    label: &str,
+    inner: Box<dyn Matcher>,
+) -> Result<Box<dyn Matcher>, ModelsError> {
+    stage.check_keys(&["device"])?;
+    let want = if stage.name == "ffa" {
+        "ffa-net"
+    } else {
+        "aod-net"
+    };
+    let path = stage
+        .arg
+        .as_deref()
+        .ok_or_else(|| bad(spec, format!("{label}: needs the dehazer's weights")))?;
+    let device: String = stage.get("device", "cpu".to_string())?;
+    let d = dehaze::inference::Dehazer::open_as(std::path::Path::new(path), &device, want)
+        .map_err(|e| bad(spec, e.to_string()))?;
+    Ok(Box::new(dehaze::inference::DehazeThenMatch {
+        label: label.to_string(),
+        dehazer: d,
+        inner,
+    }))
+}
+
 pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     if let Some((first, rest)) = spec.stages.split_first() {
         let inner = ModelSpec {
             stages: rest.to_vec(),
             ..spec.clone()
         };
-        return match first.as_str() {
-            "dcp" => Ok(Box::new(Dehazer {
+        if first == "dcp" {
+            return Ok(Box::new(Dehazer {
                 params: DcpParams::default(),
                 inner: build(&inner)?,
-            })),
-            other => Err(bad(
+            }));
+        }
+        let stage = ModelSpec::parse_stage(first).ok();
+        return match stage {
+            Some(st) if matcher::LEARNED_STAGES.contains(&st.name.as_str()) => {
+                learned_dehazer(spec, &st, first, build(&inner)?)
+            }
+            _ => Err(bad(
                 spec,
-                format!("unknown pre-processing stage {other:?} (known: dcp)"),
+                format!("unknown pre-processing stage {first:?} (known: dcp, ffa:W, aod:W)"),
             )),
         };
     }

@@ -2,8 +2,8 @@
 //! truth on top, then per model its disparity on the clean pair, on the foggy pair and the
 //! foggy error map, in the KITTI devkit's colours (disparity scaled by the GT's maximum).
 
-use crate::canvas::Canvas;
 use crate::run::Results;
+use figures::Canvas;
 use metrics::viz::{Colormap, disparity_rgb, error_rgb};
 use stereo_io::image::quantize8;
 use stereo_io::{DisparityMap, Image, read_disparity, read_image};

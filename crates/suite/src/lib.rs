@@ -11,7 +11,6 @@
 //!
 //! It does not implement models, fog or metrics; it wires the crates that do.
 
-pub mod canvas;
 pub mod config;
 pub mod error;
 pub mod fog;

@@ -1,20 +1,11 @@
 //! `robustness.png`: each model's metric against fog visibility, one panel per swept dataset,
 //! with the model's clean score as a dashed line.
 
-use crate::canvas::{Canvas, Rgb};
 use crate::run::{Cell, Results};
 use crate::tables::{metric_label, value};
+use figures::axis::y_grid;
+use figures::{Canvas, PALETTE, fmt_tick, nice_axis};
 
-const PALETTE: [Rgb; 8] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [214, 39, 40],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [23, 190, 207],
-];
 const W: i64 = 460;
 const H: i64 = 320;
 const ML: i64 = 64;
@@ -27,33 +18,6 @@ struct Curve {
     model: usize,
     points: Vec<(f64, f64)>,
     clean: Option<f64>,
-}
-
-/// A "nice" upper bound for the y axis and its tick step.
-fn nice_axis(max: f64) -> (f64, f64) {
-    let max = if max > 0.0 && max.is_finite() {
-        max
-    } else {
-        1.0
-    };
-    let raw = max / 5.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    ((max / step).ceil() * step, step)
-}
-
-fn fmt_tick(v: f64) -> String {
-    if v.fract().abs() < 1e-9 {
-        format!("{v:.0}")
-    } else if (v * 10.0).fract().abs() < 1e-9 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.2}")
-    }
 }
 
 /// The figure, or None when no dataset has a sweep with a scored cell.
@@ -150,20 +114,7 @@ fn panel(c: &mut Canvas, ox: i64, name: &str, key: &str, curves: &[Curve]) {
     let title = format!("{name}: {}", metric_label(key));
     c.text(ox + ML, 12, &title, 1, [0; 3]);
     // Grid and y ticks.
-    let mut y = 0.0;
-    while y <= ytop + 1e-9 {
-        let yy = py(y);
-        c.line((ox + ML, yy), (ox + ML + pw, yy), 1, [225; 3]);
-        let t = fmt_tick(y);
-        c.text(
-            ox + ML - 6 - Canvas::text_width(&t, 1),
-            yy - 4,
-            &t,
-            1,
-            [0; 3],
-        );
-        y += ystep;
-    }
+    y_grid(c, ox + ML, pw, (ytop, ystep), &py);
     // x ticks at the swept visibilities.
     let mut ticks = xs.clone();
     ticks.sort_by(f64::total_cmp);
@@ -206,26 +157,5 @@ fn panel(c: &mut Canvas, ox: i64, name: &str, key: &str, curves: &[Curve]) {
         for p in &k.points {
             c.rect(px(p.0) - 3, py(p.1) - 3, 7, 7, col);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn axes_are_rounded_up_to_nice_steps() {
-        let near = |(a, b): (f64, f64), (c, d): (f64, f64)| {
-            assert!(
-                (a - c).abs() < 1e-12 && (b - d).abs() < 1e-12,
-                "{a},{b} vs {c},{d}"
-            )
-        };
-        near(nice_axis(4.3), (5.0, 1.0));
-        near(nice_axis(23.0), (25.0, 5.0));
-        near(nice_axis(0.37), (0.4, 0.1));
-        near(nice_axis(0.0), (1.0, 0.2));
-        assert_eq!(fmt_tick(2.5), "2.5");
-        assert_eq!(fmt_tick(20.0), "20");
     }
 }

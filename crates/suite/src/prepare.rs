@@ -259,16 +259,16 @@ fn train(
     out: &Path,
     on_train: &mut dyn FnMut(&str, usize, usize),
 ) -> Result<f64> {
-    let fail = |e: cfdnet::CfdError| SuiteError::Train {
+    let fail = |e: models::training::BoxError| SuiteError::Train {
         model: label.to_string(),
         reason: e.to_string(),
     };
     let sets = m.train.as_ref().map(|t| t.set.clone()).unwrap_or_default();
-    let t = cfdnet::train::Trainer::new(config, out, &sets).map_err(fail)?;
-    let total = t.cfg.steps;
-    let mut step = |l: &cfdnet::train::StepLog| on_train(label, l.step, total);
+    let t = models::training::trainer(config, out, &sets).map_err(fail)?;
+    let total = t.run_config().cfg.steps;
+    let mut step = |l: &train::StepLog| on_train(label, l.step, total);
     let s = t
-        .run(cfdnet::train::Start::ResumeOrFresh, None, &mut step)
+        .train(train::Start::ResumeOrFresh, None, &mut step)
         .map_err(fail)?;
     Ok(s.seconds)
 }

@@ -1,7 +1,7 @@
 //! Choosing the burn device by name: `cpu` (burn-flex, the default), `ndarray`, `wgpu`, `cuda`
 //! (the last three only in builds with the matching feature).
 
-use crate::error::CfdError;
+use crate::error::TrainError;
 use burn::prelude::*;
 
 /// The device names this build knows.
@@ -20,9 +20,9 @@ pub fn known() -> Vec<&'static str> {
 }
 
 /// The device called `name`.
-pub fn device(name: &str) -> Result<Device, CfdError> {
+pub fn device(name: &str) -> Result<Device, TrainError> {
     let missing = |feature: &str| {
-        CfdError::Device(
+        TrainError::Device(
             name.to_string(),
             format!(
                 "this fogbench was built without the `{feature}` feature (cargo build --release --features {feature})"
@@ -56,7 +56,7 @@ pub fn device(name: &str) -> Result<Device, CfdError> {
             #[allow(unreachable_code)]
             Err(missing("cuda"))
         }
-        other => Err(CfdError::Device(
+        other => Err(TrainError::Device(
             other.to_string(),
             format!("unknown device (known: {})", known().join(", ")),
         )),

@@ -1,6 +1,6 @@
-//! The 2-D convolution every part of the network uses: the backend's conv2d, except in training
-//! for convs with at most 16 output channels, which are computed as im2col (strided slices)
-//! times a matrix. burn derives the weight gradient of conv2d as a convolution whose input
+//! The 2-D convolution every network uses: the backend's conv2d, except in training for convs
+//! with at most 16 output channels on a batch of at most 4, which are computed as im2col
+//! (strided slices) times a matrix. burn derives the weight gradient of conv2d as a convolution whose input
 //! channels are the batch and whose kernel is the whole output map; with a batch ≤ 4 and ≤ 16
 //! outputs burn-flex runs that on its direct "small-channel" path, which made the backward pass
 //! 4–5× the forward on the tiny network here (see docs/cfdnet.md).
@@ -53,8 +53,10 @@ impl Conv {
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
         let w = self.weight.val();
         let b = self.bias.as_ref().map(|b| b.val());
-        // burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs.
-        if w.is_require_grad() && w.dims()[0] <= 16 {
+        // burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs and a
+        // batch ≤ 4; past that batch its own conv2d is faster (AOD-Net, batch 16: 0.63 s a step
+        // against 1.03 s through im2col).
+        if w.is_require_grad() && w.dims()[0] <= 16 && x.dims()[0] <= 4 {
             im2col_conv(x, w, b, self.stride, self.padding)
         } else {
             let (s, p) = (self.stride, self.padding);

@@ -4,9 +4,7 @@
 //!
 //! Every random choice comes from (seed, step, slot): a resumed run sees the same batches.
 
-use crate::error::CfdError;
-use crate::student::Target;
-use crate::teacher::Quad;
+use crate::error::TrainError;
 use burn::prelude::*;
 use flyingshapes::scene::SceneConfig;
 use fogsynth::{FogPlan, FogSpec};
@@ -34,6 +32,10 @@ pub struct DataConfig {
     pub height: usize,
     #[serde(default)]
     pub seed: u64,
+    /// FlyingShapes: scene `i` takes size `sizes[i % len]` (`[width, height]` each) instead of
+    /// `width × height`. Disparities scale with the width (up to W/5), so a network meant for
+    /// large images must see large scenes too.
+    pub sizes: Option<Vec<[usize; 2]>>,
     /// Datasets: root folder, layout (detected when absent) and split (as `--split`).
     pub root: Option<PathBuf>,
     pub layout: Option<String>,
@@ -111,38 +113,54 @@ pub struct Pool {
     pub items: Vec<Item>,
 }
 
-fn data_err(e: impl std::fmt::Display) -> CfdError {
-    CfdError::Data(e.to_string())
+fn data_err(e: impl std::fmt::Display) -> TrainError {
+    TrainError::Data(e.to_string())
 }
 
 impl Pool {
-    pub fn load(cfg: &DataConfig) -> Result<Self, CfdError> {
+    pub fn load(cfg: &DataConfig) -> Result<Self, TrainError> {
         let items = match cfg.source.as_str() {
             "flyingshapes" => {
                 if cfg.count == 0 {
                     return Err(data_err("data.count must be at least 1"));
                 }
-                let scene = SceneConfig::for_size(cfg.width, cfg.height);
-                flyingshapes::check(&scene, cfg.count).map_err(data_err)?;
-                // The pool keeps every pair: two float RGB views and two disparities a scene.
-                let pool =
-                    (cfg.count as u64).saturating_mul(cfg.width as u64 * cfg.height as u64 * 32);
+                let sizes = match &cfg.sizes {
+                    Some(v) if v.is_empty() => {
+                        return Err(data_err("data.sizes is empty"));
+                    }
+                    Some(v) => v.clone(),
+                    None => vec![[cfg.width, cfg.height]],
+                };
+                let scenes: Vec<SceneConfig> = sizes
+                    .iter()
+                    .map(|&[w, h]| SceneConfig::for_size(w, h))
+                    .collect();
+                let mut pool = 0u64;
+                for (k, scene) in scenes.iter().enumerate() {
+                    let n = cfg.count / scenes.len() + usize::from(k < cfg.count % scenes.len());
+                    flyingshapes::check(scene, n.max(1)).map_err(data_err)?;
+                    // The pool keeps every pair: two float RGB views and two disparities a scene.
+                    pool = pool.saturating_add(
+                        (n as u64).saturating_mul(scene.width as u64 * scene.height as u64 * 32),
+                    );
+                }
                 stereo_io::memory::ensure_fits(
                     pool,
                     "the FlyingShapes training pool (data.count)",
                 )?;
-                let calib = flyingshapes::calibration(&scene);
+                let calibs: Vec<_> = scenes.iter().map(flyingshapes::calibration).collect();
                 (0..cfg.count)
                     .into_par_iter()
                     .map(|i| {
-                        let p = flyingshapes::render_pair(&scene, cfg.seed, i);
+                        let k = i % scenes.len();
+                        let p = flyingshapes::render_pair(&scenes[k], cfg.seed, i);
                         Item {
                             id: flyingshapes::sample_id(i),
                             clean: (p.left, p.right),
                             fog: None,
                             disp_left: p.disp_left,
                             disp_right: Some(p.disp_right),
-                            calib: Some(calib.clone()),
+                            calib: Some(calibs[k].clone()),
                         }
                     })
                     .collect()
@@ -158,7 +176,7 @@ impl Pool {
     }
 }
 
-fn load_dataset(cfg: &DataConfig) -> Result<Vec<Item>, CfdError> {
+fn load_dataset(cfg: &DataConfig) -> Result<Vec<Item>, TrainError> {
     let root = cfg
         .root
         .as_ref()
@@ -232,28 +250,21 @@ pub struct HostBatch {
 }
 
 impl HostBatch {
-    fn img(&self, v: &[f32], dev: &Device) -> Tensor<4> {
+    /// One of the image fields as `[B, 3, H, W]`.
+    pub fn images(&self, v: &[f32], dev: &Device) -> Tensor<4> {
         Tensor::from_data(
             TensorData::new(v.to_vec(), [self.batch, 3, self.height, self.width]),
             dev,
         )
     }
 
-    pub fn quad(&self, dev: &Device) -> Quad {
-        Quad {
-            clean_left: self.img(&self.clean_left, dev),
-            clean_right: self.img(&self.clean_right, dev),
-            fog_left: self.img(&self.fog_left, dev),
-            fog_right: self.img(&self.fog_right, dev),
-        }
-    }
-
-    pub fn target(&self, dev: &Device) -> Target {
+    /// Disparity and validity mask, `[B, 1, H, W]` each.
+    pub fn disparity(&self, dev: &Device) -> (Tensor<4>, Tensor<4>) {
         let s = [self.batch, 1, self.height, self.width];
-        Target {
-            disp: Tensor::from_data(TensorData::new(self.disp.clone(), s), dev),
-            valid: Tensor::from_data(TensorData::new(self.valid.clone(), s), dev),
-        }
+        (
+            Tensor::from_data(TensorData::new(self.disp.clone(), s), dev),
+            Tensor::from_data(TensorData::new(self.valid.clone(), s), dev),
+        )
     }
 }
 
@@ -337,9 +348,9 @@ impl Sampler {
     }
 
     /// The batch of training step `step` (0-based).
-    pub fn batch(&self, step: usize) -> Result<HostBatch, CfdError> {
+    pub fn batch(&self, step: usize) -> Result<HostBatch, TrainError> {
         let [ch, cw] = self.augment.crop;
-        let parts: Vec<Result<_, CfdError>> = (0..self.batch)
+        let parts: Vec<Result<_, TrainError>> = (0..self.batch)
             .into_par_iter()
             .map(|slot| self.slot(step, slot, ch, cw))
             .collect();
@@ -385,7 +396,7 @@ impl Sampler {
             Vec<f32>,
             Vec<f32>,
         ),
-        CfdError,
+        TrainError,
     > {
         let (idx, epoch) = self.index(step, slot);
         let item = &self.pool.items[idx];
@@ -450,7 +461,7 @@ impl Sampler {
 }
 
 /// The fog plan of a `[fog]` table, if any.
-pub fn fog_plan(spec: Option<&FogSpec>, seed: u64) -> Result<Option<FogPlan>, CfdError> {
+pub fn fog_plan(spec: Option<&FogSpec>, seed: u64) -> Result<Option<FogPlan>, TrainError> {
     Ok(match spec {
         Some(s) => Some(s.plan(seed)?),
         None => None,

@@ -1,0 +1,206 @@
+//! CFDNet on the shared loop: one [`Task`] for the teacher and every student variant. A batch
+//! becomes the four views and the ground truth, the stage's losses are computed (the frozen
+//! teacher's fused features entering the student's graph as constants), and `.cfd` checkpoints
+//! and EPE / bad-3 validation are CFDNet's own.
+
+use crate::checkpoint::{self, Meta, Network};
+use crate::error::CfdError;
+use crate::student::{LossTerms, LossWeights, Stage, Target, student_losses, teacher_loss};
+use crate::teacher::{Quad, Teacher};
+use ::train::data::HostBatch;
+use ::train::{Resumed, Task, Terms, TrainError, ValSet, Values};
+use burn::optim::ModuleOptimizer;
+use burn::prelude::*;
+use std::path::Path;
+
+/// The stage being trained and what its losses need.
+pub struct CfdTask {
+    /// Written into every checkpoint (its `step` set at save).
+    pub meta: Meta,
+    pub stage: Stage,
+    pub weights: LossWeights,
+    /// GRU iterations while training.
+    pub iters: usize,
+    /// Ground truth at or above this is not supervised.
+    pub max_disp: Option<f32>,
+    /// The frozen teacher, for the distilling variants, on `device` (no autodiff).
+    pub teacher: Option<Teacher>,
+    pub device: Device,
+}
+
+const COLUMNS: [&str; 5] = ["disp_clean", "disp_fog", "dist", "cont", "epe"];
+const VAL_COLUMNS: [&str; 4] = [
+    "val_epe_clean",
+    "val_bad3_clean",
+    "val_epe_fog",
+    "val_bad3_fog",
+];
+
+fn quad(hb: &HostBatch, dev: &Device) -> Quad {
+    Quad {
+        clean_left: hb.images(&hb.clean_left, dev),
+        clean_right: hb.images(&hb.clean_right, dev),
+        fog_left: hb.images(&hb.fog_left, dev),
+        fog_right: hb.images(&hb.fog_right, dev),
+    }
+}
+
+fn target(hb: &HostBatch, dev: &Device) -> Target {
+    let (disp, valid) = hb.disparity(dev);
+    Target { disp, valid }
+}
+
+fn scalar(t: &Tensor<1>) -> f32 {
+    t.clone().into_scalar()
+}
+
+/// EPE of the last iteration over the supervised pixels of the batch (every trained domain).
+fn epe(last: Tensor<4>, disp: &[f32], valid: &[f32]) -> f32 {
+    let v: Vec<f32> = last.into_data().try_to_vec().unwrap_or_default();
+    let n = disp.len();
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for (i, p) in v.iter().enumerate() {
+        let k = i % n.max(1);
+        if valid[k] > 0.0 {
+            s += f64::from((p - disp[k]).abs());
+            c += 1.0;
+        }
+    }
+    if c > 0.0 { (s / c) as f32 } else { f32::NAN }
+}
+
+fn net_error(e: CfdError) -> TrainError {
+    TrainError::network(e)
+}
+
+fn kind_error(path: Option<&Path>, want: &str) -> TrainError {
+    match path {
+        Some(p) => TrainError::Checkpoint {
+            path: p.to_path_buf(),
+            reason: format!("does not hold a {want}"),
+        },
+        None => TrainError::Config(format!("this stage trains a {want}")),
+    }
+}
+
+impl CfdTask {
+    fn want(&self) -> &'static str {
+        match self.stage {
+            Stage::Teacher => "teacher",
+            Stage::Student(_) => "student",
+        }
+    }
+
+    /// `net` if it is of the stage's kind.
+    fn check_kind(&self, net: Network, path: Option<&Path>) -> Result<Network, TrainError> {
+        match (&net, self.stage) {
+            (Network::Teacher(_), Stage::Teacher) | (Network::Student(_), Stage::Student(_)) => {
+                Ok(net)
+            }
+            _ => Err(kind_error(path, self.want())),
+        }
+    }
+}
+
+impl Task for CfdTask {
+    type Model = Network;
+
+    fn columns(&self) -> Vec<&'static str> {
+        COLUMNS.to_vec()
+    }
+    fn val_columns(&self) -> Vec<&'static str> {
+        VAL_COLUMNS.to_vec()
+    }
+    fn batch_metric(&self) -> Option<&'static str> {
+        Some("epe")
+    }
+    fn needs_fog(&self) -> bool {
+        match self.stage {
+            Stage::Teacher => true,
+            Stage::Student(v) => v.fog || v.dist || v.cont,
+        }
+    }
+    fn gt_limit(&self) -> Option<f32> {
+        self.max_disp
+    }
+    fn init(&self, init: Option<&Path>, device: &Device) -> Result<Network, TrainError> {
+        let net = Network::init(&self.meta, device);
+        let net = match init {
+            Some(p) => crate::inference::init_from(net, p, device).map_err(net_error)?,
+            None => net,
+        };
+        self.check_kind(net, None)
+    }
+    fn load(&self, path: &Path, device: &Device) -> Result<Resumed<Network>, TrainError> {
+        let l = checkpoint::load(path, device).map_err(net_error)?;
+        Ok(Resumed {
+            model: self.check_kind(l.network, Some(path))?,
+            optimizer: l.optimizer,
+            step: l.meta.step,
+            config_sha256: l.meta.config_sha256,
+        })
+    }
+    fn save(
+        &self,
+        path: &Path,
+        model: Network,
+        step: usize,
+        optim: Option<&ModuleOptimizer>,
+    ) -> Result<(), TrainError> {
+        let meta = Meta {
+            step,
+            ..self.meta.clone()
+        };
+        checkpoint::save(path, &meta, model, optim).map_err(net_error)
+    }
+    fn step(&self, model: &Network, hb: &HostBatch, dev: &Device) -> Result<Terms, TrainError> {
+        let q = quad(hb, dev);
+        let tgt = target(hb, dev);
+        let t: LossTerms = match (model, self.stage) {
+            (Network::Teacher(m), Stage::Teacher) => {
+                teacher_loss(m, &q, &tgt, &self.weights, self.iters)
+            }
+            (Network::Student(m), Stage::Student(variant)) => {
+                let fused = self.teacher.as_ref().map(|t| {
+                    let tf = t.fused_features(&quad(hb, &self.device));
+                    Tensor::from_data(tf.into_data(), dev)
+                });
+                student_losses(m, &q, &tgt, variant, fused, &self.weights, self.iters)
+            }
+            _ => return Err(kind_error(None, self.want())),
+        };
+        let values = vec![
+            (COLUMNS[0], t.disp_clean.as_ref().map(scalar)),
+            (COLUMNS[1], t.disp_fog.as_ref().map(scalar)),
+            (COLUMNS[2], t.dist.as_ref().map(scalar)),
+            (COLUMNS[3], t.cont.as_ref().map(scalar)),
+            (COLUMNS[4], Some(epe(t.last.detach(), &hb.disp, &hb.valid))),
+        ];
+        Ok(Terms {
+            total: t.total,
+            values,
+        })
+    }
+    fn validate(&self, model: Network, set: &ValSet, dev: &Device) -> Result<Values, TrainError> {
+        let s = crate::validate::score(model, set, self.meta.network.iters, self.max_disp, dev)
+            .map_err(net_error)?;
+        let v = |s: Option<crate::validate::Score>, bad: bool| {
+            s.map(|s| if bad { s.bad3 } else { s.epe })
+        };
+        Ok(vec![
+            (VAL_COLUMNS[0], v(s.clean, false)),
+            (VAL_COLUMNS[1], v(s.clean, true)),
+            (VAL_COLUMNS[2], v(s.fog, false)),
+            (VAL_COLUMNS[3], v(s.fog, true)),
+        ])
+    }
+    /// Mean EPE of the conditions scored (bad-3 is logged, not compared).
+    fn val_key(&self, val: &Values) -> Option<f32> {
+        let v: Vec<f32> = val
+            .iter()
+            .filter(|(n, _)| n.starts_with("val_epe"))
+            .filter_map(|(_, v)| *v)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+    }
+}

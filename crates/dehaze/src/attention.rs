@@ -1,0 +1,58 @@
+//! FFA-Net's feature attention (Qin et al. 2020, Fig. 3), as `net/models/FFA.py` builds it:
+//! channel attention (global average pool, 1×1 C→C/8, ReLU, 1×1 C/8→C, sigmoid) and pixel
+//! attention (1×1 C→C/8, ReLU, 1×1 C/8→1, sigmoid), each multiplying its input.
+
+use burn::prelude::*;
+use burn::tensor::activation::{relu, sigmoid};
+use netcore::conv::Conv;
+
+/// Channel attention: `x · σ(W2 ReLU(W1 avgpool(x)))`.
+#[derive(Module, Debug)]
+pub struct ChannelAttention {
+    pub down: Conv,
+    pub up: Conv,
+}
+
+impl ChannelAttention {
+    /// `reduction`: 8 in the blocks; the fusion of the groups uses its own (dim·3 → dim/16).
+    pub fn new(channels: usize, hidden: usize, device: &Device) -> Self {
+        ChannelAttention {
+            down: Conv::new([channels, hidden], 1, 1, None, device),
+            up: Conv::new([hidden, channels], 1, 1, None, device),
+        }
+    }
+
+    /// The weights alone, `[B, C, 1, 1]`.
+    pub fn weights(&self, x: Tensor<4>) -> Tensor<4> {
+        let pooled = x.mean_dim(3).mean_dim(2);
+        sigmoid(self.up.forward(relu(self.down.forward(pooled))))
+    }
+
+    /// `[B, C, H, W] → [B, C, H, W]`
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let w = self.weights(x.clone());
+        x * w
+    }
+}
+
+/// Pixel attention: `x · σ(W2 ReLU(W1 x))`, one weight per pixel.
+#[derive(Module, Debug)]
+pub struct PixelAttention {
+    pub down: Conv,
+    pub up: Conv,
+}
+
+impl PixelAttention {
+    pub fn new(channels: usize, device: &Device) -> Self {
+        PixelAttention {
+            down: Conv::new([channels, channels / 8], 1, 1, None, device),
+            up: Conv::new([channels / 8, 1], 1, 1, None, device),
+        }
+    }
+
+    /// `[B, C, H, W] → [B, C, H, W]`
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let w = sigmoid(self.up.forward(relu(self.down.forward(x.clone()))));
+        x * w
+    }
+}

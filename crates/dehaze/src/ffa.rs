@@ -1,0 +1,134 @@
+//! FFA-Net (Qin et al. 2020, Fig. 2): a 3×3 head, three groups of basic blocks (local
+//! residual + feature attention), attention-weighted fusion of the three groups' outputs,
+//! pixel attention, a two-conv tail and the global residual, as `net/models/FFA.py` builds it.
+
+use crate::attention::{ChannelAttention, PixelAttention};
+use crate::config::{FFA_MEAN, FFA_STD, FfaConfig};
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+use netcore::conv::Conv;
+
+/// Basic block: `x + PA(CA(conv2(x + ReLU(conv1 x))))`.
+#[derive(Module, Debug)]
+pub struct Block {
+    pub conv1: Conv,
+    pub conv2: Conv,
+    pub calayer: ChannelAttention,
+    pub palayer: PixelAttention,
+}
+
+impl Block {
+    pub fn new(dim: usize, device: &Device) -> Self {
+        Block {
+            conv1: Conv::new([dim, dim], 3, 1, None, device),
+            conv2: Conv::new([dim, dim], 3, 1, None, device),
+            calayer: ChannelAttention::new(dim, dim / 8, device),
+            palayer: PixelAttention::new(dim, device),
+        }
+    }
+
+    /// `[B, C, H, W] → [B, C, H, W]`
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let res = relu(self.conv1.forward(x.clone())) + x.clone();
+        let res = self
+            .palayer
+            .forward(self.calayer.forward(self.conv2.forward(res)));
+        res + x
+    }
+}
+
+/// Group: `blocks` basic blocks and a 3×3 conv, with the group's residual.
+#[derive(Module, Debug)]
+pub struct Group {
+    pub blocks: Vec<Block>,
+    pub tail: Conv,
+}
+
+impl Group {
+    pub fn new(dim: usize, blocks: usize, device: &Device) -> Self {
+        Group {
+            blocks: (0..blocks).map(|_| Block::new(dim, device)).collect(),
+            tail: Conv::new([dim, dim], 3, 1, None, device),
+        }
+    }
+
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let mut h = x.clone();
+        for b in &self.blocks {
+            h = b.forward(h);
+        }
+        self.tail.forward(h) + x
+    }
+}
+
+#[derive(Module, Debug)]
+pub struct FfaNet {
+    pub pre: Conv,
+    pub groups: Vec<Group>,
+    /// Attention over the concatenated group outputs (3·dim → dim/16 → 3·dim).
+    pub fusion: ChannelAttention,
+    pub palayer: PixelAttention,
+    pub post1: Conv,
+    pub post2: Conv,
+    #[module(skip)]
+    pub dim: usize,
+    #[module(skip)]
+    pub normalize_input: bool,
+}
+
+impl FfaNet {
+    pub fn new(cfg: &FfaConfig, device: &Device) -> Self {
+        let d = cfg.dim;
+        FfaNet {
+            pre: Conv::new([3, d], 3, 1, None, device),
+            groups: (0..cfg.groups)
+                .map(|_| Group::new(d, cfg.blocks, device))
+                .collect(),
+            fusion: ChannelAttention::new(d * cfg.groups, d / 16, device),
+            palayer: PixelAttention::new(d, device),
+            post1: Conv::new([d, d], 3, 1, None, device),
+            post2: Conv::new([d, 3], 3, 1, None, device),
+            dim: d,
+            normalize_input: cfg.normalize_input,
+        }
+    }
+
+    /// The official pipeline's normalisation of the hazy input (when configured).
+    pub fn prepare(&self, x: Tensor<4>) -> Tensor<4> {
+        if !self.normalize_input {
+            return x;
+        }
+        let dev = x.device();
+        let mean = Tensor::<1>::from_floats(FFA_MEAN, &dev).reshape([1, 3, 1, 1]);
+        let std = Tensor::<1>::from_floats(FFA_STD, &dev).reshape([1, 3, 1, 1]);
+        (x - mean) / std
+    }
+
+    /// The network on an already prepared input: `[B, 3, H, W] → [B, 3, H, W]`.
+    pub fn forward_prepared(&self, x1: Tensor<4>) -> Tensor<4> {
+        let x = self.pre.forward(x1.clone());
+        let mut outs = Vec::with_capacity(self.groups.len());
+        let mut h = x;
+        for g in &self.groups {
+            h = g.forward(h);
+            outs.push(h.clone());
+        }
+        let w = self.fusion.weights(Tensor::cat(outs.clone(), 1));
+        let d = self.dim;
+        let mut fused = None;
+        for (i, o) in outs.into_iter().enumerate() {
+            let t = w.clone().narrow(1, i * d, d) * o;
+            fused = Some(match fused {
+                Some(f) => f + t,
+                None => t,
+            });
+        }
+        let out = self.palayer.forward(fused.expect("three groups"));
+        self.post2.forward(self.post1.forward(out)) + x1
+    }
+
+    /// `[B, 3, H, W]` hazy in 0…1 → dehazed.
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        self.forward_prepared(self.prepare(x))
+    }
+}

@@ -1,0 +1,176 @@
+//! The keys every training run has (`steps`, `batch`, `seed`, `checkpoint_every`, `init`,
+//! `device`, `[optim]`, `[data]`, `[augment]`, `[fog]`, `[validate]`), the reading of a config
+//! file with `--set` overrides, and the split of the file into those keys and the network's own
+//! (`stage`, `[model]`, `[loss]`, …), which the network's crate parses.
+
+use crate::data::{AugmentConfig, DataConfig};
+use crate::error::TrainError;
+use crate::optim::OptimConfig;
+use crate::validate::ValidateConfig;
+use fogsynth::FogSpec;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// The burn device a run trains on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceName {
+    /// burn-flex on the CPU.
+    #[default]
+    Cpu,
+    Ndarray,
+    Wgpu,
+    Cuda,
+}
+
+impl DeviceName {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            DeviceName::Cpu => "cpu",
+            DeviceName::Ndarray => "ndarray",
+            DeviceName::Wgpu => "wgpu",
+            DeviceName::Cuda => "cuda",
+        }
+    }
+}
+
+/// The keys of [`RunConfig`], which [`split`] takes out of a config file.
+pub const RUN_KEYS: [&str; 12] = [
+    "network",
+    "steps",
+    "batch",
+    "seed",
+    "checkpoint_every",
+    "init",
+    "device",
+    "optim",
+    "data",
+    "augment",
+    "fog",
+    "validate",
+];
+
+/// What every training run is configured with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Which network trains (`cfdnet` when absent, `aod-net`, `ffa-net`); the binary hands the
+    /// config to that network's crate.
+    pub network: Option<String>,
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+    #[serde(default = "default_batch")]
+    pub batch: usize,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default = "default_every")]
+    pub checkpoint_every: usize,
+    /// Start from these weights (the network says which files it reads).
+    pub init: Option<PathBuf>,
+    #[serde(default)]
+    pub device: DeviceName,
+    #[serde(default)]
+    pub optim: OptimConfig,
+    #[serde(default)]
+    pub data: DataConfig,
+    #[serde(default)]
+    pub augment: AugmentConfig,
+    /// Fog rendered on the fly (absent: the data's own foggy images, or none).
+    pub fog: Option<FogSpec>,
+    /// Scores on a held-out set every few steps (absent: no validation).
+    pub validate: Option<ValidateConfig>,
+}
+
+fn default_steps() -> usize {
+    1000
+}
+fn default_batch() -> usize {
+    2
+}
+fn default_every() -> usize {
+    500
+}
+
+impl RunConfig {
+    pub fn check(&self) -> Result<(), TrainError> {
+        self.optim.check()?;
+        if self.batch == 0 || self.steps == 0 {
+            return Err(TrainError::Config(
+                "batch and steps must be at least 1".into(),
+            ));
+        }
+        if let Some(v) = &self.validate {
+            v.check()?;
+        }
+        Ok(())
+    }
+}
+
+/// A config file read: the whole table after `--set`, and the text its hash is taken of.
+pub struct ConfigText {
+    pub table: toml::Table,
+    pub hashed: String,
+}
+
+impl ConfigText {
+    /// SHA-256 of the config text and its overrides, hex (a checkpoint records it so that a run
+    /// is resumed only under the config that started it).
+    pub fn sha256(&self) -> String {
+        Sha256::digest(self.hashed.as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+}
+
+/// Parses a config file with `KEY=VALUE` overrides (dotted keys reach into tables: `optim.lr=1e-3`,
+/// values in TOML syntax, bare words taken as strings); errors name the file.
+pub fn read_config(path: &Path, sets: &[String]) -> Result<ConfigText, TrainError> {
+    let text = std::fs::read_to_string(path).map_err(|e| TrainError::File {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let fail = |reason: String| TrainError::ConfigFile {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| fail(e.to_string()))?;
+    let mut hashed = text.clone();
+    for set in sets {
+        let (key, value) = set
+            .split_once('=')
+            .ok_or_else(|| fail(format!("--set {set:?} is not KEY=VALUE")))?;
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        let mut parts: Vec<&str> = key.trim().split('.').collect();
+        let last = parts.pop().unwrap_or_default();
+        let mut t = &mut table;
+        for p in parts {
+            t = t
+                .entry(p)
+                .or_insert_with(|| toml::Value::Table(Default::default()))
+                .as_table_mut()
+                .ok_or_else(|| fail(format!("--set {key}: {p} is not a table")))?;
+        }
+        t.insert(last.to_string(), value);
+        hashed.push_str(&format!("\n# --set {set}"));
+    }
+    Ok(ConfigText { table, hashed })
+}
+
+/// Splits a config into [`RunConfig`] and the rest (the network's keys).
+pub fn split(table: &toml::Table) -> Result<(RunConfig, toml::Table), TrainError> {
+    let (mut run, mut rest) = (toml::Table::new(), toml::Table::new());
+    for (k, v) in table {
+        if RUN_KEYS.contains(&k.as_str()) {
+            run.insert(k.clone(), v.clone());
+        } else {
+            rest.insert(k.clone(), v.clone());
+        }
+    }
+    let run = RunConfig::deserialize(run).map_err(|e| TrainError::Config(e.to_string()))?;
+    Ok((run, rest))
+}

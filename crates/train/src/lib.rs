@@ -1,0 +1,25 @@
+//! The training loop every fogbench network shares: a TOML config with `--set` overrides,
+//! AdamW with the paper's, RAFT-Stereo's and FFA-Net's schedules, global-norm clipping,
+//! checkpoints with the optimizer state so `--resume` continues exactly, the data pipeline
+//! (FlyingShapes or any `stereo-io` layout, fog from `fogsynth` on the fly, crops and jitter,
+//! every random choice from (seed, step, slot)), validation on a held-out set, `log.csv` and
+//! `training.png`.
+//!
+//! A network takes part by implementing [`Task`]: its loss terms for a batch, how its weights
+//! are stored, how it is scored. This crate knows no network, no loss and no weight format.
+
+pub mod config;
+pub mod data;
+pub mod device;
+pub mod error;
+pub mod log;
+pub mod optim;
+pub mod run;
+pub mod validate;
+
+pub use config::{DeviceName, RunConfig, read_config, split};
+pub use error::TrainError;
+pub use log::{StepLog, Values};
+pub use optim::{OptimConfig, Schedule, clip_global_norm};
+pub use run::{Resumed, Run, Start, Summary, Task, Terms, Trainer};
+pub use validate::{ValSet, ValidateConfig};

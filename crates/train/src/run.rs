@@ -1,0 +1,446 @@
+//! The loop: a [`Task`] (what a network computes for a batch, its loss terms, how its weights
+//! are stored and scored) driven through AdamW steps with clipping, checkpoints every
+//! `checkpoint_every` steps with the optimizer state so `--resume` continues exactly, validation
+//! every `validate.every` steps, `log.csv` and `training.png`.
+
+use crate::config::RunConfig;
+use crate::data::{HostBatch, Pool, Sampler, fog_plan};
+use crate::error::TrainError;
+use crate::log::{self, StepLog, Values};
+use crate::optim::clip_global_norm;
+use crate::validate::ValSet;
+use burn::module::Module;
+use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer, OptimizerRecord};
+use burn::prelude::*;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The loss of one batch: the total to differentiate and the values to log (in the order of
+/// [`Task::columns`]).
+pub struct Terms {
+    pub total: Tensor<1>,
+    pub values: Values,
+}
+
+/// A checkpoint read back.
+pub struct Resumed<M> {
+    pub model: M,
+    pub optimizer: Option<OptimizerRecord>,
+    pub step: usize,
+    /// SHA-256 of the config the checkpoint was trained under.
+    pub config_sha256: String,
+}
+
+/// What a network implements to be trained by [`Run`].
+pub trait Task {
+    /// The module trained (forked onto the autodiff device during training).
+    type Model: Module + Clone;
+
+    /// Per-step columns of `log.csv` (loss terms, a score on the batch), in order.
+    fn columns(&self) -> Vec<&'static str>;
+    /// Validation columns, `val_MEASURE_CONDITION` or `val_MEASURE`.
+    fn val_columns(&self) -> Vec<&'static str> {
+        vec![]
+    }
+    /// The batch column drawn beside the loss in `training.png`.
+    fn batch_metric(&self) -> Option<&'static str> {
+        None
+    }
+    /// Whether batches need foggy views (a `[fog]` table or pre-rendered fog).
+    fn needs_fog(&self) -> bool;
+    /// Ground truth at or above this is not supervised.
+    fn gt_limit(&self) -> Option<f32> {
+        None
+    }
+    /// Checks the run's settings against the network (crop multiples, …).
+    fn check(&self, _run: &RunConfig) -> Result<(), TrainError> {
+        Ok(())
+    }
+    /// A new network: a seeded initialisation, or the `init` weights.
+    fn init(&self, init: Option<&Path>, device: &Device) -> Result<Self::Model, TrainError>;
+    /// A checkpoint written by [`Task::save`].
+    fn load(&self, path: &Path, device: &Device) -> Result<Resumed<Self::Model>, TrainError>;
+    /// Writes weights at `step`, with the optimizer state for a resumable checkpoint.
+    fn save(
+        &self,
+        path: &Path,
+        model: Self::Model,
+        step: usize,
+        optimizer: Option<&ModuleOptimizer>,
+    ) -> Result<(), TrainError>;
+    /// The loss terms of one batch.
+    fn step(
+        &self,
+        model: &Self::Model,
+        batch: &HostBatch,
+        device: &Device,
+    ) -> Result<Terms, TrainError>;
+    /// Scores on the held-out set, in the order of [`Task::val_columns`].
+    fn validate(
+        &self,
+        _model: Self::Model,
+        _set: &ValSet,
+        _device: &Device,
+    ) -> Result<Values, TrainError> {
+        Ok(vec![])
+    }
+    /// What "best" minimises (default: the mean of the validation values).
+    fn val_key(&self, val: &Values) -> Option<f32> {
+        let v: Vec<f32> = val.iter().filter_map(|(_, v)| *v).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+    }
+}
+
+/// How a run treats what its output folder already holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// A new run; an earlier run's files in the folder are an error (never replaced silently).
+    Fresh,
+    /// Continue from the checkpoint, which must exist.
+    Resume,
+    /// Delete an earlier run's checkpoint, weights, log and curves, then start anew.
+    Overwrite,
+    /// Continue when there is a checkpoint, else start anew (the benchmark runner's cache).
+    ResumeOrFresh,
+}
+
+/// What a finished (or stopped) run left behind.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub weights: PathBuf,
+    pub steps_run: usize,
+    pub resumed_from: usize,
+    pub seconds: f64,
+    pub last: Option<StepLog>,
+    /// The validated step with the lowest [`Task::val_key`] and its scores (`best.cfd`).
+    pub best: Option<(usize, Values)>,
+}
+
+/// A prepared run: its settings, output folder and config hash.
+pub struct Run {
+    pub cfg: RunConfig,
+    pub out: PathBuf,
+    /// The config file's folder, against which its paths resolve.
+    pub base: PathBuf,
+    pub config_sha256: String,
+}
+
+impl Run {
+    /// Resolves a path of the config relative to the config file's folder.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base.join(p)
+        }
+    }
+
+    /// The resumable checkpoint, the exported weights, the best validated weights, the log and
+    /// its curves.
+    pub fn checkpoint_path(&self) -> PathBuf {
+        self.out.join("checkpoint.cfd")
+    }
+    pub fn weights_path(&self) -> PathBuf {
+        self.out.join("model.cfd")
+    }
+    pub fn best_path(&self) -> PathBuf {
+        self.out.join("best.cfd")
+    }
+    pub fn log_path(&self) -> PathBuf {
+        self.out.join("log.csv")
+    }
+    pub fn curves_path(&self) -> PathBuf {
+        self.out.join("training.png")
+    }
+
+    pub fn existing_outputs(&self) -> Vec<PathBuf> {
+        [
+            self.checkpoint_path(),
+            self.weights_path(),
+            self.log_path(),
+            self.best_path(),
+            self.curves_path(),
+        ]
+        .into_iter()
+        .filter(|p| p.exists())
+        .collect()
+    }
+
+    /// Checks `start` against what `out` holds, and clears an earlier run for
+    /// [`Start::Overwrite`] (so that a kill right after cannot leave its checkpoint to resume).
+    fn prepare_out(&self, start: Start) -> Result<bool, TrainError> {
+        let existing = self.existing_outputs();
+        let has_checkpoint = self.checkpoint_path().exists();
+        let names = || {
+            existing
+                .iter()
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match start {
+            Start::Fresh if !existing.is_empty() => Err(TrainError::Output {
+                path: self.out.clone(),
+                reason: format!(
+                    "already holds a training run ({}); pass --resume to continue it, \
+                     --overwrite to replace it, or choose another --out",
+                    names()
+                ),
+            }),
+            Start::Resume if !has_checkpoint => Err(TrainError::Output {
+                path: self.out.clone(),
+                reason: format!(
+                    "--resume: no checkpoint.cfd to continue from{}",
+                    if existing.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (it holds {})", names())
+                    }
+                ),
+            }),
+            Start::Overwrite => {
+                for p in &existing {
+                    std::fs::remove_file(p).map_err(|e| TrainError::File {
+                        path: p.clone(),
+                        source: e,
+                    })?;
+                }
+                Ok(false)
+            }
+            Start::ResumeOrFresh => Ok(has_checkpoint),
+            Start::Fresh => Ok(false),
+            Start::Resume => Ok(true),
+        }
+    }
+
+    /// Redraws `training.png` from `log.csv`.
+    pub fn draw_curves(&self, batch_metric: Option<&str>) -> Result<(), TrainError> {
+        let text = std::fs::read_to_string(self.log_path()).map_err(|e| TrainError::File {
+            path: self.log_path(),
+            source: e,
+        })?;
+        let png = log::curves_png(&log::rows(&text), batch_metric);
+        stereo_io::atomic::write_bytes_atomic(&self.curves_path(), &png)?;
+        Ok(())
+    }
+
+    /// Trains `task`. `start` says whether to continue from `checkpoint.cfd`; `stop_after` ends
+    /// the run after that many steps of this invocation (as an interruption would) without
+    /// exporting the weights.
+    pub fn run<T: Task>(
+        &self,
+        task: &T,
+        start: Start,
+        stop_after: Option<usize>,
+        on_step: &mut dyn FnMut(&StepLog),
+    ) -> Result<Summary, TrainError> {
+        task.check(&self.cfg)?;
+        let device = crate::device::device(self.cfg.device.as_str())?;
+        let mut data = self.cfg.data.clone();
+        for p in [&mut data.root, &mut data.fog_root].into_iter().flatten() {
+            *p = self.resolve(p);
+        }
+        let sampler = Sampler {
+            pool: Pool::load(&data)?,
+            fog: fog_plan(self.cfg.fog.as_ref(), self.cfg.seed)?,
+            augment: self.cfg.augment.clone(),
+            batch: self.cfg.batch,
+            seed: self.cfg.seed,
+            max_disp: task.gt_limit(),
+        };
+        if task.needs_fog()
+            && sampler.fog.is_none()
+            && sampler.pool.items.iter().any(|i| i.fog.is_none())
+        {
+            return Err(TrainError::Config(
+                "this stage trains on foggy pairs: add a [fog] table or data.fog_root".into(),
+            ));
+        }
+        let valset = match &self.cfg.validate {
+            Some(v) => {
+                let mut vd = v.data.clone();
+                for p in [&mut vd.root, &mut vd.fog_root].into_iter().flatten() {
+                    *p = self.resolve(p);
+                }
+                Some(ValSet::build(v, vd, self.cfg.fog.as_ref())?)
+            }
+            None => None,
+        };
+        // Only once the config, network and data are known to work is the folder touched.
+        let resume = self.prepare_out(start)?;
+        std::fs::create_dir_all(&self.out).map_err(|e| TrainError::File {
+            path: self.out.clone(),
+            source: e,
+        })?;
+
+        // Initial state: a checkpoint to resume, given weights, or a seeded initialisation.
+        device.seed(self.cfg.seed);
+        let (model, optim_record, start) = if resume {
+            let r = task.load(&self.checkpoint_path(), &device)?;
+            if r.config_sha256 != self.config_sha256 {
+                return Err(TrainError::Checkpoint {
+                    path: self.checkpoint_path(),
+                    reason: "was written under a different config; resume with the same config or start a new --out".into(),
+                });
+            }
+            (r.model, r.optimizer, r.step)
+        } else {
+            let init = self.cfg.init.as_ref().map(|p| self.resolve(p));
+            (task.init(init.as_deref(), &device)?, None, 0)
+        };
+        let (columns, val_columns) = (task.columns(), task.val_columns());
+        // The best validation so far, as the kept rows of the log say (a resumed run goes on
+        // comparing with it).
+        let mut best = if start > 0 {
+            std::fs::read_to_string(self.log_path()).ok().and_then(|t| {
+                let rows: Vec<_> = log::rows(&t)
+                    .into_iter()
+                    .filter(|r| r.step <= start)
+                    .collect();
+                let key = |r: &log::Row| task.val_key(&r.val(&val_columns));
+                let step = log::best(&rows, &key)?;
+                let r = rows.iter().find(|r| r.step == step)?;
+                Some((step, r.val(&val_columns)))
+            })
+        } else {
+            None
+        };
+        let header = log::header(&columns, &val_columns);
+        let mut log_file = log::open(&self.log_path(), &header, start)?;
+        let ad = device.clone().autodiff();
+        let optim_cfg = AdamWConfig::new()
+            .with_weight_decay(self.cfg.optim.weight_decay as f32)
+            .with_epsilon(self.cfg.optim.epsilon as f32);
+        let mut optim = optim_cfg.init();
+        if let Some(r) = optim_record {
+            optim = optim.load_record(r);
+        }
+        let started = Instant::now();
+        let total_steps = self.cfg.steps;
+        let end = match stop_after {
+            Some(n) => (start + n).min(total_steps),
+            None => total_steps,
+        };
+        let mut last = None;
+        let mut model = model.fork(&ad).train();
+        for step in start..end {
+            let t0 = Instant::now();
+            let hb = sampler.batch(step)?;
+            let lr = self.cfg.optim.lr_at(step, total_steps);
+            let (optim_ref, ad_ref, hb_ref) = (&mut optim, &ad, &hb);
+            // A backend that cannot run an op panics inside burn; that becomes an error naming
+            // the device and the step, and the last checkpoint stays as it was.
+            let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
+                move || -> Result<(T::Model, Terms, f32), TrainError> {
+                    let terms = task.step(&model, hb_ref, ad_ref)?;
+                    let total: f32 = terms.total.clone().into_scalar();
+                    if !total.is_finite() {
+                        return Err(TrainError::Data(format!(
+                            "the loss became {total} at step {} (lower optim.lr?)",
+                            step + 1
+                        )));
+                    }
+                    let mut grads = GradientsParams::from_grads(terms.total.backward(), &model);
+                    clip_global_norm(&model, &mut grads, self.cfg.optim.clip);
+                    Ok((optim_ref.step(lr, model, grads), terms, total))
+                },
+            ));
+            let (stepped_model, terms, total) = match stepped {
+                Ok(r) => r?,
+                Err(payload) => {
+                    let why = payload
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_else(|| "unknown panic".into());
+                    return Err(TrainError::Device(
+                        self.cfg.device.as_str().into(),
+                        format!("the backend failed in training step {}: {why}", step + 1),
+                    ));
+                }
+            };
+            model = stepped_model;
+            let done = step + 1;
+            let validates = self
+                .cfg
+                .validate
+                .as_ref()
+                .is_some_and(|v| done % v.every == 0 || done == total_steps);
+            let val = match (&valset, validates) {
+                (Some(set), true) => {
+                    let v = task.validate(model.clone().valid(), set, &device)?;
+                    let better = match (
+                        task.val_key(&v),
+                        best.as_ref().and_then(|b| task.val_key(&b.1)),
+                    ) {
+                        (Some(k), Some(b)) => k < b,
+                        (Some(_), None) => true,
+                        _ => false,
+                    };
+                    if better {
+                        task.save(&self.best_path(), model.clone().valid(), done, None)?;
+                        best = Some((done, v.clone()));
+                    }
+                    v
+                }
+                _ => vec![],
+            };
+            let rec = StepLog {
+                step: done,
+                lr,
+                total,
+                values: terms.values,
+                val,
+                ms: t0.elapsed().as_secs_f64() * 1000.0,
+            };
+            let ferr = |e| TrainError::File {
+                path: self.log_path(),
+                source: e,
+            };
+            writeln!(log_file, "{}", log::row(&rec, &val_columns)).map_err(ferr)?;
+            if rec.validated() {
+                log_file.flush().map_err(ferr)?;
+                self.draw_curves(task.batch_metric())?;
+            }
+            on_step(&rec);
+            last = Some(rec);
+            if done % self.cfg.checkpoint_every.max(1) == 0 || done == end {
+                task.save(
+                    &self.checkpoint_path(),
+                    model.clone().valid(),
+                    done,
+                    Some(&optim),
+                )?;
+            }
+        }
+        let finished = end >= total_steps;
+        if finished {
+            task.save(&self.weights_path(), model.valid(), end, None)?;
+        }
+        Ok(Summary {
+            weights: self.weights_path(),
+            steps_run: end - start,
+            resumed_from: start,
+            seconds: started.elapsed().as_secs_f64(),
+            last,
+            best,
+        })
+    }
+}
+
+/// A prepared run of some network, as the binary and the benchmark runner drive it without
+/// knowing which network it is.
+pub trait Trainer {
+    /// The shared settings and output paths.
+    fn run_config(&self) -> &Run;
+    /// What trains (`teacher`, `student-dist-cont`, `aod-net`, …), for messages.
+    fn label(&self) -> String;
+    /// Trains (see [`Run::run`]).
+    fn train(
+        &self,
+        start: Start,
+        stop_after: Option<usize>,
+        on_step: &mut dyn FnMut(&StepLog),
+    ) -> Result<Summary, Box<dyn std::error::Error + Send + Sync>>;
+}
