@@ -107,6 +107,44 @@ fn aod_net_trains_dehazes_and_composes_with_a_stereo_model() {
     let d = stereo_io::read_disparity(&b, None).unwrap();
     assert_eq!((d.width, d.height), (64, 48));
 
+    // A dataset's left views dehazed and scored against the clean ones: PSNR and SSIM of the
+    // files as `metrics` computes them.
+    let dd = dir.path().join("dehazed");
+    ok(&["dehaze", "--model", &w, "--root", s(&fs), "--out", s(&dd)]);
+    let j = dir.path().join("q.json");
+    let o = ok(&[
+        "eval",
+        "--protocol",
+        "dehaze",
+        "--pred",
+        s(&dd),
+        "--root",
+        s(&fs),
+        "--json",
+        s(&j),
+    ]);
+    let (got, clean) = (
+        stereo_io::read_image(&dd.join("000000.png")).unwrap(),
+        stereo_io::read_image(&l).unwrap(),
+    );
+    let want = metrics::quality::psnr(&got, &clean).unwrap();
+    let json = std::fs::read_to_string(&j).unwrap();
+    assert!(
+        json.contains(&format!("\"psnr\": {want}")),
+        "{json} vs {want}"
+    );
+    assert!(stdout(&o).contains("| 1 |"), "{}", stdout(&o));
+    let e = fails(&[
+        "dehaze",
+        "--model",
+        &w,
+        "--root",
+        s(&fs),
+        "--out",
+        s(&fs.join("x")),
+    ]);
+    assert!(e.contains("inside --root"), "{e}");
+
     // The wrong kind of weights, and a dehazer with no stereo model after it.
     let e = fails(&[
         "dehaze",

@@ -1,14 +1,30 @@
-//! `fogbench dehaze`: dehazing of one image, by the dark-channel prior (the stage of
-//! `dcp+MODEL`, the default) or a trained FFA-Net / AOD-Net (`--model ffa:W`, `aod:W`).
+//! `fogbench dehaze`: dehazing by the dark-channel prior (the stage of `dcp+MODEL`, the
+//! default) or a trained FFA-Net / AOD-Net (`--model ffa:W`, `aod:W`), of one image
+//! (`IN OUT`) or of every left view of a dataset (`--root FOGGY --out DIR`: `DIR/<id>.png`, for
+//! `fogbench eval --protocol dehaze`).
 
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use stereo_io::Image;
+use stereo_io::layout::{self, LayoutKind, LayoutOptions};
 
 #[derive(Parser, Debug)]
 pub struct Args {
-    pub input: PathBuf,
-    pub output: PathBuf,
-    /// Also write the refined transmission as a grey PNG (dcp only).
+    /// The hazy image (one-image mode).
+    #[arg(required_unless_present = "root", conflicts_with = "root")]
+    pub input: Option<PathBuf>,
+    /// Where the dehazed image goes (one-image mode).
+    #[arg(required_unless_present = "root")]
+    pub output: Option<PathBuf>,
+    /// A dataset whose left views to dehaze (with --out).
+    #[arg(long, requires = "out")]
+    pub root: Option<PathBuf>,
+    #[arg(long, value_parser = LayoutKind::parse)]
+    pub layout: Option<LayoutKind>,
+    /// With --root: the folder that receives `<sample id>.png`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the refined transmission as a grey PNG (dcp, one image only).
     #[arg(long)]
     pub transmission: Option<PathBuf>,
     /// `dcp` (default), `ffa:WEIGHTS` or `aod:WEIGHTS` (`,device=…` allowed).
@@ -16,29 +32,21 @@ pub struct Args {
     pub model: String,
 }
 
-pub fn run(a: Args) -> anyhow::Result<()> {
-    stereo_io::ensure_not_input(&a.output, &[&a.input])?;
-    if let Some(t) = &a.transmission {
-        stereo_io::ensure_not_input(t, &[&a.input])?;
-        anyhow::ensure!(
-            stereo_io::atomic::canonical_or_self(t)
-                != stereo_io::atomic::canonical_or_self(&a.output),
-            "--transmission {} is the output image too; one would be lost",
-            t.display()
-        );
-    }
-    let img = stereo_io::read_image(&a.input)?;
-    if a.model != "dcp" {
-        let st = matcher::ModelSpec::parse_stage(&a.model)?;
+/// A dehazer chosen by name.
+enum Method {
+    Dcp,
+    Learned(String, Box<dehaze::inference::Dehazer>),
+}
+
+impl Method {
+    fn open(model: &str) -> anyhow::Result<Self> {
+        if model == "dcp" {
+            return Ok(Method::Dcp);
+        }
+        let st = matcher::ModelSpec::parse_stage(model)?;
         anyhow::ensure!(
             matcher::LEARNED_STAGES.contains(&st.name.as_str()) && st.arg.is_some(),
-            "--model {}: dcp, ffa:WEIGHTS or aod:WEIGHTS",
-            a.model
-        );
-        anyhow::ensure!(
-            a.transmission.is_none(),
-            "--transmission is the dark-channel prior's; {} estimates none",
-            st.name
+            "--model {model}: dcp, ffa:WEIGHTS or aod:WEIGHTS"
         );
         st.check_keys(&["device"])?;
         let device: String = st.get("device", "cpu".to_string())?;
@@ -49,13 +57,78 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "aod-net"
         };
         let d = dehaze::inference::Dehazer::open_as(&path, &device, want)?;
-        let out = d.dehaze(&img)?;
-        stereo_io::write_image(&a.output, &out)?;
-        println!("{} dehazed -> {}", st.name, a.output.display());
+        Ok(Method::Learned(st.name, Box::new(d)))
+    }
+
+    fn dehaze(&self, img: &Image) -> anyhow::Result<Image> {
+        Ok(match self {
+            Method::Dcp => baselines::dcp::dehaze(img, &baselines::DcpParams::default()).image,
+            Method::Learned(_, d) => d.dehaze(img)?,
+        })
+    }
+}
+
+fn dataset(a: &Args, root: &Path, out: &Path, m: &Method) -> anyhow::Result<()> {
+    anyhow::ensure!(a.transmission.is_none(), "--transmission is for one image");
+    anyhow::ensure!(
+        !stereo_io::atomic::is_within(out, root),
+        "--out {} lies inside --root {}; the dataset would be written into",
+        out.display(),
+        root.display()
+    );
+    let ds = layout::discover(root, a.layout, &LayoutOptions::default())?;
+    anyhow::ensure!(
+        !ds.samples.is_empty(),
+        "{} holds no samples",
+        root.display()
+    );
+    for s in &ds.samples {
+        let img = s.read_left()?;
+        let path = out.join(format!("{}.png", s.id));
+        if let Some(p) = path.parent() {
+            std::fs::create_dir_all(p)?;
+        }
+        stereo_io::write_image(&path, &m.dehaze(&img)?)?;
+    }
+    println!(
+        "{} left views dehazed ({}) -> {}",
+        ds.samples.len(),
+        a.model,
+        out.display()
+    );
+    Ok(())
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let m = Method::open(&a.model)?;
+    if let (Some(root), Some(out)) = (&a.root, &a.out) {
+        return dataset(&a, root, out, &m);
+    }
+    let (Some(input), Some(output)) = (&a.input, &a.output) else {
+        anyhow::bail!("give IN OUT, or --root DATASET --out DIR");
+    };
+    stereo_io::ensure_not_input(output, &[input])?;
+    if let Some(t) = &a.transmission {
+        anyhow::ensure!(
+            matches!(m, Method::Dcp),
+            "--transmission is the dark-channel prior's; {} estimates none",
+            a.model
+        );
+        stereo_io::ensure_not_input(t, &[input])?;
+        anyhow::ensure!(
+            stereo_io::atomic::canonical_or_self(t) != stereo_io::atomic::canonical_or_self(output),
+            "--transmission {} is the output image too; one would be lost",
+            t.display()
+        );
+    }
+    let img = stereo_io::read_image(input)?;
+    if let Method::Learned(name, _) = &m {
+        stereo_io::write_image(output, &m.dehaze(&img)?)?;
+        println!("{name} dehazed -> {}", output.display());
         return Ok(());
     }
     let d = baselines::dcp::dehaze(&img, &baselines::DcpParams::default());
-    stereo_io::write_image(&a.output, &d.image)?;
+    stereo_io::write_image(output, &d.image)?;
     if let Some(t) = &a.transmission {
         let timg = stereo_io::Image::from_vec(img.width, img.height, 1, d.transmission.clone());
         stereo_io::write_image(t, &timg)?;
@@ -66,7 +139,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         d.airlight[1],
         d.airlight[2],
         d.transmission.iter().sum::<f32>() / d.transmission.len() as f32,
-        a.output.display()
+        output.display()
     );
     Ok(())
 }

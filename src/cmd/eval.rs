@@ -26,7 +26,8 @@ pub struct Args {
     pub split: Option<String>,
     /// sceneflow, dssmd, dssmd-kitti, kitti2015, kitti2015-matlab, kitti2012, middlebury, eth3d,
     /// raft-stereo[:kitti|things|middlebury|eth3d], pixelaccurate[-binned[-anchor]], depth, all
-    /// (default: the dataset's, else all).
+    /// (default: the dataset's, else all); `dehaze`: PSNR and SSIM of dehazed left views
+    /// `PRED/<id>.png` against ROOT's clean ones.
     #[arg(long)]
     pub protocol: Option<String>,
     /// Focal length (px) for depth metrics, with --baseline.
@@ -123,6 +124,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "--format must be md, csv or latex"
     );
     check_outputs(&a)?;
+    if a.protocol.as_deref() == Some("dehaze") {
+        return super::eval_quality::run(&a);
+    }
     let calib = match (a.focal, a.baseline) {
         (Some(f), Some(b)) => {
             let c = Calibration::new(f, b, 0.0, "command line");

@@ -12,6 +12,7 @@ mod dataset;
 mod dehaze;
 mod densify;
 mod eval;
+mod eval_quality;
 mod fog;
 mod fogargs;
 mod generate;

@@ -21,7 +21,7 @@ pub mod loss;
 pub mod model;
 pub mod norm;
 pub use netcore::paths;
-pub mod pth;
+pub use netcore::pth;
 pub mod student;
 pub mod task;
 pub mod teacher;

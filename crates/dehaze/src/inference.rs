@@ -17,11 +17,19 @@ pub struct Dehazer {
 }
 
 impl Dehazer {
+    /// A `.cfd` this crate wrote, or an official FFA-Net `.pth` / `.pk` state dict.
     pub fn open(path: &Path, device: &str) -> Result<Self, DehazeError> {
         let device = train::device::device(device)?;
-        let l = checkpoint::load(path, &device)?;
+        let official = path
+            .extension()
+            .is_some_and(|e| e == "pth" || e == "pt" || e == "pk");
+        let network = if official {
+            DehazeNet::Ffa(crate::official::load(path, &device)?.1)
+        } else {
+            checkpoint::load(path, &device)?.network
+        };
         Ok(Dehazer {
-            network: l.network,
+            network,
             device,
             path: path.to_path_buf(),
         })

@@ -2,7 +2,8 @@
 //! al., ICCV 2017) and FFA-Net (Qin et al., AAAI 2020) as their official code builds them, one
 //! file per box of their figures ([`aod`]; [`attention`], [`ffa`]), trained on the shared loop
 //! (`crates/train`) with the clean image as target, stored as `.cfd` files of their own family,
-//! and run on both views before any stereo model ([`inference`]).
+//! and run on both views before any stereo model ([`inference`]); FFA-Net's official PyTorch
+//! weights load too ([`official`]).
 //!
 //! It holds no stereo matching and no training loop; PSNR and SSIM come from `metrics`.
 
@@ -14,6 +15,7 @@ pub mod error;
 pub mod ffa;
 pub mod inference;
 pub mod model;
+pub mod official;
 pub mod train;
 
 pub use config::{DehazeConfig, FfaConfig};

@@ -1,12 +1,14 @@
 //! What fogbench's networks share below their architectures: the convolution every network
 //! uses, with its training path for narrow layers ([`conv`]), module paths as burn's visitors
-//! walk them ([`paths`]) and the weight-file container every network's files use ([`record`]:
-//! a magic, JSON metadata, weights by path, the optimizer state, a SHA-256 trailer). It holds
+//! walk them ([`paths`]), the weight-file container every network's files use ([`record`]:
+//! a magic, JSON metadata, weights by path, the optimizer state, a SHA-256 trailer), and the
+//! restricted reader of PyTorch `.pth` state dicts ([`pth`]). It holds
 //! no block of any one network's figure and never interprets the metadata: each network crate
 //! owns its own.
 
 pub mod conv;
 pub mod paths;
+pub mod pth;
 pub mod record;
 
 pub use paths::PathStack;

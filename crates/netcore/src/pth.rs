@@ -6,7 +6,7 @@
 //! dict names (`_rebuild_tensor_v2`, `_rebuild_parameter`, `OrderedDict`); anything else is an
 //! error naming it, so a malicious pickle cannot run code here.
 
-use crate::error::CfdError;
+use crate::record::RecordError;
 use std::collections::BTreeMap;
 use std::path::Path;
 use stereo_io::formats::archive::read_entry;
@@ -52,8 +52,8 @@ struct TensorRef {
     stride: Vec<usize>,
 }
 
-fn err(path: &Path, reason: impl Into<String>) -> CfdError {
-    CfdError::Weights {
+fn err(path: &Path, reason: impl Into<String>) -> RecordError {
+    RecordError::Weights {
         path: path.to_path_buf(),
         reason: reason.into(),
     }
@@ -72,7 +72,7 @@ fn member(
 
 /// Reads every tensor of the state dict in `path` (a top-level `state_dict` or `model` entry is
 /// unwrapped). Keys keep their names (a `module.` prefix is the caller's to strip).
-pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, CfdError> {
+pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, RecordError> {
     let file = std::fs::File::open(path).map_err(|e| err(path, e.to_string()))?;
     let archive_len = file.metadata().map_err(|e| err(path, e.to_string()))?.len();
     let mut zip = zip::ZipArchive::new(file).map_err(|e| {
