@@ -198,3 +198,94 @@ fn ffa_net_config_mistakes_name_the_file() {
     let o = train_ffa(dir.path(), "preset = \"ffa-tiny\"\nblocks = 1", 2, false);
     assert!(o.contains("trained ffa-net (2 steps"), "{o}");
 }
+
+/// `fogbench bench` scores the dehazing of every model with a dehazing stage: PSNR / SSIM of its
+/// dehazed left views, the same as dehazing the fogged images and `eval --protocol dehaze`.
+#[test]
+fn bench_reports_dehazing_quality() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = dir.path().join("fs");
+    ok(&[
+        "generate",
+        "flyingshapes",
+        "--out",
+        s(&fs),
+        "--count",
+        "2",
+        "--size",
+        "64x48",
+        "--seed",
+        "3",
+    ]);
+    let cfg = dir.path().join("b.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "title = \"d\"\n[[dataset]]\nname = \"fs\"\nroot = \"{}\"\nprotocol = \"sceneflow\"\n\
+             [[condition]]\nname = \"clean\"\n[[condition]]\nname = \"fog\"\nfog = {{ visibility = 30 }}\n\
+             [[model]]\nname = \"SGM\"\nspec = \"sgm:disp=16\"\n\
+             [[model]]\nname = \"DCP+SGM\"\nspec = \"dcp+sgm:disp=16\"\n",
+            s(&fs)
+        ),
+    )
+    .unwrap();
+    let (out, cache) = (dir.path().join("o"), dir.path().join("c"));
+    ok(&["bench", s(&cfg), "--out", s(&out), "--cache", s(&cache)]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let section = report
+        .split("## Dehazing quality")
+        .nth(1)
+        .expect("a dehazing section")
+        .split("\n## ")
+        .next()
+        .unwrap();
+    let row = section
+        .lines()
+        .find(|l| l.starts_with("| DCP+SGM |"))
+        .expect("DCP row");
+    assert!(
+        !section.lines().any(|l| l.starts_with("| SGM |")),
+        "{section}"
+    );
+    let psnr: f64 = row
+        .split('|')
+        .nth(2)
+        .unwrap()
+        .split('/')
+        .next()
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    // The same from the fogged copy in the cache, through the CLI (8-bit PNGs in between).
+    let fogdir = std::fs::read_dir(cache.join("fog"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.join("calib.txt").exists() || p.is_dir())
+        .unwrap();
+    let dd = dir.path().join("dcp");
+    ok(&["dehaze", "--root", s(&fogdir), "--out", s(&dd)]);
+    let j = dir.path().join("q.json");
+    ok(&[
+        "eval",
+        "--protocol",
+        "dehaze",
+        "--pred",
+        s(&dd),
+        "--root",
+        s(&fs),
+        "--json",
+        s(&j),
+    ]);
+    let json = std::fs::read_to_string(&j).unwrap();
+    let want: f64 = json
+        .split("\"psnr\": ")
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((psnr - want).abs() < 0.05, "bench {psnr} vs eval {want}");
+}

@@ -2,6 +2,7 @@
 
 mod bench;
 mod bench_cfdnet;
+mod bench_dehaze;
 mod bench_eval;
 mod bench_net;
 mod bench_sgm;
@@ -88,6 +89,8 @@ pub enum Command {
     /// A network's inference time and peak memory (KITTI and SceneFlow sizes), next to the
     /// official PyTorch RAFT-Stereo with --pytorch.
     BenchNet(bench_net::Args),
+    /// FFA-Net / AOD-Net inference and a training step, next to the official FFA-Net PyTorch code with --pytorch
+    BenchDehaze(bench_dehaze::Args),
     /// CFDNet / RAFT-Stereo presets: inference and a training step with random weights, peak
     /// memory, next to the official PyTorch code with --pytorch.
     BenchCfdnet(bench_cfdnet::Args),
@@ -142,6 +145,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::BenchEval(a) => bench_eval::run(a),
         Command::BenchSgm(a) => bench_sgm::run(a),
         Command::BenchNet(a) => bench_net::run(a),
+        Command::BenchDehaze(a) => bench_dehaze::run(a),
         Command::BenchCfdnet(a) => bench_cfdnet::run(a),
     }
 }

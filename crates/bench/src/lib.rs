@@ -5,6 +5,7 @@
 //! only times and measures them.
 
 pub mod cfdnet_speed;
+pub mod dehaze_speed;
 pub mod error;
 pub mod eval_speed;
 pub mod model_speed;

@@ -13,4 +13,4 @@ pub mod training;
 
 pub use external::{CommandModel, Predictions};
 pub use identity::{identity, named_files, on_device};
-pub use registry::{MODEL_NAMES, ModelsError, build, build_str, describe};
+pub use registry::{DehazeFn, MODEL_NAMES, ModelsError, build, build_str, dehazer, describe};

@@ -235,6 +235,37 @@ fn learned_dehazer(
     }))
 }
 
+/// A dehazing stage on its own: one image in, the dehazed image out.
+pub type DehazeFn =
+    Box<dyn Fn(&stereo_io::Image) -> Result<stereo_io::Image, String> + Send + Sync>;
+
+/// The dehazer in front of a model (`dcp+…`, `ffa:W+…`, `aod:W+…`), for scoring its images;
+/// `None` when the model dehazes nothing.
+pub fn dehazer(spec: &str) -> Result<Option<DehazeFn>, ModelsError> {
+    let spec = ModelSpec::parse(spec)?;
+    let Some(first) = spec.stages.first() else {
+        return Ok(None);
+    };
+    if first == "dcp" {
+        return Ok(Some(Box::new(|img: &stereo_io::Image| {
+            Ok(baselines::dcp::dehaze(img, &DcpParams::default()).image)
+        })));
+    }
+    let st = ModelSpec::parse_stage(first)?;
+    let want = match st.name.as_str() {
+        "ffa" => "ffa-net",
+        "aod" => "aod-net",
+        _ => return Ok(None),
+    };
+    let path = st.arg.clone().unwrap_or_default();
+    let device: String = st.get("device", "cpu".to_string())?;
+    let d = dehaze::inference::Dehazer::open_as(std::path::Path::new(&path), &device, want)
+        .map_err(|e| bad(&spec, e.to_string()))?;
+    Ok(Some(Box::new(move |img: &stereo_io::Image| {
+        d.dehaze(img).map_err(|e| e.to_string())
+    })))
+}
+
 pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     if let Some((first, rest)) = spec.stages.split_first() {
         let inner = ModelSpec {

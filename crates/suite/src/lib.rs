@@ -6,7 +6,8 @@
 //! fogsynth, predicts with every model through a content-addressed cache (model identity ×
 //! input bytes), scores with the dataset's devkit protocol through metrics, and writes tables in
 //! the paper's shapes (markdown, LaTeX, CSV), a per-sample CSV, a robustness curve, qualitative
-//! grids and a report with provenance. A failing model or sample is a table cell marked failed
+//! grids, the dehazing quality (PSNR, SSIM) of models with a dehazing stage, and a report with
+//! provenance. A failing model or sample is a table cell marked failed
 //! with its reason, not an aborted run.
 //!
 //! It does not implement models, fog or metrics; it wires the crates that do.
@@ -19,6 +20,7 @@ pub mod output;
 pub mod plot;
 pub mod predict;
 pub mod prepare;
+pub mod quality;
 pub mod run;
 pub mod tables;
 

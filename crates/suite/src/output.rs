@@ -154,6 +154,7 @@ fn report(
     let body = table_md.split_once('\n').map(|x| x.1).unwrap_or(table_md);
     s.push_str(body.trim_start());
     s.push('\n');
+    s.push_str(&dehazing_md(r));
     if robust {
         s.push_str("## Robustness\n\n![robustness](robustness.png)\n\n");
     }
@@ -235,5 +236,47 @@ fn report(
     for (k, v) in &r.timings {
         let _ = writeln!(s, "- {k}: {v:.1} s");
     }
+    s
+}
+
+/// `## Dehazing quality`: a row per model with a dehazing stage, PSNR / SSIM per dataset and
+/// foggy condition (empty when no model dehazes).
+pub fn dehazing_md(r: &Results) -> String {
+    use crate::quality::Quality;
+    if r.quality.is_empty() {
+        return String::new();
+    }
+    let cols: Vec<(usize, usize)> = {
+        let mut c: Vec<(usize, usize)> = r.quality.keys().map(|k| (k.0, k.1)).collect();
+        c.sort();
+        c.dedup();
+        c
+    };
+    let mut rows: Vec<usize> = r.quality.keys().map(|k| k.2).collect();
+    rows.sort();
+    rows.dedup();
+    let mut s = String::from(
+        "## Dehazing quality\n\nPSNR (dB) / SSIM of the dehazed left views against the clean ones \
+         (scikit-image's definitions), means over the samples.\n\n| Method |",
+    );
+    for (di, ci) in &cols {
+        let _ = write!(s, " {} {} |", r.datasets[*di].name, r.conditions[*ci].name);
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---:|".repeat(cols.len()));
+    s.push('\n');
+    for mi in rows {
+        let _ = write!(s, "| {} |", r.models[mi].label);
+        for (di, ci) in &cols {
+            let cell = match r.quality.get(&(*di, *ci, mi)) {
+                Some(Quality::Scored { psnr, ssim, .. }) => format!(" {psnr:.2} / {ssim:.3} |"),
+                Some(Quality::Failed(e)) => format!(" failed: {} |", e.replace('|', "/")),
+                None => " |".to_string(),
+            };
+            s.push_str(&cell);
+        }
+        s.push('\n');
+    }
+    s.push('\n');
     s
 }

@@ -6,6 +6,7 @@ use crate::error::Result;
 use crate::fog::{Fogged, fog_all};
 use crate::predict::{FileHashes, predict_one};
 use crate::prepare::{self, BenchDataset, BenchModel, Condition};
+use crate::quality::{Quality, dehazing};
 use metrics::EvalReport;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -69,6 +70,8 @@ pub struct Results {
     pub timings: Vec<(String, f64)>,
     /// The opened datasets, for figures (sample paths, GT).
     pub data: Vec<BenchDataset>,
+    /// Dehazing quality of the models with a dehazing stage, by (dataset, condition, model).
+    pub quality: BTreeMap<(usize, usize, usize), Quality>,
 }
 
 /// Headline metrics of a protocol, as the paper's tables show them.
@@ -216,6 +219,12 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     }
     timings.push(("evaluate".to_string(), t.elapsed().as_secs_f64()));
 
+    let t = std::time::Instant::now();
+    let quality = dehazing(&models, &datasets, &conditions, &fogged, hooks.tick);
+    if !quality.is_empty() {
+        timings.push(("dehazing quality".to_string(), t.elapsed().as_secs_f64()));
+    }
+
     Ok(Results {
         title: cfg
             .title
@@ -232,6 +241,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
         fogged,
         timings,
         data: datasets,
+        quality,
     })
 }
 

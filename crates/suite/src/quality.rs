@@ -1,0 +1,86 @@
+//! The dehazing-quality table: for every model with a dehazing stage (`dcp+`, `ffa:W+`,
+//! `aod:W+`), PSNR and SSIM (`metrics::quality`, scikit-image's definitions) of its dehazed
+//! left views against the clean ones, per dataset and foggy condition, means over the samples.
+
+use crate::fog::{Fogged, pair_paths};
+use crate::prepare::{BenchDataset, BenchModel, Condition};
+use std::collections::BTreeMap;
+
+/// Means of one (dataset, condition, model) cell, or why it has none.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Quality {
+    Scored {
+        psnr: f64,
+        ssim: f64,
+        samples: usize,
+    },
+    Failed(String),
+}
+
+/// Cells by (dataset, condition, model) positions; models without a dehazer have none.
+pub fn dehazing(
+    models: &[BenchModel],
+    datasets: &[BenchDataset],
+    conditions: &[Condition],
+    fogged: &BTreeMap<(String, String), Fogged>,
+    tick: &(dyn Fn(&str) + Sync),
+) -> BTreeMap<(usize, usize, usize), Quality> {
+    let mut out = BTreeMap::new();
+    for (mi, m) in models.iter().enumerate() {
+        let dehaze = match models::dehazer(&m.spec) {
+            Ok(Some(d)) => d,
+            Ok(None) => continue,
+            Err(e) => {
+                for di in 0..datasets.len() {
+                    for ci in 0..conditions.len() {
+                        out.insert((di, ci, mi), Quality::Failed(e.to_string()));
+                    }
+                }
+                continue;
+            }
+        };
+        for (di, d) in datasets.iter().enumerate() {
+            for (ci, c) in conditions.iter().enumerate() {
+                let Some(f) = fogged.get(&(d.name.clone(), c.name.clone())) else {
+                    continue;
+                };
+                if c.is_clean() {
+                    continue;
+                }
+                let mut sum = (0.0, 0.0, 0usize);
+                let mut failed = None;
+                for s in &d.data.samples {
+                    let one = || -> Result<(f64, f64), String> {
+                        let (fl, _) = pair_paths(&d.data, s, f);
+                        let foggy = stereo_io::read_image(&fl).map_err(|e| e.to_string())?;
+                        let clean = s.read_left().map_err(|e| e.to_string())?;
+                        let img = dehaze(&foggy)?;
+                        let p = metrics::quality::psnr(&img, &clean).map_err(|e| e.to_string())?;
+                        let q = metrics::quality::ssim(&img, &clean, Default::default())
+                            .map_err(|e| e.to_string())?;
+                        Ok((p.min(100.0), q))
+                    };
+                    match one() {
+                        Ok((p, q)) => sum = (sum.0 + p, sum.1 + q, sum.2 + 1),
+                        Err(e) => {
+                            failed = Some(format!("sample {}: {e}", s.id));
+                            break;
+                        }
+                    }
+                }
+                tick(&format!("dehazing quality {}", m.label));
+                let cell = match failed {
+                    Some(e) => Quality::Failed(e),
+                    None if sum.2 == 0 => Quality::Failed("no samples".into()),
+                    None => Quality::Scored {
+                        psnr: sum.0 / sum.2 as f64,
+                        ssim: sum.1 / sum.2 as f64,
+                        samples: sum.2,
+                    },
+                };
+                out.insert((di, ci, mi), cell);
+            }
+        }
+    }
+    out
+}
