@@ -34,6 +34,24 @@ height = 48
 seed = 77
 "#;
 
+/// `eval --protocol dehaze` of `dehazed` against `clean`: its output and its JSON report.
+fn score_dehazed(dir: &Path, dehazed: &Path, clean: &Path) -> (std::process::Output, String) {
+    let j = dir.join("q.json");
+    let args = [
+        "eval",
+        "--protocol",
+        "dehaze",
+        "--pred",
+        s(dehazed),
+        "--root",
+        s(clean),
+        "--json",
+        s(&j),
+    ];
+    let o = ok(&args);
+    (o, std::fs::read_to_string(&j).unwrap())
+}
+
 #[test]
 fn aod_net_trains_dehazes_and_composes_with_a_stereo_model() {
     let dir = tempfile::tempdir().unwrap();
@@ -111,24 +129,12 @@ fn aod_net_trains_dehazes_and_composes_with_a_stereo_model() {
     // files as `metrics` computes them.
     let dd = dir.path().join("dehazed");
     ok(&["dehaze", "--model", &w, "--root", s(&fs), "--out", s(&dd)]);
-    let j = dir.path().join("q.json");
-    let o = ok(&[
-        "eval",
-        "--protocol",
-        "dehaze",
-        "--pred",
-        s(&dd),
-        "--root",
-        s(&fs),
-        "--json",
-        s(&j),
-    ]);
+    let (o, json) = score_dehazed(dir.path(), &dd, &fs);
     let (got, clean) = (
         stereo_io::read_image(&dd.join("000000.png")).unwrap(),
         stereo_io::read_image(&l).unwrap(),
     );
     let want = metrics::quality::psnr(&got, &clean).unwrap();
-    let json = std::fs::read_to_string(&j).unwrap();
     assert!(
         json.contains(&format!("\"psnr\": {want}")),
         "{json} vs {want}"
@@ -265,19 +271,7 @@ fn bench_reports_dehazing_quality() {
         .unwrap();
     let dd = dir.path().join("dcp");
     ok(&["dehaze", "--root", s(&fogdir), "--out", s(&dd)]);
-    let j = dir.path().join("q.json");
-    ok(&[
-        "eval",
-        "--protocol",
-        "dehaze",
-        "--pred",
-        s(&dd),
-        "--root",
-        s(&fs),
-        "--json",
-        s(&j),
-    ]);
-    let json = std::fs::read_to_string(&j).unwrap();
+    let (_, json) = score_dehazed(dir.path(), &dd, &fs);
     let want: f64 = json
         .split("\"psnr\": ")
         .nth(1)

@@ -4,8 +4,7 @@
 //! One configuration per process, so the peak memory is that configuration's.
 
 use crate::error::{BenchError, Result};
-use crate::net_speed::{NetTiming, peak_rss_mb};
-use crate::perf::median;
+use crate::net_speed::NetTiming;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use cfdnet::loss::{SequenceWeights, sequence_loss};
@@ -100,10 +99,5 @@ pub fn measure(
             }
         }
     }
-    Ok(NetTiming {
-        median_s: median(&times),
-        times_s: times,
-        peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
-        padded: [h, w],
-    })
+    Ok(NetTiming::from_times(times, [h, w]))
 }

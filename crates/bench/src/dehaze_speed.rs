@@ -3,8 +3,7 @@
 //! FFA-Net code the same way.
 
 use crate::error::{BenchError, Result};
-use crate::net_speed::{NetTiming, peak_rss_mb};
-use crate::perf::median;
+use crate::net_speed::NetTiming;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use dehaze::{DehazeConfig, DehazeNet};
@@ -68,10 +67,5 @@ pub fn time(
             }
         }
     }
-    Ok(NetTiming {
-        median_s: median(&times),
-        times_s: times,
-        peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
-        padded: [h, w],
-    })
+    Ok(NetTiming::from_times(times, [h, w]))
 }

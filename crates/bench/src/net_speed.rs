@@ -19,6 +19,18 @@ pub struct NetTiming {
     pub padded: [usize; 2],
 }
 
+impl NetTiming {
+    /// The median of `times`, this process's peak memory so far, and the input size.
+    pub fn from_times(times: Vec<f64>, padded: [usize; 2]) -> Self {
+        NetTiming {
+            median_s: median(&times),
+            times_s: times,
+            peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
+            padded,
+        }
+    }
+}
+
 /// Peak resident memory of this process in MiB (Linux `VmHWM`; None elsewhere).
 pub fn peak_rss_mb() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
