@@ -184,8 +184,8 @@ fn smooth(points: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// `training.png`: the total loss and the batch score `batch_metric` (window means), then one
-/// panel per validation measure with a line per condition.
+/// `training.png`: the total loss and the batch score `batch_metric` (window means, a panel
+/// each), then one panel per validation measure with a line per condition.
 pub fn curves_png(rows: &[Row], batch_metric: Option<&str>) -> Vec<u8> {
     let w = (rows.len() / 200).max(1);
     let pick = |name: &str, w: usize| {
@@ -204,21 +204,25 @@ pub fn curves_png(rows: &[Row], batch_metric: Option<&str>) -> Vec<u8> {
             w,
         )
     };
-    let mut first = vec![Series {
-        label: "total loss".into(),
-        points: pick("total", w),
+    // The loss and the batch score on panels of their own: their scales differ by orders.
+    let mut charts = vec![Chart {
+        title: format!("total loss (means of {w} steps)"),
+        x_label: "step".into(),
+        series: vec![Series {
+            label: "total loss".into(),
+            points: pick("total", w),
+        }],
     }];
     if let Some(m) = batch_metric {
-        first.push(Series {
-            label: format!("{m} on the batch"),
-            points: pick(m, w),
+        charts.push(Chart {
+            title: format!("{m} on the batch (means of {w})"),
+            x_label: "step".into(),
+            series: vec![Series {
+                label: m.to_string(),
+                points: pick(m, w),
+            }],
         });
     }
-    let mut charts = vec![Chart {
-        title: format!("training (means of {w} steps)"),
-        x_label: "step".into(),
-        series: first,
-    }];
     // Validation columns grouped by measure, in order of first appearance.
     let mut measures: Vec<(String, Vec<(String, String)>)> = vec![];
     let mut names: Vec<&String> = rows.iter().flat_map(|r| r.cells.keys()).collect();
