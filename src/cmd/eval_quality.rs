@@ -40,8 +40,12 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         a.pred.display()
     );
     let n = rows.len() as f64;
-    // PSNR is averaged per image, as dehazing papers report it (an identical image counts 100 dB).
-    let psnr = rows.iter().map(|r| r.1.min(100.0)).sum::<f64>() / n;
+    // PSNR is averaged per image, as dehazing papers report it.
+    let psnr = rows
+        .iter()
+        .map(|r| r.1.min(metrics::quality::PSNR_CAP))
+        .sum::<f64>()
+        / n;
     let ssim = rows.iter().map(|r| r.2).sum::<f64>() / n;
     if let Some(csv) = &a.csv {
         let mut text = String::from("id,psnr,ssim\n");

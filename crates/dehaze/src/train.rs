@@ -246,7 +246,7 @@ impl Task for DehazeTask {
             let out = d.dehaze(fl).map_err(net_error)?;
             psnr += metrics::quality::psnr(&out, &h.clean.0)
                 .map_err(|e| net_error(e.into()))?
-                .min(100.0);
+                .min(metrics::quality::PSNR_CAP);
             ssim += metrics::quality::ssim(&out, &h.clean.0, Default::default())
                 .map_err(|e| net_error(e.into()))?;
             n += 1;

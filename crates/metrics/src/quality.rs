@@ -49,7 +49,12 @@ fn planes(img: &Image) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// PSNR in dB with data range 1 over every channel of every pixel; infinite for equal images.
+/// What an identical image (infinite PSNR) counts as in a mean over images, as dehazing papers
+/// average PSNR per image.
+pub const PSNR_CAP: f64 = 100.0;
+
+/// PSNR in dB with data range 1 over every channel of every pixel; infinite for equal images
+/// (cap it at [`PSNR_CAP`] before averaging).
 pub fn psnr(img: &Image, clean: &Image) -> Result<f64> {
     check(img, clean)?;
     let (a, b) = (planes(img), planes(clean));

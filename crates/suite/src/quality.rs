@@ -28,16 +28,9 @@ pub fn dehazing(
     let mut out = BTreeMap::new();
     for (mi, m) in models.iter().enumerate() {
         let dehaze = match models::dehazer(&m.spec) {
-            Ok(Some(d)) => d,
+            Ok(Some(d)) => Ok(d),
             Ok(None) => continue,
-            Err(e) => {
-                for di in 0..datasets.len() {
-                    for ci in 0..conditions.len() {
-                        out.insert((di, ci, mi), Quality::Failed(e.to_string()));
-                    }
-                }
-                continue;
-            }
+            Err(e) => Err(e.to_string()),
         };
         for (di, d) in datasets.iter().enumerate() {
             for (ci, c) in conditions.iter().enumerate() {
@@ -47,6 +40,14 @@ pub fn dehazing(
                 if c.is_clean() {
                     continue;
                 }
+                // A dehazer that does not build fails exactly the cells it would have scored.
+                let dehaze = match &dehaze {
+                    Ok(d) => d,
+                    Err(e) => {
+                        out.insert((di, ci, mi), Quality::Failed(e.clone()));
+                        continue;
+                    }
+                };
                 let mut sum = (0.0, 0.0, 0usize);
                 let mut failed = None;
                 for s in &d.data.samples {
@@ -58,7 +59,7 @@ pub fn dehazing(
                         let p = metrics::quality::psnr(&img, &clean).map_err(|e| e.to_string())?;
                         let q = metrics::quality::ssim(&img, &clean, Default::default())
                             .map_err(|e| e.to_string())?;
-                        Ok((p.min(100.0), q))
+                        Ok((p.min(metrics::quality::PSNR_CAP), q))
                     };
                     match one() {
                         Ok((p, q)) => sum = (sum.0 + p, sum.1 + q, sum.2 + 1),
