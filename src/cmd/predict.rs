@@ -38,6 +38,44 @@ pub struct Args {
     /// Redo every sample, replacing what OUT holds (also files another model wrote).
     #[arg(long)]
     pub overwrite: bool,
+    /// Also write the model's fog estimates into this folder: the left view's transmission as
+    /// `<id>.pfm` and the airlight as `<id>.json` (models that estimate them: sdnet:W). One
+    /// pair is named after its left image.
+    #[arg(long)]
+    pub aux: Option<PathBuf>,
+}
+
+/// Where `--aux DIR` puts the transmission and airlight of sample `id`.
+fn aux_paths(dir: &std::path::Path, id: &str) -> (PathBuf, PathBuf) {
+    (
+        dir.join(format!("{id}.pfm")),
+        dir.join(format!("{id}.json")),
+    )
+}
+
+/// Writes a model's fog estimates of sample `id` into `dir` (atomically).
+fn write_aux(
+    dir: &std::path::Path,
+    id: &str,
+    model: &str,
+    fog: Option<matcher::FogEstimate>,
+) -> anyhow::Result<()> {
+    let fog = fog.with_context(|| {
+        format!("--aux: {model} estimates no transmission or airlight (sdnet:W does)")
+    })?;
+    let (tpath, apath) = aux_paths(dir, id);
+    if let Some(parent) = tpath.parent() {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("--aux: creating {}", parent.display()))?;
+    }
+    if let Some(t) = &fog.transmission {
+        write_disparity(&tpath, t, None)?;
+    }
+    if let Some(a) = fog.airlight {
+        let json = format!("{{\"airlight\": [{}, {}, {}]}}\n", a[0], a[1], a[2]);
+        stereo_io::atomic::write_bytes_atomic(&apath, json.as_bytes())?;
+    }
+    Ok(())
 }
 
 pub fn run(mut a: Args) -> anyhow::Result<()> {
@@ -56,10 +94,14 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         let mut input = StereoInput::new(&li, &ri);
         input.max_disp = a.max_disp;
         let t = std::time::Instant::now();
-        let d = model
-            .predict(&input)
+        let (d, fog) = model
+            .predict_with_fog(&input)
             .with_context(|| format!("{} on {} / {}", model.name(), l.display(), r.display()))?;
         write_disparity(&a.out, &d, None)?;
+        if let Some(dir) = &a.aux {
+            let stem = l.file_stem().and_then(|s| s.to_str()).unwrap_or("left");
+            write_aux(dir, stem, &model.name(), fog)?;
+        }
         println!(
             "{} -> {} ({}x{}, {:.1} % valid, {:.2} s)",
             model.name(),
@@ -98,8 +140,13 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         let rel = format!("{}.{}", s.id, a.format.extension());
         let out = a.out.join(&rel);
         let inputs = provenance::hash_files(&[&s.left, &s.right], "")?;
+        // A fresh disparity is redone when --aux asks for estimates it does not have yet.
+        let aux_done = a
+            .aux
+            .as_ref()
+            .is_none_or(|d| aux_paths(d, &s.id).0.is_file());
         match ledger.status(&rel, &out, &producer, &inputs) {
-            Status::Fresh if !a.overwrite => {
+            Status::Fresh if !a.overwrite && aux_done => {
                 skipped += 1;
                 pb.inc(1);
                 continue;
@@ -119,9 +166,12 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         let mut input = StereoInput::new(&l, &r);
         input.id = Some(&s.id);
         input.max_disp = max_disp;
-        let d = model
-            .predict(&input)
+        let (d, fog) = model
+            .predict_with_fog(&input)
             .with_context(|| format!("{} on sample {}", model.name(), s.id))?;
+        if let Some(dir) = &a.aux {
+            write_aux(dir, &s.id, &model.name(), fog)?;
+        }
         let bytes = write_disparity_bytes(&out, &d, a.format)?;
         ledger.record(&rel, &producer, &inputs, &provenance::sha256_hex(&bytes))?;
         done += 1;

@@ -2,20 +2,8 @@
 //! "simplified RAFT-Stereo" this crate trains) and `tiny` (for CPUs and tests).
 
 use burn::config::Config;
+pub use netcore::norm::NormKind;
 use serde::{Deserialize, Serialize};
-
-/// Normalisation layer of an encoder.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum NormKind {
-    /// BatchNorm2d (running statistics; frozen during training when `freeze_bn`).
-    Batch,
-    /// InstanceNorm2d without affine parameters (PyTorch's default).
-    Instance,
-    /// GroupNorm with `channels / 8` groups.
-    Group,
-    None,
-}
 
 /// Which attentive feature converter follows the matching encoder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,19 +16,6 @@ pub enum ConverterKind {
     /// FFA-Net's attention: 1×1 bottlenecks with reduction 8, channel attention before pixel
     /// attention.
     Ffa,
-}
-
-impl std::str::FromStr for NormKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "batch" => Ok(NormKind::Batch),
-            "instance" => Ok(NormKind::Instance),
-            "group" => Ok(NormKind::Group),
-            "none" => Ok(NormKind::None),
-            _ => Err(format!("norm {s:?}: batch, instance, group or none")),
-        }
-    }
 }
 
 /// Everything that shapes the network. `hidden_dims` lists the GRU widths **finest level

@@ -180,32 +180,11 @@ impl NetMatcher {
     }
 }
 
-/// RAFT-Stereo's `InputPadder` (mode "sintel") to a multiple of `m`: (left, right, top, bottom).
-pub fn padding(w: usize, h: usize, m: usize) -> (usize, usize, usize, usize) {
-    let pw = (m - w % m) % m;
-    let ph = (m - h % m) % m;
-    (pw / 2, pw - pw / 2, ph / 2, ph - ph / 2)
-}
+pub use netcore::image::padding;
 
 /// An image as `[1, 3, H + pads, W + pads]` in 0…255 with replicated borders.
 fn padded_tensor(img: &Image, pad: (usize, usize, usize, usize), dev: &Device) -> Tensor<4> {
-    let img = if img.channels == 3 {
-        img.clone()
-    } else {
-        img.to_rgb()
-    };
-    let (l, r, t, b) = pad;
-    let (w, h) = (img.width, img.height);
-    let (pw, ph) = (w + l + r, h + t + b);
-    let mut v = Vec::with_capacity(3 * pw * ph);
-    for c in 0..3 {
-        for y in 0..ph {
-            let sy = y.saturating_sub(t).min(h - 1);
-            let row = img.row(sy);
-            v.extend((0..pw).map(|x| row[x.saturating_sub(l).min(w - 1) * 3 + c] * 255.0));
-        }
-    }
-    Tensor::from_data(TensorData::new(v, [1, 3, ph, pw]), dev)
+    netcore::image::padded_tensor(img, pad, 255.0, dev)
 }
 
 impl Matcher for NetMatcher {

@@ -29,12 +29,6 @@ pub struct CfdTask {
 }
 
 const COLUMNS: [&str; 5] = ["disp_clean", "disp_fog", "dist", "cont", "epe"];
-const VAL_COLUMNS: [&str; 4] = [
-    "val_epe_clean",
-    "val_bad3_clean",
-    "val_epe_fog",
-    "val_bad3_fog",
-];
 
 fn quad(hb: &HostBatch, dev: &Device) -> Quad {
     Quad {
@@ -55,20 +49,6 @@ fn scalar(t: &Tensor<1>) -> f32 {
 }
 
 /// EPE of the last iteration over the supervised pixels of the batch (every trained domain).
-fn epe(last: Tensor<4>, disp: &[f32], valid: &[f32]) -> f32 {
-    let v: Vec<f32> = last.into_data().try_to_vec().unwrap_or_default();
-    let n = disp.len();
-    let (mut s, mut c) = (0.0f64, 0.0f64);
-    for (i, p) in v.iter().enumerate() {
-        let k = i % n.max(1);
-        if valid[k] > 0.0 {
-            s += f64::from((p - disp[k]).abs());
-            c += 1.0;
-        }
-    }
-    if c > 0.0 { (s / c) as f32 } else { f32::NAN }
-}
-
 fn net_error(e: CfdError) -> TrainError {
     TrainError::network(e)
 }
@@ -109,7 +89,7 @@ impl Task for CfdTask {
         COLUMNS.to_vec()
     }
     fn val_columns(&self) -> Vec<&'static str> {
-        VAL_COLUMNS.to_vec()
+        ::train::Scores::COLUMNS.to_vec()
     }
     fn batch_metric(&self) -> Option<&'static str> {
         Some("epe")
@@ -174,7 +154,7 @@ impl Task for CfdTask {
             (COLUMNS[1], t.disp_fog.as_ref().map(scalar)),
             (COLUMNS[2], t.dist.as_ref().map(scalar)),
             (COLUMNS[3], t.cont.as_ref().map(scalar)),
-            (COLUMNS[4], Some(epe(t.last.detach(), &hb.disp, &hb.valid))),
+            (COLUMNS[4], Some(hb.epe(t.last.detach()))),
         ];
         Ok(Terms {
             total: t.total,
@@ -184,23 +164,9 @@ impl Task for CfdTask {
     fn validate(&self, model: Network, set: &ValSet, dev: &Device) -> Result<Values, TrainError> {
         let s = crate::validate::score(model, set, self.meta.network.iters, self.max_disp, dev)
             .map_err(net_error)?;
-        let v = |s: Option<crate::validate::Score>, bad: bool| {
-            s.map(|s| if bad { s.bad3 } else { s.epe })
-        };
-        Ok(vec![
-            (VAL_COLUMNS[0], v(s.clean, false)),
-            (VAL_COLUMNS[1], v(s.clean, true)),
-            (VAL_COLUMNS[2], v(s.fog, false)),
-            (VAL_COLUMNS[3], v(s.fog, true)),
-        ])
+        Ok(s.values())
     }
-    /// Mean EPE of the conditions scored (bad-3 is logged, not compared).
     fn val_key(&self, val: &Values) -> Option<f32> {
-        let v: Vec<f32> = val
-            .iter()
-            .filter(|(n, _)| n.starts_with("val_epe"))
-            .filter_map(|(_, v)| *v)
-            .collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+        ::train::validate::mean_epe(val)
     }
 }

@@ -7,7 +7,7 @@
 //! FFA-Net's optional perceptual loss needs VGG16 weights and is left out.
 
 use crate::checkpoint::{self, Meta};
-use crate::config::{DehazeConfig, FfaConfig, PRESETS};
+use crate::config::{DehazeConfig, PRESETS};
 use crate::error::DehazeError;
 use crate::inference::Dehazer;
 use crate::model::DehazeNet;
@@ -47,12 +47,8 @@ pub struct DehazeKeys {
 
 /// The network a `network` key and `[model]` table describe.
 pub fn network_choice(network: &str, model: &toml::Table) -> Result<DehazeConfig, DehazeError> {
-    let mut t = model.clone();
-    let preset = match t.remove("preset") {
-        None => network.to_string(),
-        Some(toml::Value::String(s)) => s,
-        Some(v) => return Err(DehazeError::Config(format!("model.preset = {v}: a string"))),
-    };
+    let (preset, rest) =
+        train::config::model_preset(network, model).map_err(DehazeError::Config)?;
     let base = DehazeConfig::preset(&preset).ok_or_else(|| {
         DehazeError::Config(format!(
             "model.preset = {preset:?} (known: {})",
@@ -66,22 +62,16 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<DehazeConfig
     }
     let cfg = match base {
         DehazeConfig::AodNet => {
-            if let Some(k) = t.keys().next() {
+            if let Some(k) = rest.keys().next() {
                 return Err(DehazeError::Config(format!(
                     "model.{k}: AOD-Net has no options"
                 )));
             }
             DehazeConfig::AodNet
         }
-        DehazeConfig::FfaNet(f) => {
-            let mut merged =
-                toml::Table::try_from(&f).map_err(|e| DehazeError::Config(e.to_string()))?;
-            merged.extend(t);
-            DehazeConfig::FfaNet(
-                FfaConfig::deserialize(merged)
-                    .map_err(|e| DehazeError::Config(format!("model: {e}")))?,
-            )
-        }
+        DehazeConfig::FfaNet(f) => DehazeConfig::FfaNet(
+            train::config::override_fields(&f, rest).map_err(DehazeError::Config)?,
+        ),
     };
     cfg.validate().map_err(DehazeError::Config)?;
     Ok(cfg)
@@ -97,35 +87,21 @@ pub struct Trainer {
 impl Trainer {
     /// Checks the config (before any data is loaded); errors name the file.
     pub fn new(config_path: &Path, out: &Path, sets: &[String]) -> Result<Self, DehazeError> {
-        let text = train::read_config(config_path, sets)?;
+        let (run, rest) = Run::prepare(config_path, out, sets)?;
         let in_file = |reason: String| {
             DehazeError::Train(TrainError::ConfigFile {
                 path: config_path.to_path_buf(),
                 reason,
             })
         };
-        let (cfg, rest) = train::split(&text.table).map_err(|e| in_file(e.to_string()))?;
         let keys = DehazeKeys::deserialize(rest).map_err(|e| in_file(e.to_string()))?;
-        let name = cfg.network.clone().unwrap_or_default();
+        let name = run.cfg.network.clone().unwrap_or_default();
         let network = network_choice(&name, &keys.model).map_err(|e| in_file(e.to_string()))?;
-        cfg.check().map_err(|e| in_file(e.to_string()))?;
         let loss = keys.loss.kind.unwrap_or(match network {
             DehazeConfig::AodNet => LossKind::Mse,
             DehazeConfig::FfaNet(_) => LossKind::L1,
         });
-        Ok(Trainer {
-            run: Run {
-                cfg,
-                out: out.to_path_buf(),
-                base: config_path
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or_default(),
-                config_sha256: text.sha256(),
-            },
-            network,
-            loss,
-        })
+        Ok(Trainer { run, network, loss })
     }
 
     pub fn run(
@@ -182,24 +158,12 @@ impl Task for DehazeTask {
             None => Ok(DehazeNet::new(&self.meta.network, device)),
             Some(p) => {
                 let l = checkpoint::load(p, device).map_err(net_error)?;
-                if l.meta.network != self.meta.network {
-                    return Err(TrainError::Checkpoint {
-                        path: p.to_path_buf(),
-                        reason: "init: holds another network configuration".into(),
-                    });
-                }
-                Ok(l.network)
+                train::init_network(l, &self.meta.network, p)
             }
         }
     }
     fn load(&self, path: &Path, device: &Device) -> Result<Resumed<DehazeNet>, TrainError> {
-        let l = checkpoint::load(path, device).map_err(net_error)?;
-        Ok(Resumed {
-            model: l.network,
-            optimizer: l.optimizer,
-            step: l.meta.step,
-            config_sha256: l.meta.config_sha256,
-        })
+        Ok(checkpoint::load(path, device).map_err(net_error)?.into())
     }
     fn save(
         &self,

@@ -85,6 +85,24 @@ pub trait Matcher: Send + Sync {
     fn predict_batch(&self, inputs: &[StereoInput]) -> Vec<Result<DisparityMap, MatchError>> {
         inputs.iter().map(|i| self.predict(i)).collect()
     }
+
+    /// The disparity with the fog estimates of models that make them (the joint networks'
+    /// transmission and airlight); other models return none.
+    fn predict_with_fog(
+        &self,
+        input: &StereoInput,
+    ) -> Result<(DisparityMap, Option<FogEstimate>), MatchError> {
+        Ok((self.predict(input)?, None))
+    }
+}
+
+/// What a model estimates of the fog of the left view.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FogEstimate {
+    /// Transmission, the left view's size (`DisparityMap` as a plain float map).
+    pub transmission: Option<DisparityMap>,
+    /// Airlight per channel, 0…1.
+    pub airlight: Option<[f32; 3]>,
 }
 
 /// Mirrors an image left–right.

@@ -4,7 +4,7 @@
 //!
 //! It also holds the models defined outside fogbench: predictions computed by another program
 //! (`preds:`) and a command run per pair (`cmd:`). The models themselves live in their crates
-//! (`baselines`, `cfdnet`, `dehaze`); this crate only knows their names and parameters.
+//! (`baselines`, `cfdnet`, `dehaze`, `joint`); this crate only knows their names and parameters.
 
 mod external;
 mod identity;

@@ -19,11 +19,12 @@ pub enum ModelsError {
 }
 
 /// Every name the registry knows, for errors and `fogbench models`.
-pub const MODEL_NAMES: [&str; 9] = [
+pub const MODEL_NAMES: [&str; 10] = [
     "sgm",
     "bm",
     "cfdnet:WEIGHTS",
     "raft-stereo:PATH",
+    "sdnet:WEIGHTS",
     "dcp+MODEL",
     "ffa:WEIGHTS+MODEL",
     "aod:WEIGHTS+MODEL",
@@ -49,6 +50,10 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         (
             "raft-stereo:PATH[,iters=32,device=cpu,strict=1]",
             "RAFT-Stereo from an official .pth (configuration read off its keys) or a converted .cfd",
+        ),
+        (
+            "sdnet:WEIGHTS[,device=cpu]",
+            "SDNet (Song et al. 2018, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight",
         ),
         (
             "dcp+MODEL",
@@ -208,6 +213,29 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     Ok(Box::new(m))
 }
 
+/// `sdnet:W`: a joint dehaze-and-match network.
+fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
+    spec.check_keys(&["device"])?;
+    let path = spec
+        .arg
+        .as_ref()
+        .ok_or_else(|| bad(spec, format!("{}:WEIGHTS needs the weights", spec.name)))?;
+    let device: String = spec.get("device", "cpu".to_string())?;
+    let m = joint::inference::JointMatcher::open(
+        &spec.canonical(),
+        std::path::Path::new(path),
+        &device,
+    )
+    .map_err(|e| bad(spec, e.to_string()))?;
+    if m.config.name() != spec.name {
+        return Err(bad(
+            spec,
+            format!("{path} holds {}, not {}", m.config.name(), spec.name),
+        ));
+    }
+    Ok(Box::new(m))
+}
+
 /// `ffa:W` / `aod:W` before `inner`: the weights must hold that network.
 fn learned_dehazer(
     spec: &ModelSpec,
@@ -292,6 +320,7 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     match spec.name.as_str() {
         "sgm" => Ok(Box::new(sgm(spec)?)),
         "cfdnet" | "raft-stereo" => network(spec),
+        "sdnet" => joint_network(spec),
         "bm" => Ok(Box::new(bm(spec)?)),
         "preds" => Ok(Box::new(Predictions {
             dir: PathBuf::from(spec.arg.clone().unwrap_or_default()),

@@ -174,3 +174,26 @@ pub fn split(table: &toml::Table) -> Result<(RunConfig, toml::Table), TrainError
     let run = RunConfig::deserialize(run).map_err(|e| TrainError::Config(e.to_string()))?;
     Ok((run, rest))
 }
+
+/// The `[model]` table of a network's keys: its `preset` (default: the `network` name) and the
+/// fields that override the preset's.
+pub fn model_preset(network: &str, model: &toml::Table) -> Result<(String, toml::Table), String> {
+    let mut rest = model.clone();
+    let preset = match rest.remove("preset") {
+        None => network.to_string(),
+        Some(toml::Value::String(s)) => s,
+        Some(v) => return Err(format!("model.preset = {v}: a string")),
+    };
+    Ok((preset, rest))
+}
+
+/// `base` with the fields of `overrides` in place of its own (a `[model]` table over a
+/// preset); unknown fields are errors where the type denies them.
+pub fn override_fields<C: Serialize + serde::de::DeserializeOwned>(
+    base: &C,
+    overrides: toml::Table,
+) -> Result<C, String> {
+    let mut merged = toml::Table::try_from(base).map_err(|e| e.to_string())?;
+    merged.extend(overrides);
+    C::deserialize(merged).map_err(|e| format!("model: {e}"))
+}

@@ -234,8 +234,9 @@ fn load_dataset(cfg: &DataConfig) -> Result<Vec<Item>, TrainError> {
 }
 
 /// A batch on the host: images `[B, 3, H, W]` in 0…255 (8-bit values), disparity and mask
-/// `[B, 1, H, W]`.
-#[derive(Clone, Debug, PartialEq)]
+/// `[B, 1, H, W]`; with fog rendered on the fly also the left view's transmission `[B, 1, H, W]`
+/// and the airlight `[B, 3]` (0…1) the fog was drawn with, for networks that estimate them.
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct HostBatch {
     pub batch: usize,
     pub height: usize,
@@ -246,7 +247,21 @@ pub struct HostBatch {
     pub fog_right: Vec<f32>,
     pub disp: Vec<f32>,
     pub valid: Vec<f32>,
+    /// Empty unless every sample's fog was rendered on the fly.
+    pub t_left: Vec<f32>,
+    /// Empty unless every sample's fog was rendered on the fly.
+    pub airlight: Vec<f32>,
     pub ids: Vec<String>,
+}
+
+/// One sample of a batch (see [`HostBatch`]).
+struct Slot {
+    id: String,
+    views: [Vec<f32>; 4],
+    disp: Vec<f32>,
+    valid: Vec<f32>,
+    /// The left transmission crop and the airlight, when the fog was rendered here.
+    fog_truth: Option<(Vec<f32>, [f32; 3])>,
 }
 
 impl HostBatch {
@@ -265,6 +280,40 @@ impl HostBatch {
             Tensor::from_data(TensorData::new(self.disp.clone(), s), dev),
             Tensor::from_data(TensorData::new(self.valid.clone(), s), dev),
         )
+    }
+
+    /// Mean end-point error of a prediction over the supervised pixels: `pred` is
+    /// `[k·B, 1, H, W]`, k stacked copies of the batch (clean and foggy halves) scored alike.
+    pub fn epe(&self, pred: Tensor<4>) -> f32 {
+        let v: Vec<f32> = pred.into_data().try_to_vec().unwrap_or_default();
+        let n = self.disp.len();
+        let (mut s, mut c) = (0.0f64, 0.0f64);
+        for (i, p) in v.iter().enumerate() {
+            let k = i % n.max(1);
+            if self.valid[k] > 0.0 {
+                s += f64::from((p - self.disp[k]).abs());
+                c += 1.0;
+            }
+        }
+        if c > 0.0 { (s / c) as f32 } else { f32::NAN }
+    }
+
+    /// The left transmission `[B, 1, H, W]` and airlight `[B, 3]`, if the fog was rendered on
+    /// the fly for every sample.
+    pub fn fog_truth(&self, dev: &Device) -> Option<(Tensor<4>, Tensor<2>)> {
+        let n = self.batch * self.height * self.width;
+        (self.t_left.len() == n && self.airlight.len() == 3 * self.batch).then(|| {
+            (
+                Tensor::from_data(
+                    TensorData::new(
+                        self.t_left.clone(),
+                        [self.batch, 1, self.height, self.width],
+                    ),
+                    dev,
+                ),
+                Tensor::from_data(TensorData::new(self.airlight.clone(), [self.batch, 3]), dev),
+            )
+        })
     }
 }
 
@@ -358,46 +407,40 @@ impl Sampler {
             batch: self.batch,
             height: ch,
             width: cw,
-            clean_left: vec![],
-            clean_right: vec![],
-            fog_left: vec![],
-            fog_right: vec![],
-            disp: vec![],
-            valid: vec![],
-            ids: vec![],
+            ..Default::default()
         };
+        let mut all_truth = true;
         for p in parts {
-            let (id, cl, cr, fl, fr, d, v) = p?;
+            let Slot {
+                id,
+                views: [cl, cr, fl, fr],
+                disp,
+                valid,
+                fog_truth,
+            } = p?;
             b.ids.push(id);
             b.clean_left.extend(cl);
             b.clean_right.extend(cr);
             b.fog_left.extend(fl);
             b.fog_right.extend(fr);
-            b.disp.extend(d);
-            b.valid.extend(v);
+            b.disp.extend(disp);
+            b.valid.extend(valid);
+            match fog_truth {
+                Some((t, a)) if all_truth => {
+                    b.t_left.extend(t);
+                    b.airlight.extend(a);
+                }
+                _ => all_truth = false,
+            }
+        }
+        if !all_truth {
+            b.t_left.clear();
+            b.airlight.clear();
         }
         Ok(b)
     }
 
-    #[allow(clippy::type_complexity)]
-    fn slot(
-        &self,
-        step: usize,
-        slot: usize,
-        ch: usize,
-        cw: usize,
-    ) -> Result<
-        (
-            String,
-            Vec<f32>,
-            Vec<f32>,
-            Vec<f32>,
-            Vec<f32>,
-            Vec<f32>,
-            Vec<f32>,
-        ),
-        TrainError,
-    > {
+    fn slot(&self, step: usize, slot: usize, ch: usize, cw: usize) -> Result<Slot, TrainError> {
         let (idx, epoch) = self.index(step, slot);
         let item = &self.pool.items[idx];
         let (l, r) = &item.clean;
@@ -408,17 +451,20 @@ impl Sampler {
             )));
         }
         let fogged;
+        let mut truth = None;
         let (fl, fr) = match (&item.fog, &self.fog) {
             (Some((a, b)), _) => (a, b),
             (None, Some(plan)) => {
+                let key = format!("{}#{epoch}", item.id);
                 let p = plan.fog(
-                    &format!("{}#{epoch}", item.id),
+                    &key,
                     l,
                     r,
                     &item.disp_left,
                     item.disp_right.as_ref(),
                     item.calib.clone(),
                 )?;
+                truth = Some((p.t_left, plan.draw(&key).params.airlight));
                 fogged = (p.left, p.right);
                 (&fogged.0, &fogged.1)
             }
@@ -454,9 +500,21 @@ impl Sampler {
                 valid.push(if ok { 1.0 } else { 0.0 });
             }
         }
+        let fog_truth = truth.map(|(t, a): (Vec<f32>, [f32; 3])| {
+            let t_crop = (y0..y0 + ch)
+                .flat_map(|y| t[y * l.width + x0..y * l.width + x0 + cw].iter().copied())
+                .collect();
+            (t_crop, a)
+        });
         let mut it = views.into_iter();
         let mut next = || it.next().unwrap_or_default();
-        Ok((item.id.clone(), next(), next(), next(), next(), disp, valid))
+        Ok(Slot {
+            id: item.id.clone(),
+            views: [next(), next(), next(), next()],
+            disp,
+            valid,
+            fog_truth,
+        })
     }
 }
 
@@ -513,6 +571,27 @@ mod tests {
         assert!(mean(&a.fog_left) > mean(&a.clean_left));
         // FlyingShapes has dense ground truth: every pixel supervised.
         assert!(a.valid.iter().all(|&v| v == 1.0));
+    }
+
+    #[test]
+    fn fog_rendered_on_the_fly_comes_with_its_transmission_and_airlight() {
+        let mut s = sampler(2);
+        s.augment.jitter = 0.0;
+        let a = s.batch(1).unwrap();
+        let n = 32 * 48;
+        assert_eq!((a.t_left.len(), a.airlight.len()), (2 * n, 6));
+        // Each foggy pixel is J·T + A·(1 − T) of its clean pixel, up to 8-bit rounding.
+        for k in 0..2 {
+            for c in 0..3 {
+                for i in (0..n).step_by(37) {
+                    let t = a.t_left[k * n + i];
+                    let j = a.clean_left[(k * 3 + c) * n + i] / 255.0;
+                    let want = j * t + a.airlight[k * 3 + c] * (1.0 - t);
+                    let got = a.fog_left[(k * 3 + c) * n + i] / 255.0;
+                    assert!((got - want).abs() < 1.5 / 255.0, "{got} vs {want}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -21,5 +21,5 @@ pub use config::{DeviceName, RunConfig, read_config, split};
 pub use error::TrainError;
 pub use log::{StepLog, Values};
 pub use optim::{OptimConfig, Schedule, clip_global_norm};
-pub use run::{Resumed, Run, Start, Summary, Task, Terms, Trainer};
-pub use validate::{ValSet, ValidateConfig};
+pub use run::{Resumed, Run, Start, Summary, Task, Terms, Trainer, init_network};
+pub use validate::{Score, Scores, ValSet, ValidateConfig, stereo_scores};

@@ -32,6 +32,32 @@ pub struct Resumed<M> {
     pub config_sha256: String,
 }
 
+impl<N, M> From<netcore::family::Loaded<N, M>> for Resumed<M> {
+    fn from(l: netcore::family::Loaded<N, M>) -> Self {
+        Resumed {
+            model: l.network,
+            optimizer: l.optimizer,
+            step: l.meta.step,
+            config_sha256: l.meta.config_sha256,
+        }
+    }
+}
+
+/// The network of an `init` file, which must hold the configuration being trained.
+pub fn init_network<N: PartialEq, M>(
+    l: netcore::family::Loaded<N, M>,
+    want: &N,
+    path: &Path,
+) -> Result<M, TrainError> {
+    if l.meta.network != *want {
+        return Err(TrainError::Checkpoint {
+            path: path.to_path_buf(),
+            reason: "init: holds another network configuration".into(),
+        });
+    }
+    Ok(l.network)
+}
+
 /// What a network implements to be trained by [`Run`].
 pub trait Task {
     /// The module trained (forked onto the autodiff device during training).
@@ -127,6 +153,36 @@ pub struct Run {
 }
 
 impl Run {
+    /// A run of the config file at `config_path` (read with `--set` applied, its shared keys
+    /// split off and checked) writing to `out`, and the rest of the config: the network's own
+    /// keys. Errors name the file.
+    pub fn prepare(
+        config_path: &Path,
+        out: &Path,
+        sets: &[String],
+    ) -> Result<(Run, toml::Table), TrainError> {
+        let text = crate::read_config(config_path, sets)?;
+        let in_file = |e: TrainError| TrainError::ConfigFile {
+            path: config_path.to_path_buf(),
+            reason: match e {
+                TrainError::Config(reason) => reason,
+                other => other.to_string(),
+            },
+        };
+        let (cfg, rest) = crate::split(&text.table).map_err(in_file)?;
+        cfg.check().map_err(in_file)?;
+        let run = Run {
+            cfg,
+            out: out.to_path_buf(),
+            base: config_path
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default(),
+            config_sha256: text.sha256(),
+        };
+        Ok((run, rest))
+    }
+
     /// Resolves a path of the config relative to the config file's folder.
     pub fn resolve(&self, p: &Path) -> PathBuf {
         if p.is_absolute() {

@@ -121,3 +121,111 @@ impl ValSet {
         self.items.is_empty()
     }
 }
+
+/// EPE and bad-3 (%) of one condition over every supervised pixel of the set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Score {
+    pub epe: f32,
+    pub bad3: f32,
+}
+
+/// One validation of a stereo network: the clean pairs, and the foggy ones where the set has
+/// fog.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Scores {
+    pub clean: Option<Score>,
+    pub fog: Option<Score>,
+}
+
+impl Scores {
+    /// The four `val_{epe,bad3}_{clean,fog}` columns of a stereo network's log.
+    pub const COLUMNS: [&'static str; 4] = [
+        "val_epe_clean",
+        "val_bad3_clean",
+        "val_epe_fog",
+        "val_bad3_fog",
+    ];
+
+    /// The values of [`Scores::COLUMNS`], in order.
+    pub fn values(&self) -> crate::log::Values {
+        let c = self.clean;
+        let f = self.fog;
+        vec![
+            (Self::COLUMNS[0], c.map(|s| s.epe)),
+            (Self::COLUMNS[1], c.map(|s| s.bad3)),
+            (Self::COLUMNS[2], f.map(|s| s.epe)),
+            (Self::COLUMNS[3], f.map(|s| s.bad3)),
+        ]
+    }
+}
+
+/// What "best" minimises for a stereo network: the mean EPE of the conditions scored (bad-3 is
+/// logged, not compared).
+pub fn mean_epe(val: &crate::log::Values) -> Option<f32> {
+    let v: Vec<f32> = val
+        .iter()
+        .filter(|(n, _)| n.starts_with("val_epe"))
+        .filter_map(|(_, v)| *v)
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+}
+
+/// Supervised pixels: finite ground truth below `max_disp` (the training loss's mask).
+fn accumulate(pred: &DisparityMap, gt: &DisparityMap, max_disp: Option<f32>, acc: &mut [f64; 3]) {
+    for (p, g) in pred.data.iter().zip(&gt.data) {
+        if g.is_finite() && max_disp.is_none_or(|m| *g < m) {
+            let e = f64::from((p - g).abs());
+            acc[0] += e;
+            acc[1] += f64::from(u8::from(e > 3.0));
+            acc[2] += 1.0;
+        }
+    }
+}
+
+fn finish(acc: [f64; 3]) -> Option<Score> {
+    (acc[2] > 0.0).then(|| Score {
+        epe: (acc[0] / acc[2]) as f32,
+        bad3: (100.0 * acc[1] / acc[2]) as f32,
+    })
+}
+
+/// Scores a stereo network on the set: `predict(left, right, clean pair)` gives the left
+/// disparity of one input pair (the clean pair is there for teachers that see it).
+pub fn stereo_scores<E>(
+    set: &ValSet,
+    max_disp: Option<f32>,
+    mut predict: impl FnMut(&Image, &Image, &(Image, Image)) -> Result<DisparityMap, E>,
+) -> Result<Scores, E> {
+    let (mut clean, mut fog) = ([0.0f64; 3], [0.0f64; 3]);
+    let mut any_fog = false;
+    for h in &set.items {
+        let p = predict(&h.clean.0, &h.clean.1, &h.clean)?;
+        accumulate(&p, &h.gt, max_disp, &mut clean);
+        if let Some((fl, fr)) = &h.fog {
+            any_fog = true;
+            let p = predict(fl, fr, &h.clean)?;
+            accumulate(&p, &h.gt, max_disp, &mut fog);
+        }
+    }
+    Ok(Scores {
+        clean: finish(clean),
+        fog: if any_fog { finish(fog) } else { None },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_count_only_supervised_pixels() {
+        let gt = DisparityMap::from_vec(4, 1, vec![1.0, 2.0, f32::INFINITY, 300.0]);
+        let pred = DisparityMap::from_vec(4, 1, vec![1.5, 6.0, 0.0, 0.0]);
+        let mut acc = [0.0; 3];
+        accumulate(&pred, &gt, Some(192.0), &mut acc);
+        // Two pixels: errors 0.5 and 4 → EPE 2.25, one of two past 3 px.
+        let s = finish(acc).unwrap();
+        assert_eq!((s.epe, s.bad3), (2.25, 50.0));
+        assert_eq!(finish([0.0; 3]), None);
+    }
+}

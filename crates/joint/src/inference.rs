@@ -1,0 +1,133 @@
+//! Running a trained joint network: the disparity of a foggy pair (as any stereo matcher, for
+//! `predict`, `densify` and `bench`) and beside it the network's transmission and airlight
+//! estimates.
+
+use crate::checkpoint;
+use crate::config::JointConfig;
+use crate::error::JointError;
+use crate::model::JointNet;
+use burn::prelude::*;
+use matcher::{FogEstimate, MatchError, Matcher, StereoInput};
+use netcore::image::{padded_tensor, padding};
+use std::path::{Path, PathBuf};
+use stereo_io::{DisparityMap, Image};
+
+/// What a joint network estimates for one pair, at the input's size.
+#[derive(Clone, Debug)]
+pub struct Estimate {
+    pub disparity: DisparityMap,
+    /// Left-view transmission, row-major `width × height`.
+    pub transmission: Vec<f32>,
+    /// Grey airlight.
+    pub airlight: f32,
+}
+
+/// A loaded joint network.
+pub struct JointMatcher {
+    pub name: String,
+    pub network: JointNet,
+    pub config: JointConfig,
+    pub device: Device,
+    pub path: PathBuf,
+}
+
+impl JointMatcher {
+    /// Opens a `.cfd` this crate wrote.
+    pub fn open(name: &str, path: &Path, device: &str) -> Result<Self, JointError> {
+        let device = train::device::device(device)?;
+        let l = checkpoint::load(path, &device)?;
+        Ok(JointMatcher {
+            name: name.to_string(),
+            network: l.network,
+            config: l.meta.network,
+            device,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The network on a network-ready model (validation during training).
+    pub fn from_network(network: JointNet, config: JointConfig, device: &Device) -> Self {
+        JointMatcher {
+            name: config.name().to_string(),
+            network,
+            config,
+            device: device.clone(),
+            path: PathBuf::new(),
+        }
+    }
+
+    /// Disparity, transmission and airlight of a foggy pair (sides padded to the network's
+    /// multiple with replicated borders, the outputs cropped back).
+    pub fn estimate(&self, left: &Image, right: &Image) -> Result<Estimate, JointError> {
+        let (w, h) = (left.width, left.height);
+        let bad = |reason: String| JointError::Image {
+            width: w,
+            height: h,
+            reason,
+        };
+        if (right.width, right.height) != (w, h) {
+            return Err(bad(format!(
+                "the right view is {}x{}",
+                right.width, right.height
+            )));
+        }
+        if w < 2 || h < 2 {
+            return Err(bad("too small".into()));
+        }
+        let pad = padding(w, h, self.config.multiple());
+        let t = |i: &Image| padded_tensor(i, pad, 1.0, &self.device);
+        let out = self.network.forward(t(left), t(right));
+        let (l, _, top, _) = pad;
+        let crop = |x: Tensor<4>| -> Result<Vec<f32>, JointError> {
+            x.narrow(2, top, h)
+                .narrow(3, l, w)
+                .into_data()
+                .try_to_vec()
+                .map_err(|e| bad(format!("{e:?}")))
+        };
+        let d = out
+            .disparities
+            .last()
+            .cloned()
+            .ok_or_else(|| bad("no disparity output".into()))?;
+        let airlight: Vec<f32> = out
+            .airlight
+            .into_data()
+            .try_to_vec()
+            .map_err(|e| bad(format!("{e:?}")))?;
+        Ok(Estimate {
+            disparity: DisparityMap::from_vec(w, h, crop(d)?),
+            transmission: crop(out.transmission)?,
+            airlight: airlight.first().copied().unwrap_or(f32::NAN),
+        })
+    }
+}
+
+impl Matcher for JointMatcher {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
+        self.predict_with_fog(input).map(|(d, _)| d)
+    }
+
+    fn predict_with_fog(
+        &self,
+        input: &StereoInput,
+    ) -> Result<(DisparityMap, Option<FogEstimate>), MatchError> {
+        input.check_sizes()?;
+        let e = self
+            .estimate(input.left, input.right)
+            .map_err(|e| MatchError::Model {
+                model: self.name.clone(),
+                reason: e.to_string(),
+            })?;
+        let (w, h) = (e.disparity.width, e.disparity.height);
+        let fog = FogEstimate {
+            transmission: Some(DisparityMap::from_vec(w, h, e.transmission)),
+            airlight: Some([e.airlight; 3]),
+        };
+        Ok((e.disparity, Some(fog)))
+    }
+}

@@ -1,0 +1,28 @@
+//! The paper's joint dehaze-and-match comparison networks on burn, re-implemented (none has
+//! official code) from the first author's DSSMD code: SDNet (Song et al., BMVC 2018), one file
+//! per box of its figure ([`blocks`], [`correlation`], [`encoder`], [`decoder`], [`airlight`],
+//! assembled in [`sdnet`]), with its multi-scale disparity, transmission, airlight and re-hazing
+//! losses ([`loss`]). They train on the shared loop (`crates/train`, [`train`]), are stored as
+//! `.cfd` files of their own family ([`checkpoint`]) and run as stereo matchers that also return
+//! their transmission and airlight estimates ([`inference`]).
+//!
+//! It holds no training loop, no dehaze-then-match pipeline (`crates/dehaze`) and no metric.
+
+pub mod airlight;
+pub mod blocks;
+pub mod checkpoint;
+pub mod config;
+pub mod correlation;
+pub mod decoder;
+pub mod encoder;
+pub mod error;
+pub mod inference;
+pub mod loss;
+pub mod model;
+pub mod sdnet;
+pub mod train;
+
+pub use config::{JointConfig, SdNetConfig};
+pub use error::JointError;
+pub use model::JointNet;
+pub use sdnet::SdNet;

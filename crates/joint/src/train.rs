@@ -1,0 +1,240 @@
+//! Training a joint network on the shared loop: the foggy pair in; the disparity, the left
+//! transmission and the airlight the fog was rendered with, and the clean left view (for the
+//! re-hazing term) as targets; validation by EPE and bad-3 on the held-out clean and foggy
+//! pairs.
+//!
+//! Keys besides `crates/train`'s: `network = "sdnet"`, `[model]` (`preset` and any field of
+//! [`SdNetConfig`](crate::SdNetConfig)), `[loss]` ([`LossConfig`]). The transmission and
+//! airlight targets exist only for fog rendered on the fly, so a `[fog]` table is required.
+//! Colour jitter is applied after the fog and bends `I = J·t + A·(1 − t)`: the shipped configs
+//! leave it off.
+
+use crate::checkpoint::{self, Meta};
+use crate::config::{JointConfig, PRESETS};
+use crate::error::JointError;
+use crate::inference::JointMatcher;
+use crate::loss::{LossConfig, Targets, loss};
+use crate::model::JointNet;
+use burn::optim::ModuleOptimizer;
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use train::data::HostBatch;
+use train::{
+    Resumed, Run, RunConfig, Scores, Start, StepLog, Summary, Task, Terms, TrainError, ValSet,
+    Values,
+};
+
+/// A joint network's keys of a training config.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointKeys {
+    #[serde(default)]
+    pub model: toml::Table,
+    #[serde(default)]
+    pub loss: LossConfig,
+}
+
+/// The network a `network` key and `[model]` table describe.
+pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig, JointError> {
+    let (preset, rest) = train::config::model_preset(network, model).map_err(JointError::Config)?;
+    let base = JointConfig::preset(&preset).ok_or_else(|| {
+        JointError::Config(format!(
+            "model.preset = {preset:?} (known: {})",
+            PRESETS.join(", ")
+        ))
+    })?;
+    if base.name() != network {
+        return Err(JointError::Config(format!(
+            "model.preset = {preset:?} is not a {network}"
+        )));
+    }
+    let cfg = match base {
+        JointConfig::Sdnet(c) => JointConfig::Sdnet(
+            train::config::override_fields(&c, rest).map_err(JointError::Config)?,
+        ),
+    };
+    cfg.validate().map_err(JointError::Config)?;
+    Ok(cfg)
+}
+
+/// A prepared joint-network training run.
+pub struct Trainer {
+    pub run: Run,
+    pub network: JointConfig,
+    pub loss: LossConfig,
+}
+
+impl Trainer {
+    /// Checks the config (before any data is loaded); errors name the file.
+    pub fn new(config_path: &Path, out: &Path, sets: &[String]) -> Result<Self, JointError> {
+        let (run, rest) = Run::prepare(config_path, out, sets)?;
+        let in_file = |reason: String| {
+            JointError::Train(TrainError::ConfigFile {
+                path: config_path.to_path_buf(),
+                reason,
+            })
+        };
+        let keys = JointKeys::deserialize(rest).map_err(|e| in_file(e.to_string()))?;
+        let name = run.cfg.network.clone().unwrap_or_default();
+        let network = network_choice(&name, &keys.model).map_err(|e| in_file(e.to_string()))?;
+        check_run(&run.cfg, &network).map_err(in_file)?;
+        Ok(Trainer {
+            run,
+            network,
+            loss: keys.loss,
+        })
+    }
+
+    pub fn run(
+        &self,
+        start: Start,
+        stop_after: Option<usize>,
+        on_step: &mut dyn FnMut(&StepLog),
+    ) -> Result<Summary, JointError> {
+        let task = JointTask {
+            meta: Meta {
+                format: checkpoint::FORMAT,
+                network: self.network.clone(),
+                step: 0,
+                seed: self.run.cfg.seed,
+                config_sha256: self.run.config_sha256.clone(),
+            },
+            loss: self.loss.clone(),
+        };
+        Ok(self.run.run(&task, start, stop_after, on_step)?)
+    }
+}
+
+/// Crops that the network's strides divide, and fog it can learn transmission from.
+fn check_run(cfg: &RunConfig, network: &JointConfig) -> Result<(), String> {
+    let m = network.multiple();
+    let [h, w] = cfg.augment.crop;
+    if h % m != 0 || w % m != 0 {
+        return Err(format!(
+            "augment.crop = [{h}, {w}]: {} needs multiples of {m}",
+            network.name()
+        ));
+    }
+    if cfg.fog.is_none() {
+        return Err(format!(
+            "{} learns transmission and airlight from fog rendered on the fly: add a [fog] table",
+            network.name()
+        ));
+    }
+    Ok(())
+}
+
+struct JointTask {
+    meta: Meta,
+    loss: LossConfig,
+}
+
+fn net_error(e: JointError) -> TrainError {
+    TrainError::network(e)
+}
+
+impl Task for JointTask {
+    type Model = JointNet;
+
+    fn columns(&self) -> Vec<&'static str> {
+        vec!["disp", "trans", "air", "rehaze", "epe"]
+    }
+    fn val_columns(&self) -> Vec<&'static str> {
+        Scores::COLUMNS.to_vec()
+    }
+    fn batch_metric(&self) -> Option<&'static str> {
+        Some("epe")
+    }
+    fn needs_fog(&self) -> bool {
+        true
+    }
+    fn gt_limit(&self) -> Option<f32> {
+        Some(self.loss.max_disp)
+    }
+    fn init(&self, init: Option<&Path>, device: &Device) -> Result<JointNet, TrainError> {
+        match init {
+            None => Ok(JointNet::new(&self.meta.network, device)),
+            Some(p) => {
+                let l = checkpoint::load(p, device).map_err(net_error)?;
+                train::init_network(l, &self.meta.network, p)
+            }
+        }
+    }
+    fn load(&self, path: &Path, device: &Device) -> Result<Resumed<JointNet>, TrainError> {
+        Ok(checkpoint::load(path, device).map_err(net_error)?.into())
+    }
+    fn save(
+        &self,
+        path: &Path,
+        model: JointNet,
+        step: usize,
+        optim: Option<&ModuleOptimizer>,
+    ) -> Result<(), TrainError> {
+        let meta = Meta {
+            step,
+            ..self.meta.clone()
+        };
+        checkpoint::save(path, &meta, &model, optim).map_err(net_error)
+    }
+    fn step(&self, model: &JointNet, hb: &HostBatch, dev: &Device) -> Result<Terms, TrainError> {
+        let (transmission, airlight) = hb.fog_truth(dev).ok_or_else(|| {
+            TrainError::Config(format!(
+                "{}: a batch without rendered fog (pre-fogged data has no transmission); use a [fog] table",
+                self.meta.network.name()
+            ))
+        })?;
+        let (disp, valid) = hb.disparity(dev);
+        let foggy = hb.images(&hb.fog_left, dev) / 255.0;
+        let out = model.forward(foggy.clone(), hb.images(&hb.fog_right, dev) / 255.0);
+        let targets = Targets {
+            disp,
+            valid,
+            transmission,
+            airlight,
+            clean: hb.images(&hb.clean_left, dev) / 255.0,
+            foggy,
+        };
+        let l = loss(&out, &targets, &self.loss);
+        let scalar = |t: &Tensor<1>| t.clone().into_scalar();
+        let last = out.disparities.last().cloned();
+        Ok(Terms {
+            values: vec![
+                ("disp", Some(scalar(&l.disparity))),
+                ("trans", Some(scalar(&l.transmission))),
+                ("air", Some(scalar(&l.airlight))),
+                ("rehaze", Some(scalar(&l.rehaze))),
+                ("epe", last.map(|d| hb.epe(d.detach()))),
+            ],
+            total: l.total,
+        })
+    }
+    fn validate(&self, model: JointNet, set: &ValSet, dev: &Device) -> Result<Values, TrainError> {
+        let m = JointMatcher::from_network(model, self.meta.network.clone(), dev);
+        let s = train::stereo_scores(set, Some(self.loss.max_disp), |l, r, _| {
+            m.estimate(l, r).map(|e| e.disparity)
+        })
+        .map_err(net_error)?;
+        Ok(s.values())
+    }
+    fn val_key(&self, val: &Values) -> Option<f32> {
+        train::validate::mean_epe(val)
+    }
+}
+
+impl train::Trainer for Trainer {
+    fn run_config(&self) -> &Run {
+        &self.run
+    }
+    fn label(&self) -> String {
+        self.network.name().to_string()
+    }
+    fn train(
+        &self,
+        start: Start,
+        stop_after: Option<usize>,
+        on_step: &mut dyn FnMut(&StepLog),
+    ) -> Result<Summary, Box<dyn std::error::Error + Send + Sync>> {
+        Ok(self.run(start, stop_after, on_step)?)
+    }
+}

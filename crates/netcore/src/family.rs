@@ -1,0 +1,84 @@
+//! One family of weight files (its magic, its format version) holding a network trained by the
+//! shared loop: the [`record`](crate::record) container with the metadata every such network
+//! records — its configuration, the optimizer steps taken, the seed and the training config's
+//! hash — and always the checksum.
+
+use crate::record::{self, RecordError, werr};
+use burn::module::Module;
+use burn::optim::{ModuleOptimizer, OptimizerRecord};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A file family: what its files start with and say when they are not ours.
+pub struct Family {
+    pub magic: &'static [u8; 16],
+    /// The newest format this build writes and reads.
+    pub format: u32,
+    /// The error for a file of another family (what a file of this one is).
+    pub not_ours: &'static str,
+}
+
+/// The metadata of a trained network of configuration type `N`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainedMeta<N> {
+    pub format: u32,
+    pub network: N,
+    /// Optimizer steps taken.
+    pub step: usize,
+    pub seed: u64,
+    /// SHA-256 of the training config text, to refuse resuming under another config.
+    pub config_sha256: String,
+}
+
+/// A file read back: its metadata, the network built from it, the optimizer state if saved.
+pub struct Loaded<N, M> {
+    pub meta: TrainedMeta<N>,
+    pub network: M,
+    pub optimizer: Option<OptimizerRecord>,
+}
+
+impl Family {
+    /// Writes `network` with `meta` and, for resumable checkpoints, the optimizer state.
+    pub fn save<N: Serialize, M: Module>(
+        &self,
+        path: &Path,
+        meta: &TrainedMeta<N>,
+        network: &M,
+        optimizer: Option<&ModuleOptimizer>,
+    ) -> Result<(), RecordError> {
+        let json = serde_json::to_vec_pretty(meta).map_err(|e| werr(path, e.to_string()))?;
+        record::save(path, self.magic, &json, network, optimizer, true)
+    }
+
+    /// Reads a file: checks its family, checksum, format and configuration (`validate`), then
+    /// builds the network (`build`) and applies the weights.
+    pub fn load<N: DeserializeOwned, M: Module>(
+        &self,
+        path: &Path,
+        validate: impl Fn(&N) -> Result<(), String>,
+        build: impl FnOnce(&N) -> M,
+    ) -> Result<Loaded<N, M>, RecordError> {
+        let bytes = std::fs::read(path).map_err(|e| werr(path, e.to_string()))?;
+        let s = record::sections(path, &bytes, self.magic, self.not_ours)?;
+        s.verify(path, true)?;
+        let meta: TrainedMeta<N> =
+            serde_json::from_slice(s.meta).map_err(|e| werr(path, format!("metadata: {e}")))?;
+        if meta.format > self.format {
+            return Err(werr(
+                path,
+                format!("format {} is newer than this fogbench", meta.format),
+            ));
+        }
+        validate(&meta.network).map_err(|e| werr(path, e))?;
+        let weights = record::decode_weights(path, s.weights)?;
+        let network = record::apply_weights(build(&meta.network), &weights, path)?;
+        let optimizer = s.optimizer_record(path)?;
+        Ok(Loaded {
+            meta,
+            network,
+            optimizer,
+        })
+    }
+}

@@ -1,0 +1,71 @@
+//! The normalisation layers the encoders switch between (batch, instance, group or none).
+
+use burn::nn::{
+    BatchNorm, BatchNormConfig, GroupNorm, GroupNormConfig, Identity, InstanceNorm,
+    InstanceNormConfig,
+};
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Normalisation layer of an encoder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormKind {
+    /// BatchNorm2d (running statistics; frozen during training when `freeze_bn`).
+    Batch,
+    /// InstanceNorm2d without affine parameters (PyTorch's default).
+    Instance,
+    /// GroupNorm with `channels / 8` groups.
+    Group,
+    None,
+}
+
+impl std::str::FromStr for NormKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "batch" => Ok(NormKind::Batch),
+            "instance" => Ok(NormKind::Instance),
+            "group" => Ok(NormKind::Group),
+            "none" => Ok(NormKind::None),
+            _ => Err(format!("norm {s:?}: batch, instance, group or none")),
+        }
+    }
+}
+
+/// One normalisation layer, chosen by [`NormKind`].
+#[derive(Module, Debug)]
+pub enum Norm {
+    Batch(BatchNorm),
+    Instance(InstanceNorm),
+    Group(GroupNorm),
+    None(Identity),
+}
+
+impl Norm {
+    pub fn new(kind: NormKind, channels: usize, device: &Device) -> Self {
+        match kind {
+            NormKind::Batch => Norm::Batch(BatchNormConfig::new(channels).init(device)),
+            // PyTorch's InstanceNorm2d default: no affine parameters, no running statistics.
+            NormKind::Instance => Norm::Instance(
+                InstanceNormConfig::new(channels)
+                    .with_affine(false)
+                    .init(device),
+            ),
+            NormKind::Group => {
+                Norm::Group(GroupNormConfig::new(channels / 8, channels).init(device))
+            }
+            NormKind::None => Norm::None(Identity),
+        }
+    }
+
+    /// `[B, C, H, W] → [B, C, H, W]`
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        match self {
+            Norm::Batch(n) => n.forward(x),
+            Norm::Instance(n) => n.forward(x),
+            Norm::Group(n) => n.forward(x),
+            Norm::None(_) => x,
+        }
+    }
+}

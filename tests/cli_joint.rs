@@ -1,0 +1,142 @@
+//! Joint dehaze-and-match networks end to end: `train` with `network = "sdnet"` (validation,
+//! best weights, curves), `predict --model sdnet:W` with `--aux` writing the transmission and
+//! airlight estimates, and the errors of models that make none.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const CFG: &str = r#"
+network = "sdnet"
+steps = 4
+batch = 1
+seed = 3
+checkpoint_every = 2
+[model]
+preset = "sdnet-tiny"
+[data]
+count = 2
+width = 128
+height = 64
+seed = 5
+[augment]
+crop = [64, 128]
+jitter = 0.0
+[fog]
+visibility = "20:60"
+[validate]
+every = 2
+[validate.data]
+count = 1
+width = 96
+height = 48
+seed = 77
+"#;
+
+#[test]
+fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("sdnet.toml");
+    std::fs::write(&cfg, CFG).unwrap();
+    let out = dir.path().join("sdnet");
+    let text = stdout(&ok(&["train", "--config", s(&cfg), "--out", s(&out)]));
+    assert!(
+        text.contains("trained sdnet (4 steps") && text.contains("best validation at step"),
+        "{text}"
+    );
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    assert_eq!(
+        log.lines().next().unwrap(),
+        "step,lr,total,disp,trans,air,rehaze,epe,val_epe_clean,val_bad3_clean,val_epe_fog,val_bad3_fog,ms"
+    );
+    for f in ["model.cfd", "best.cfd", "checkpoint.cfd", "training.png"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+
+    // A pair whose sides are not multiples of 64: padded in, cropped out.
+    let fs = dir.path().join("fs");
+    let generate = [
+        "generate",
+        "flyingshapes",
+        "--out",
+        s(&fs),
+        "--count",
+        "1",
+        "--size",
+        "90x50",
+        "--seed",
+        "9",
+    ];
+    ok(&generate);
+    let (l, r) = (
+        fs.join("RGB_cleanpass/left/000000.png"),
+        fs.join("RGB_cleanpass/right/000000.png"),
+    );
+    let model = format!("sdnet:{}", s(&out.join("model.cfd")));
+    let (d, aux) = (dir.path().join("d.pfm"), dir.path().join("aux"));
+    let args = [
+        "predict",
+        "--model",
+        &model,
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&d),
+        "--aux",
+        s(&aux),
+    ];
+    ok(&args);
+    let disp = stereo_io::read_disparity(&d, None).unwrap();
+    assert_eq!((disp.width, disp.height), (90, 50));
+    assert!(disp.data.iter().all(|v| *v >= 0.0));
+    let t = stereo_io::read_disparity(&aux.join("000000.pfm"), None).unwrap();
+    assert_eq!((t.width, t.height), (90, 50));
+    assert!(t.data.iter().all(|v| *v > 0.0 && *v < 1.0), "a sigmoid");
+    let json = std::fs::read_to_string(aux.join("000000.json")).unwrap();
+    let a: Vec<f32> = json
+        .split(['[', ']'])
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.trim().parse().unwrap())
+        .collect();
+    assert!(
+        a.len() == 3 && a.iter().all(|v| *v > 0.0 && *v < 1.0),
+        "{json}"
+    );
+
+    // SGM estimates no fog: --aux is an error naming the model.
+    let e = fails(&[
+        "predict",
+        "--model",
+        "sgm:disp=16",
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&dir.path().join("s.pfm")),
+        "--aux",
+        s(&aux),
+    ]);
+    assert!(e.contains("--aux") && e.contains("sgm"), "{e}");
+    // Weights of another family are refused by name.
+    let e = fails(&[
+        "predict",
+        "--model",
+        &format!("sdnet:{}", s(&cfg)),
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&d),
+    ]);
+    assert!(e.contains("sdnet.toml"), "{e}");
+}
