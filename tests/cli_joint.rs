@@ -1,6 +1,7 @@
-//! Joint dehaze-and-match networks end to end: `train` with `network = "sdnet"` (validation,
-//! best weights, curves), `predict --model sdnet:W` with `--aux` writing the transmission and
-//! airlight estimates, and the errors of models that make none.
+//! Joint dehaze-and-match networks end to end: `train` with `network = "sdnet"` / `"ssmdnet"`
+//! (validation, best weights, curves), `predict --model sdnet:W` with `--aux` writing the
+//! transmission and airlight estimates, and the errors of models that make none or of weights
+//! of another network.
 
 mod common;
 use common::*;
@@ -139,4 +140,47 @@ fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
         s(&d),
     ]);
     assert!(e.contains("sdnet.toml"), "{e}");
+
+    // SSMDNet through the same path; its weights are not SDNet's.
+    let out2 = dir.path().join("ssmdnet");
+    let sets = [
+        "train",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out2),
+        "--set",
+        "network=\"ssmdnet\"",
+        "--set",
+        "model.preset=\"ssmdnet-tiny\"",
+        "--set",
+        "steps=2",
+    ];
+    assert!(stdout(&ok(&sets)).contains("trained ssmdnet (2 steps"));
+    let w2 = out2.join("model.cfd");
+    let d2 = dir.path().join("d2.pfm");
+    let args = [
+        "predict",
+        "--model",
+        &format!("ssmdnet:{}", s(&w2)),
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&d2),
+    ];
+    ok(&args);
+    let e = fails(&[
+        "predict",
+        "--model",
+        &format!("sdnet:{}", s(&w2)),
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&d2),
+    ]);
+    assert!(e.contains("holds ssmdnet, not sdnet"), "{e}");
 }

@@ -85,7 +85,7 @@ mod tests {
     use super::*;
 
     fn t4(v: Vec<f32>, s: [usize; 4]) -> Tensor<4> {
-        Tensor::from_data(TensorData::new(v, s), &Device::default())
+        Tensor::from_data(TensorData::new(v, s), &Device::flex())
     }
 
     #[test]
@@ -101,7 +101,7 @@ mod tests {
         // Pixel 0 looks at x = 0.25, pixel 1 at x = 3.5.
         let x: Tensor<3> = Tensor::from_data(
             TensorData::new(vec![0.25f32, 3.5], [1, 1, 2]),
-            &Device::default(),
+            &Device::flex(),
         );
         let v: Vec<f32> = p.lookup(x).into_data().try_to_vec::<f32>().unwrap();
         // Layout [1, 6, 1, 2]: channel-major. Level 0 of pixel 0 samples x ∈ {−0.75, 0.25, 1.25}

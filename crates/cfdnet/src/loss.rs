@@ -94,7 +94,7 @@ mod tests {
     use super::*;
 
     fn t(v: Vec<f32>, s: [usize; 4]) -> Tensor<4> {
-        Tensor::from_data(TensorData::new(v, s), &Device::default())
+        Tensor::from_data(TensorData::new(v, s), &Device::flex())
     }
 
     fn scalar(x: Tensor<1>) -> f32 {

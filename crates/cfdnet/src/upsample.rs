@@ -29,7 +29,7 @@ mod tests {
 
     #[test]
     fn uniform_weights_average_the_neighbourhood_and_scale() {
-        let dev = Device::default();
+        let dev = Device::flex();
         // 2×2 flow, all-zero mask → every sub-pixel is the mean of its 3×3 (zero-padded)
         // neighbourhood times f.
         let flow: Tensor<4> = Tensor::from_data(
@@ -50,7 +50,7 @@ mod tests {
 
     #[test]
     fn a_one_hot_mask_picks_the_centre_in_the_right_sub_pixel_order() {
-        let dev = Device::default();
+        let dev = Device::flex();
         let flow: Tensor<4> =
             Tensor::from_data(TensorData::new(vec![1.0f32, 2.0], [1, 1, 1, 2]), &dev);
         // Large weight on the centre neighbour (k = 4) for sub-pixels (0,0),(0,1),(1,0) and on

@@ -35,7 +35,7 @@ fn tiny() -> RaftStereoConfig {
 
 #[test]
 fn every_module_has_the_documented_shapes() {
-    let dev = Device::default();
+    let dev = Device::flex();
     for (preset, h, w) in [("tiny", 64, 96), ("cfdnet", 64, 64), ("realtime", 64, 64)] {
         let cfg = RaftStereoConfig::preset(preset).unwrap();
         let net = RaftStereo::new(&cfg, &dev);
@@ -88,7 +88,7 @@ fn every_module_has_the_documented_shapes() {
 
 #[test]
 fn both_converters_keep_shapes_and_differ_from_identity() {
-    let dev = Device::default();
+    let dev = Device::flex();
     for kind in [ConverterKind::Paper, ConverterKind::Ffa] {
         let c = cfdnet::converter::Converter::new(kind, 16, 8, &dev).unwrap();
         let x = images(1, 5, 7, 0.2, &dev)
@@ -166,7 +166,7 @@ fn target(b: usize, h: usize, w: usize, dev: &Device) -> Target {
 
 #[test]
 fn student_gradients_reach_converter_and_extractor_and_never_the_teacher() {
-    let dev = Device::default();
+    let dev = Device::flex();
     dev.seed(5);
     let (b, h, w) = (1, 32, 64);
     let teacher = Teacher::new(&tiny(), ContextSource::Clean, false, &dev);
@@ -214,7 +214,7 @@ fn student_gradients_reach_converter_and_extractor_and_never_the_teacher() {
 #[test]
 fn distillation_alone_moves_only_the_features_side() {
     // With only the distillation term, the GRU gets no gradient: it sits after the features.
-    let dev = Device::default();
+    let dev = Device::flex();
     dev.seed(6);
     let ad = dev.clone().autodiff();
     let (b, h, w) = (1, 32, 64);
@@ -240,7 +240,7 @@ fn distillation_alone_moves_only_the_features_side() {
 
 #[test]
 fn save_load_gives_identical_outputs_for_student_and_teacher() {
-    let dev = Device::default();
+    let dev = Device::flex();
     dev.seed(7);
     let dir = tempfile::tempdir().unwrap();
     let cfg = tiny();

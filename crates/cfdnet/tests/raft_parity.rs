@@ -53,7 +53,7 @@ fn check(name: &str, got: Tensor<4>, dev: &Device) {
 
 #[test]
 fn official_weights_reproduce_every_fixture_array() {
-    let dev = Device::default();
+    let dev = Device::flex();
     let state = read_state_dict(&fixture("raftstereo-random.pth")).unwrap();
     assert_eq!(state.len(), 337);
     let cfg = RaftStereoConfig::preset("raft-stereo").unwrap();
@@ -120,7 +120,7 @@ fn official_weights_reproduce_every_fixture_array() {
 
 #[test]
 fn a_wrong_configuration_is_refused_with_the_key_named() {
-    let dev = Device::default();
+    let dev = Device::flex();
     let state = read_state_dict(&fixture("raftstereo-random.pth")).unwrap();
     let cfg = RaftStereoConfig::preset("raft-stereo")
         .unwrap()

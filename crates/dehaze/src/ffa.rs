@@ -2,40 +2,13 @@
 //! residual + feature attention), attention-weighted fusion of the three groups' outputs,
 //! pixel attention, a two-conv tail and the global residual, as `net/models/FFA.py` builds it.
 
-use crate::attention::{ChannelAttention, PixelAttention};
 use crate::config::{FFA_MEAN, FFA_STD, FfaConfig};
 use burn::prelude::*;
-use burn::tensor::activation::relu;
+use netcore::attention::{ChannelAttention, PixelAttention};
 use netcore::conv::Conv;
 
-/// Basic block: `x + PA(CA(conv2(x + ReLU(conv1 x))))`.
-#[derive(Module, Debug)]
-pub struct Block {
-    pub conv1: Conv,
-    pub conv2: Conv,
-    pub calayer: ChannelAttention,
-    pub palayer: PixelAttention,
-}
-
-impl Block {
-    pub fn new(dim: usize, device: &Device) -> Self {
-        Block {
-            conv1: Conv::new([dim, dim], 3, 1, None, device),
-            conv2: Conv::new([dim, dim], 3, 1, None, device),
-            calayer: ChannelAttention::new(dim, dim / 8, device),
-            palayer: PixelAttention::new(dim, device),
-        }
-    }
-
-    /// `[B, C, H, W] → [B, C, H, W]`
-    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let res = relu(self.conv1.forward(x.clone())) + x.clone();
-        let res = self
-            .palayer
-            .forward(self.calayer.forward(self.conv2.forward(res)));
-        res + x
-    }
-}
+/// Basic block (`netcore::attention`).
+pub use netcore::attention::FfaBlock as Block;
 
 /// Group: `blocks` basic blocks and a 3×3 conv, with the group's residual.
 #[derive(Module, Debug)]

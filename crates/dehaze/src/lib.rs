@@ -1,14 +1,14 @@
 //! Learned single-image dehazing on burn, for the paper's dehaze-then-match rows: AOD-Net (Li et
 //! al., ICCV 2017) and FFA-Net (Qin et al., AAAI 2020) as their official code builds them, one
-//! file per box of their figures ([`aod`]; [`attention`], [`ffa`]), trained on the shared loop
-//! (`crates/train`) with the clean image as target, stored as `.cfd` files of their own family,
+//! file per box of their figures ([`aod`]; [`ffa`], whose feature attention SSMDNet shares and
+//! `netcore::attention` holds), trained on the shared loop (`crates/train`) with the clean image
+//! as target, stored as `.cfd` files of their own family,
 //! and run on both views before any stereo model ([`inference`]); FFA-Net's official PyTorch
 //! weights load too ([`official`]).
 //!
 //! It holds no stereo matching and no training loop; PSNR and SSIM come from `metrics`.
 
 pub mod aod;
-pub mod attention;
 pub mod checkpoint;
 pub mod config;
 pub mod error;

@@ -81,9 +81,17 @@ impl Deconv {
     }
 }
 
-/// A 3×3 convolution to one channel (the disparity and transmission heads).
-pub fn head(cin: usize, device: &Device) -> Conv {
-    Conv::new([cin, 1], 3, 1, None, device)
+/// A 3×3 convolution to one channel (the disparity and transmission heads) whose bias starts
+/// at `bias`: a disparity head ends in ReLU, and one that starts negative everywhere never
+/// learns (SSMDNet's did, at PyTorch's default zero-mean bias), so it starts at +1 px.
+pub fn head(cin: usize, bias: f32, device: &Device) -> Conv {
+    let mut c = Conv::new([cin, 1], 3, 1, None, device);
+    c.bias = Some(burn::module::Param::from_tensor(Tensor::full(
+        [1],
+        bias,
+        device,
+    )));
+    c
 }
 
 /// PyTorch's `F.interpolate(x, scale_factor=2, mode="bilinear", align_corners=False)` along one

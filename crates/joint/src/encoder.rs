@@ -1,19 +1,24 @@
-//! SDNet's two encoders. The stereo encoder runs a shared trunk on both views to 1/8,
-//! correlates them over `max_disp / 8` candidates, concatenates a redirection of the left
-//! features and goes on to 1/64; the dehazing encoder has the same layers on the left view
-//! alone, without the correlation.
+//! The two encoders SDNet and SSMDNet share, to 1/8: the stereo encoder runs one trunk on both
+//! views, correlates them over `max_disp / 8` candidates and concatenates a redirection of the
+//! left features; the dehazing encoder has the same layers on the left view alone, without the
+//! correlation. [`Deep`] carries 1/8 features on to 1/64 (SDNet's encoders, SSMDNet's U-Net).
 
 use crate::blocks::{ConvAct, ResBlock};
 use crate::config::SdNetConfig;
 use crate::correlation::correlation;
 use burn::prelude::*;
 
-/// The features the decoders read: the skip connections at 1/2 … 1/32 and the 1/64 bottom.
+/// Features at 1/2, 1/4 and 1/8.
 #[derive(Clone, Debug)]
-pub struct Features {
+pub struct Shallow {
     pub s2: Tensor<4>,
     pub s4: Tensor<4>,
     pub s8: Tensor<4>,
+}
+
+/// Features at 1/16, 1/32 and 1/64.
+#[derive(Clone, Debug)]
+pub struct DeepFeatures {
     pub s16: Tensor<4>,
     pub s32: Tensor<4>,
     pub s64: Tensor<4>,
@@ -46,10 +51,9 @@ impl Trunk {
     }
 }
 
-/// From the 1/8 features to 1/64: one block at 1/8, then two blocks per stride-2 stage.
+/// Two residual blocks per stride-2 stage, from 1/8 to 1/64.
 #[derive(Module, Debug)]
-pub struct Tail {
-    pub res3_1: ResBlock,
+pub struct Deep {
     pub res4: ResBlock,
     pub res4_1: ResBlock,
     pub res5: ResBlock,
@@ -58,11 +62,10 @@ pub struct Tail {
     pub res6_1: ResBlock,
 }
 
-impl Tail {
-    fn new(cin: usize, c: &SdNetConfig, device: &Device) -> Self {
+impl Deep {
+    pub fn new(c: &SdNetConfig, device: &Device) -> Self {
         let (w, n) = (c.widths, c.norm);
-        Tail {
-            res3_1: ResBlock::new(cin, w[2], 1, n, device),
+        Deep {
             res4: ResBlock::new(w[2], w[3], 2, n, device),
             res4_1: ResBlock::new(w[3], w[3], 1, n, device),
             res5: ResBlock::new(w[3], w[4], 2, n, device),
@@ -72,28 +75,21 @@ impl Tail {
         }
     }
 
-    fn forward(&self, s2: Tensor<4>, s4: Tensor<4>, x8: Tensor<4>) -> Features {
-        let s8 = self.res3_1.forward(x8);
-        let s16 = self.res4_1.forward(self.res4.forward(s8.clone()));
+    /// `[B, w2, H/8, W/8]` → features at 1/16, 1/32, 1/64.
+    pub fn forward(&self, s8: Tensor<4>) -> DeepFeatures {
+        let s16 = self.res4_1.forward(self.res4.forward(s8));
         let s32 = self.res5_1.forward(self.res5.forward(s16.clone()));
         let s64 = self.res6_1.forward(self.res6.forward(s32.clone()));
-        Features {
-            s2,
-            s4,
-            s8,
-            s16,
-            s32,
-            s64,
-        }
+        DeepFeatures { s16, s32, s64 }
     }
 }
 
-/// The matching branch.
+/// The matching branch to 1/8.
 #[derive(Module, Debug)]
 pub struct StereoEncoder {
     pub trunk: Trunk,
     pub redirect: ConvAct,
-    pub tail: Tail,
+    pub res3_1: ResBlock,
     #[module(skip)]
     pub candidates: usize,
 }
@@ -104,42 +100,49 @@ impl StereoEncoder {
         StereoEncoder {
             trunk: Trunk::new(c, device),
             redirect: ConvAct::new([c.widths[2], c.redirect], 1, 1, device),
-            tail: Tail::new(c.redirect + candidates, c, device),
+            res3_1: ResBlock::new(c.redirect + candidates, c.widths[2], 1, c.norm, device),
             candidates,
         }
     }
 
-    /// Two `[B, 3, H, W]` views (H, W multiples of 64) → the left view's features.
-    pub fn forward(&self, left: Tensor<4>, right: Tensor<4>) -> Features {
+    /// Two `[B, 3, H, W]` views → the left view's features.
+    pub fn forward(&self, left: Tensor<4>, right: Tensor<4>) -> Shallow {
         let b = left.dims()[0];
         // One trunk pass over both views.
         let (s2, s4, s8) = self.trunk.forward(Tensor::cat(vec![left, right], 0));
         let (l8, r8) = (s8.clone().narrow(0, 0, b), s8.narrow(0, b, b));
         let corr = correlation(l8.clone(), r8, self.candidates);
         let x8 = Tensor::cat(vec![self.redirect.forward(l8), corr], 1);
-        self.tail
-            .forward(s2.narrow(0, 0, b), s4.narrow(0, 0, b), x8)
+        Shallow {
+            s2: s2.narrow(0, 0, b),
+            s4: s4.narrow(0, 0, b),
+            s8: self.res3_1.forward(x8),
+        }
     }
 }
 
-/// The dehazing branch.
+/// The dehazing branch to 1/8.
 #[derive(Module, Debug)]
 pub struct DehazeEncoder {
     pub trunk: Trunk,
-    pub tail: Tail,
+    pub res3_1: ResBlock,
 }
 
 impl DehazeEncoder {
     pub fn new(c: &SdNetConfig, device: &Device) -> Self {
         DehazeEncoder {
             trunk: Trunk::new(c, device),
-            tail: Tail::new(c.widths[2], c, device),
+            res3_1: ResBlock::new(c.widths[2], c.widths[2], 1, c.norm, device),
         }
     }
 
     /// `[B, 3, H, W]` foggy left view → its features.
-    pub fn forward(&self, left: Tensor<4>) -> Features {
+    pub fn forward(&self, left: Tensor<4>) -> Shallow {
         let (s2, s4, s8) = self.trunk.forward(left);
-        self.tail.forward(s2, s4, s8)
+        Shallow {
+            s2,
+            s4,
+            s8: self.res3_1.forward(s8),
+        }
     }
 }

@@ -1,8 +1,9 @@
 //! The paper's joint dehaze-and-match comparison networks on burn, re-implemented (none has
-//! official code) from the first author's DSSMD code: SDNet (Song et al., BMVC 2018), one file
-//! per box of its figure ([`blocks`], [`correlation`], [`encoder`], [`decoder`], [`airlight`],
-//! assembled in [`sdnet`]), with its multi-scale disparity, transmission, airlight and re-hazing
-//! losses ([`loss`]). They train on the shared loop (`crates/train`, [`train`]), are stored as
+//! official code) from the first author's DSSMD code: SDNet (Song et al., BMVC 2018) and SSMDNet
+//! (Song et al., 2020), one file per box of their figures ([`blocks`], [`correlation`],
+//! [`encoder`], [`decoder`], [`airlight`], assembled in [`sdnet`] and [`ssmdnet`]; SSMDNet's
+//! fusion block is `netcore::attention`'s), with their multi-scale disparity, transmission,
+//! airlight and re-hazing losses ([`loss`]). They train on the shared loop (`crates/train`, [`train`]), are stored as
 //! `.cfd` files of their own family ([`checkpoint`]) and run as stereo matchers that also return
 //! their transmission and airlight estimates ([`inference`]).
 //!
@@ -20,9 +21,10 @@ pub mod inference;
 pub mod loss;
 pub mod model;
 pub mod sdnet;
+pub mod ssmdnet;
 pub mod train;
 
 pub use config::{JointConfig, SdNetConfig};
 pub use error::JointError;
-pub use model::JointNet;
+pub use model::{JointNet, JointOutput};
 pub use sdnet::SdNet;

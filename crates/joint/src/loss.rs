@@ -1,11 +1,11 @@
-//! SDNet's loss as the DSSMD code's `BMVC2018_Loss` computes it: smooth-L1 disparity at each
+//! SDNet's (and SSMDNet's) loss as the DSSMD code's `BMVC2018_Loss` computes it: smooth-L1 disparity at each
 //! scale (weights 0.6, 0.8, 1, 1 from 1/8 to 1/1) against the ground truth subsampled to that
 //! scale (nearest, as `F.interpolate` does) and divided by it, over the supervised pixels; L1 on
 //! the transmission and on the airlight; and L1 between the input and its re-hazing
 //! `t·J + (1 − t)·A` (clamped to 0…1) from the estimates and the clean view. All terms weigh 1
 //! by default; the DSSMD trainer weighs the disparity term 2 (`disparity = 2.0`).
 
-use crate::sdnet::{SCALES, SdNetOutput};
+use crate::model::{JointOutput, SCALES};
 use burn::prelude::*;
 use burn::tensor::Slice;
 use serde::{Deserialize, Serialize};
@@ -96,7 +96,7 @@ pub fn subsample(x: Tensor<4>, s: usize) -> Tensor<4> {
     x.slice([all, all, step, step])
 }
 
-pub fn loss(out: &SdNetOutput, t: &Targets, cfg: &LossConfig) -> Loss {
+pub fn loss(out: &JointOutput, t: &Targets, cfg: &LossConfig) -> Loss {
     let mut disparity: Option<Tensor<1>> = None;
     for ((pred, s), w) in out.disparities.iter().zip(SCALES).zip(cfg.scales) {
         let gt = subsample(t.disp.clone(), s) / s as f32;
@@ -107,7 +107,7 @@ pub fn loss(out: &SdNetOutput, t: &Targets, cfg: &LossConfig) -> Loss {
             None => term,
         });
     }
-    let disparity = disparity.expect("SDNet predicts four scales");
+    let disparity = disparity.expect("the joint networks predict four scales");
     let transmission = (out.transmission.clone() - t.transmission.clone())
         .abs()
         .mean();
@@ -146,7 +146,7 @@ mod tests {
     #[test]
     fn the_loss_of_constant_maps_is_the_hand_computed_sum() {
         let dev = Device::flex();
-        let out = SdNetOutput {
+        let out = JointOutput {
             // Ground truth 8 px: 1, 2, 4 and 8 at the four scales.
             disparities: vec![
                 full(&dev, [1, 1, 1, 1], 1.5), // error 0.5 → 0.125

@@ -1,12 +1,30 @@
-//! Every joint network behind one module.
+//! Every joint network behind one module, and what they estimate.
 
 use crate::config::JointConfig;
-use crate::sdnet::{SdNet, SdNetOutput};
+use crate::sdnet::SdNet;
+use crate::ssmdnet::SsmdNet;
 use burn::prelude::*;
 
+/// What a joint network estimates for a pair.
+#[derive(Clone, Debug)]
+pub struct JointOutput {
+    /// `[B, 1, H/s, W/s]` for s in [`SCALES`], in pixels of their scale.
+    pub disparities: Vec<Tensor<4>>,
+    /// `[B, 1, H, W]` in (0, 1).
+    pub transmission: Tensor<4>,
+    /// `[B, 1]` grey airlight in (0, 1).
+    pub airlight: Tensor<2>,
+}
+
+/// The scales of [`JointOutput::disparities`], coarse to fine.
+pub const SCALES: [usize; 4] = [8, 4, 2, 1];
+
+// Built once and moved rarely; boxing would hide the variants from burn's Module derive.
+#[allow(clippy::large_enum_variant)]
 #[derive(Module, Debug)]
 pub enum JointNet {
     Sdnet(SdNet),
+    Ssmdnet(SsmdNet),
 }
 
 impl JointNet {
@@ -14,13 +32,56 @@ impl JointNet {
     pub fn new(cfg: &JointConfig, device: &Device) -> Self {
         netcore::record::canonical_ids(match cfg {
             JointConfig::Sdnet(c) => JointNet::Sdnet(SdNet::new(c, device)),
+            JointConfig::Ssmdnet(c) => JointNet::Ssmdnet(SsmdNet::new(c, device)),
         })
     }
 
     /// Foggy `[B, 3, H, W]` views in 0…1, sides multiples of [`JointConfig::multiple`].
-    pub fn forward(&self, left: Tensor<4>, right: Tensor<4>) -> SdNetOutput {
+    pub fn forward(&self, left: Tensor<4>, right: Tensor<4>) -> JointOutput {
         match self {
             JointNet::Sdnet(n) => n.forward(left, right),
+            JointNet::Ssmdnet(n) => n.forward(left, right),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PRESETS;
+
+    #[test]
+    fn outputs_have_the_documented_shapes_and_ranges() {
+        let dev = Device::flex();
+        for p in PRESETS.iter().filter(|p| p.ends_with("-tiny")) {
+            let net = JointNet::new(&JointConfig::preset(p).unwrap(), &dev);
+            let x: Tensor<4> = Tensor::random(
+                [2, 3, 64, 128],
+                burn::tensor::Distribution::Uniform(0.0, 1.0),
+                &dev,
+            );
+            let o = net.forward(x.clone(), x);
+            let dims: Vec<[usize; 4]> = o.disparities.iter().map(|d| d.dims()).collect();
+            assert_eq!(
+                dims,
+                vec![
+                    [2, 1, 8, 16],
+                    [2, 1, 16, 32],
+                    [2, 1, 32, 64],
+                    [2, 1, 64, 128]
+                ],
+                "{p}"
+            );
+            assert_eq!(o.transmission.dims(), [2, 1, 64, 128], "{p}");
+            assert_eq!(o.airlight.dims(), [2, 1], "{p}");
+            let t: Vec<f32> = o.transmission.into_data().try_to_vec::<f32>().unwrap();
+            assert!(t.iter().all(|v| *v > 0.0 && *v < 1.0), "{p}");
+            let d: Vec<f32> = o.disparities[3]
+                .clone()
+                .into_data()
+                .try_to_vec::<f32>()
+                .unwrap();
+            assert!(d.iter().all(|v| *v >= 0.0), "{p}");
         }
     }
 }

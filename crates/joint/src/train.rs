@@ -3,7 +3,7 @@
 //! re-hazing term) as targets; validation by EPE and bad-3 on the held-out clean and foggy
 //! pairs.
 //!
-//! Keys besides `crates/train`'s: `network = "sdnet"`, `[model]` (`preset` and any field of
+//! Keys besides `crates/train`'s: `network = "sdnet" | "ssmdnet"`, `[model]` (`preset` and any field of
 //! [`SdNetConfig`](crate::SdNetConfig)), `[loss]` ([`LossConfig`]). The transmission and
 //! airlight targets exist only for fog rendered on the fly, so a `[fog]` table is required.
 //! Colour jitter is applied after the fog and bends `I = J·t + A·(1 − t)`: the shipped configs
@@ -49,10 +49,10 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig,
             "model.preset = {preset:?} is not a {network}"
         )));
     }
+    let shape = train::config::override_fields(base.shape(), rest).map_err(JointError::Config)?;
     let cfg = match base {
-        JointConfig::Sdnet(c) => JointConfig::Sdnet(
-            train::config::override_fields(&c, rest).map_err(JointError::Config)?,
-        ),
+        JointConfig::Sdnet(_) => JointConfig::Sdnet(shape),
+        JointConfig::Ssmdnet(_) => JointConfig::Ssmdnet(shape),
     };
     cfg.validate().map_err(JointError::Config)?;
     Ok(cfg)

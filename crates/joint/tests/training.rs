@@ -1,6 +1,6 @@
-//! SDNet on the shared loop at a small size: a single FlyingShapes pair is overfitted below
-//! 1 px, the transmission and airlight terms fall, and configs it cannot train on are refused
-//! with the file named.
+//! SDNet and SSMDNet on the shared loop at a small size: a single FlyingShapes pair is
+//! overfitted below 1 px while the transmission error falls, and configs they cannot train on
+//! are refused with the file named.
 
 use joint::train::Trainer;
 use std::path::Path;
@@ -36,10 +36,10 @@ visibility = 40.0
 
 /// One 64×128 scene under fixed fog: the full-resolution EPE of the last 10 steps falls below
 /// 1 px, and the transmission error to a fraction of its start.
-#[test]
-fn overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
+fn overfit(network: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = write(dir.path(), "o.toml", ONE_PAIR);
+    let text = ONE_PAIR.replace("sdnet", network);
+    let cfg = write(dir.path(), "o.toml", &text);
     let t = Trainer::new(&cfg, &dir.path().join("o"), &[]).unwrap();
     let (mut epes, mut trans) = (vec![], vec![]);
     t.run(Start::Fresh, None, &mut |l| {
@@ -53,7 +53,7 @@ fn overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
         mean(&trans[trans.len() - 10..]),
     );
     println!(
-        "EPE first {:.2}, last 10 {epe_tail:.3}; transmission L1 first {:.3}, last 10 {t_tail:.4}",
+        "{network}: EPE first {:.2}, last 10 {epe_tail:.3}; transmission L1 first {:.3}, last 10 {t_tail:.4}",
         epes[0], trans[0]
     );
     assert!(epes[0] > 2.0, "the untrained network should be far off");
@@ -91,4 +91,14 @@ fn configs_it_cannot_train_on_are_refused_naming_the_file() {
         .unwrap()
         .to_string();
     assert!(e.contains("p.toml") && e.contains("widths"), "{e}");
+}
+
+#[test]
+fn sdnet_overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
+    overfit("sdnet");
+}
+
+#[test]
+fn ssmdnet_overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
+    overfit("ssmdnet");
 }

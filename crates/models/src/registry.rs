@@ -19,12 +19,13 @@ pub enum ModelsError {
 }
 
 /// Every name the registry knows, for errors and `fogbench models`.
-pub const MODEL_NAMES: [&str; 10] = [
+pub const MODEL_NAMES: [&str; 11] = [
     "sgm",
     "bm",
     "cfdnet:WEIGHTS",
     "raft-stereo:PATH",
     "sdnet:WEIGHTS",
+    "ssmdnet:WEIGHTS",
     "dcp+MODEL",
     "ffa:WEIGHTS+MODEL",
     "aod:WEIGHTS+MODEL",
@@ -54,6 +55,10 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         (
             "sdnet:WEIGHTS[,device=cpu]",
             "SDNet (Song et al. 2018, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight",
+        ),
+        (
+            "ssmdnet:WEIGHTS[,device=cpu]",
+            "SSMDNet (Song et al. 2020, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight",
         ),
         (
             "dcp+MODEL",
@@ -213,7 +218,7 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     Ok(Box::new(m))
 }
 
-/// `sdnet:W`: a joint dehaze-and-match network.
+/// `sdnet:W`, `ssmdnet:W`: a joint dehaze-and-match network.
 fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     spec.check_keys(&["device"])?;
     let path = spec
@@ -320,7 +325,7 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     match spec.name.as_str() {
         "sgm" => Ok(Box::new(sgm(spec)?)),
         "cfdnet" | "raft-stereo" => network(spec),
-        "sdnet" => joint_network(spec),
+        "sdnet" | "ssmdnet" => joint_network(spec),
         "bm" => Ok(Box::new(bm(spec)?)),
         "preds" => Ok(Box::new(Predictions {
             dir: PathBuf::from(spec.arg.clone().unwrap_or_default()),

@@ -1,12 +1,12 @@
 //! Which crate trains a config: its `network` key (`cfdnet` when absent, `aod-net`, `ffa-net`,
-//! `sdnet`).
+//! `sdnet`, `ssmdnet`).
 
 use std::path::Path;
 
 pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
 /// The networks `fogbench train` knows.
-pub const TRAINABLE: [&str; 4] = ["cfdnet", "aod-net", "ffa-net", "sdnet"];
+pub const TRAINABLE: [&str; 5] = ["cfdnet", "aod-net", "ffa-net", "sdnet", "ssmdnet"];
 
 /// A prepared run of the network `config` names; errors name the file.
 pub fn trainer(
@@ -18,7 +18,7 @@ pub fn trainer(
     Ok(match text.table.get("network").and_then(|v| v.as_str()) {
         None | Some("cfdnet") => Box::new(cfdnet::train::Trainer::new(config, out, sets)?),
         Some("aod-net" | "ffa-net") => Box::new(dehaze::train::Trainer::new(config, out, sets)?),
-        Some("sdnet") => Box::new(joint::train::Trainer::new(config, out, sets)?),
+        Some("sdnet" | "ssmdnet") => Box::new(joint::train::Trainer::new(config, out, sets)?),
         Some(other) => {
             return Err(format!(
                 "{}: network = {other:?} (known: {})",

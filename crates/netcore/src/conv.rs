@@ -122,7 +122,7 @@ mod tests {
 
     #[test]
     fn im2col_equals_the_backend_convolution() {
-        let dev = Device::default();
+        let dev = Device::flex();
         dev.seed(1);
         for (k, s, cin, cout, h, w) in [
             (3, 1, 3, 4, 7, 9),

@@ -1,12 +1,14 @@
 //! What fogbench's networks share below their architectures: the convolution every network
-//! uses, with its training path for narrow layers ([`conv`]), the normalisation layers
+//! uses, with its training path for narrow layers ([`conv`]), FFA-Net's feature attention and
+//! basic block (FFA-Net's and SSMDNet's, [`attention`]), the normalisation layers
 //! ([`norm`]), images in and out of a network ([`image`]), module paths as burn's visitors walk
 //! them ([`paths`]), the weight-file container every network's files use ([`record`]: a magic,
 //! JSON metadata, weights by path, the optimizer state, a SHA-256 trailer), one family of such
 //! files holding a trained network with the metadata all of them record ([`family`]), and the
-//! restricted reader of PyTorch `.pth` state dicts ([`pth`]). It holds no block of any one
-//! network's figure and interprets no network's configuration: each network crate owns its own.
+//! restricted reader of PyTorch `.pth` state dicts ([`pth`]). It holds no block that only one
+//! network uses and interprets no network's configuration: each network crate owns its own.
 
+pub mod attention;
 pub mod conv;
 pub mod family;
 pub mod image;

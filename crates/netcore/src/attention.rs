@@ -1,10 +1,11 @@
 //! FFA-Net's feature attention (Qin et al. 2020, Fig. 3), as `net/models/FFA.py` builds it:
 //! channel attention (global average pool, 1×1 C→C/8, ReLU, 1×1 C/8→C, sigmoid) and pixel
-//! attention (1×1 C→C/8, ReLU, 1×1 C/8→1, sigmoid), each multiplying its input.
+//! attention (1×1 C→C/8, ReLU, 1×1 C/8→1, sigmoid), each multiplying its input, and FFA-Net's
+//! basic block around them (FFA-Net's groups and SSMDNet's fusion are made of it).
 
+use crate::conv::Conv;
 use burn::prelude::*;
 use burn::tensor::activation::{relu, sigmoid};
-use netcore::conv::Conv;
 
 /// Channel attention: `x · σ(W2 ReLU(W1 avgpool(x)))`.
 #[derive(Module, Debug)]
@@ -54,5 +55,34 @@ impl PixelAttention {
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
         let w = sigmoid(self.up.forward(relu(self.down.forward(x.clone()))));
         x * w
+    }
+}
+
+/// FFA-Net's basic block: `x + PA(CA(conv2(x + ReLU(conv1 x))))`.
+#[derive(Module, Debug)]
+pub struct FfaBlock {
+    pub conv1: Conv,
+    pub conv2: Conv,
+    pub calayer: ChannelAttention,
+    pub palayer: PixelAttention,
+}
+
+impl FfaBlock {
+    pub fn new(dim: usize, device: &Device) -> Self {
+        FfaBlock {
+            conv1: Conv::new([dim, dim], 3, 1, None, device),
+            conv2: Conv::new([dim, dim], 3, 1, None, device),
+            calayer: ChannelAttention::new(dim, dim / 8, device),
+            palayer: PixelAttention::new(dim, device),
+        }
+    }
+
+    /// `[B, C, H, W] → [B, C, H, W]`
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let res = relu(self.conv1.forward(x.clone())) + x.clone();
+        let res = self
+            .palayer
+            .forward(self.calayer.forward(self.conv2.forward(res)));
+        res + x
     }
 }
