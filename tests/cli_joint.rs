@@ -183,4 +183,43 @@ fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
         s(&d2),
     ]);
     assert!(e.contains("holds ssmdnet, not sdnet"), "{e}");
+
+    // A dataset: the estimates keep their own ledger, so estimates another model wrote into
+    // the folder are redone even where the disparity is up to date.
+    let aux_of = |spec: &str, out: &str| -> Vec<u8> {
+        let dset = dir.path().join("daux");
+        let o = dir.path().join(out);
+        let args = [
+            "predict",
+            "--model",
+            spec,
+            "--root",
+            s(&fs),
+            "--out",
+            s(&o),
+            "--aux",
+            s(&dset),
+        ];
+        ok(&args);
+        std::fs::read(dset.join("000000.pfm")).unwrap()
+    };
+    let sd = aux_of(&model, "o1");
+    let ss = aux_of(&format!("ssmdnet:{}", s(&w2)), "o2");
+    assert_ne!(sd, ss);
+    assert_eq!(aux_of(&model, "o1"), sd, "SDNet's estimates are back");
+    let e = fails(&[
+        "predict",
+        "--model",
+        &model,
+        "--root",
+        s(&fs),
+        "--out",
+        s(&dir.path().join("o3")),
+        "--aux",
+        s(&fs.join("aux")),
+    ]);
+    assert!(
+        e.contains("--aux must not be inside the dataset root"),
+        "{e}"
+    );
 }

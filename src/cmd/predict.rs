@@ -45,37 +45,38 @@ pub struct Args {
     pub aux: Option<PathBuf>,
 }
 
-/// Where `--aux DIR` puts the transmission and airlight of sample `id`.
-fn aux_paths(dir: &std::path::Path, id: &str) -> (PathBuf, PathBuf) {
-    (
-        dir.join(format!("{id}.pfm")),
-        dir.join(format!("{id}.json")),
-    )
+/// Where `--aux DIR` puts the transmission and airlight of sample `id` (relative to DIR).
+fn aux_names(id: &str) -> [String; 2] {
+    [format!("{id}.pfm"), format!("{id}.json")]
 }
 
-/// Writes a model's fog estimates of sample `id` into `dir` (atomically).
+/// Writes a model's fog estimates of sample `id` into `dir` (atomically); returns the files
+/// written (relative to `dir`) with the SHA-256 of their bytes.
 fn write_aux(
     dir: &std::path::Path,
     id: &str,
     model: &str,
     fog: Option<matcher::FogEstimate>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Vec<(String, String)>> {
     let fog = fog.with_context(|| {
         format!("--aux: {model} estimates no transmission or airlight (sdnet:W does)")
     })?;
-    let (tpath, apath) = aux_paths(dir, id);
-    if let Some(parent) = tpath.parent() {
+    let [t_rel, a_rel] = aux_names(id);
+    if let Some(parent) = dir.join(&t_rel).parent() {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("--aux: creating {}", parent.display()))?;
     }
+    let mut written = vec![];
     if let Some(t) = &fog.transmission {
-        write_disparity(&tpath, t, None)?;
+        let bytes = write_disparity_bytes(&dir.join(&t_rel), t, DispFormat::Pfm)?;
+        written.push((t_rel, provenance::sha256_hex(&bytes)));
     }
     if let Some(a) = fog.airlight {
         let json = format!("{{\"airlight\": [{}, {}, {}]}}\n", a[0], a[1], a[2]);
-        stereo_io::atomic::write_bytes_atomic(&apath, json.as_bytes())?;
+        stereo_io::atomic::write_bytes_atomic(&dir.join(&a_rel), json.as_bytes())?;
+        written.push((a_rel, provenance::sha256_hex(json.as_bytes())));
     }
-    Ok(())
+    Ok(written)
 }
 
 pub fn run(mut a: Args) -> anyhow::Result<()> {
@@ -100,6 +101,9 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         write_disparity(&a.out, &d, None)?;
         if let Some(dir) = &a.aux {
             let stem = l.file_stem().and_then(|s| s.to_str()).unwrap_or("left");
+            for rel in aux_names(stem) {
+                stereo_io::ensure_not_input(&dir.join(rel), &[l, r])?;
+            }
             write_aux(dir, stem, &model.name(), fog)?;
         }
         println!(
@@ -133,6 +137,17 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         a.format.extension()
     );
     let ledger = Ledger::open(&a.out)?;
+    // The estimates keep a ledger of their own, so retrained weights redo them too.
+    let aux = match &a.aux {
+        Some(dir) => {
+            anyhow::ensure!(
+                !stereo_io::atomic::is_within(dir, &ds.root),
+                "--aux must not be inside the dataset root"
+            );
+            Some((dir, Ledger::open(dir)?))
+        }
+        None => None,
+    };
     let pb = super::progress::bar(ds.samples.len() as u64, "predict");
     let (mut done, mut skipped, mut redone) = (0, 0, 0);
     // Samples run one after another: every model parallelises inside a pair.
@@ -140,11 +155,13 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         let rel = format!("{}.{}", s.id, a.format.extension());
         let out = a.out.join(&rel);
         let inputs = provenance::hash_files(&[&s.left, &s.right], "")?;
-        // A fresh disparity is redone when --aux asks for estimates it does not have yet.
-        let aux_done = a
-            .aux
-            .as_ref()
-            .is_none_or(|d| aux_paths(d, &s.id).0.is_file());
+        // A fresh disparity is redone when --aux asks for estimates that are missing or were
+        // made by another model or from other images.
+        let aux_done = aux.as_ref().is_none_or(|(dir, l)| {
+            aux_names(&s.id)
+                .iter()
+                .all(|rel| l.status(rel, &dir.join(rel), &producer, &inputs) == Status::Fresh)
+        });
         match ledger.status(&rel, &out, &producer, &inputs) {
             Status::Fresh if !a.overwrite && aux_done => {
                 skipped += 1;
@@ -169,8 +186,10 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         let (d, fog) = model
             .predict_with_fog(&input)
             .with_context(|| format!("{} on sample {}", model.name(), s.id))?;
-        if let Some(dir) = &a.aux {
-            write_aux(dir, &s.id, &model.name(), fog)?;
+        if let Some((dir, l)) = &aux {
+            for (rel, sha) in write_aux(dir, &s.id, &model.name(), fog)? {
+                l.record(&rel, &producer, &inputs, &sha)?;
+            }
         }
         let bytes = write_disparity_bytes(&out, &d, a.format)?;
         ledger.record(&rel, &producer, &inputs, &provenance::sha256_hex(&bytes))?;
@@ -178,6 +197,9 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         pb.inc(1);
     }
     ledger.finish()?;
+    if let Some((_, l)) = aux {
+        l.finish()?;
+    }
     pb.finish_and_clear();
     let redone = if redone > 0 {
         format!(" ({redone} redone: inputs or file changed)")
