@@ -1,5 +1,5 @@
 //! Dev aid: times the encoders and the update loop of one inference of a preset
-//! (`cargo run --profile profiling -p cfdnet --example inferprof raft-stereo 12`).
+//! (`cargo run --profile profiling -p cfdnet --example inferprof raft-stereo 12 [burn|f2|f4]`).
 use burn::prelude::*;
 use cfdnet::model::normalize;
 use cfdnet::{RaftStereo, RaftStereoConfig};
@@ -9,6 +9,13 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let preset = args.get(1).map(String::as_str).unwrap_or("raft-stereo");
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(12);
+    // A third argument picks the 3×3 convolution: burn, f2 (the default) or f4.
+    use netcore::conv::{CpuConv, set_cpu_conv};
+    set_cpu_conv(match args.get(3).map(String::as_str) {
+        Some("burn") => CpuConv::Burn,
+        Some("f4") => CpuConv::WinogradF4,
+        _ => CpuConv::WinogradF2,
+    });
     let (h, w) = (256, 512);
     let dev = Device::flex();
     let cfg = RaftStereoConfig::preset(preset).expect("preset");

@@ -1,9 +1,14 @@
-//! The 2-D convolution every network uses: the backend's conv2d, except in training for convs
-//! with at most 16 output channels on a batch of at most 4, which are computed as im2col
-//! (strided slices) times a matrix. burn derives the weight gradient of conv2d as a convolution whose input
-//! channels are the batch and whose kernel is the whole output map; with a batch ≤ 4 and ≤ 16
-//! outputs burn-flex runs that on its direct "small-channel" path, which made the backward pass
-//! 4–5× the forward on the tiny network here (see docs/cfdnet.md).
+//! The 2-D convolution every network uses: the backend's conv2d, except
+//! - in inference on burn's CPU backend (flex), where 3×3 stride-1 convolutions with at least
+//!   [`WINOGRAD_MIN_CHANNELS`] channels on each side run the `kernels` crate's Winograd
+//!   convolution ([`CpuConv`]: 4 multiply-adds per output and channel pair instead of 9;
+//!   docs/cfdnet.md has the timings), and
+//! - in training for convs with at most 16 output channels on a batch of at most 4, which are
+//!   computed as im2col (strided slices) times a matrix. burn derives the weight gradient of
+//!   conv2d as a convolution whose input channels are the batch and whose kernel is the whole
+//!   output map; with a batch ≤ 4 and ≤ 16 outputs burn-flex runs that on its direct
+//!   "small-channel" path, which made the backward pass 4–5× the forward on the tiny network
+//!   here (see docs/cfdnet.md).
 
 use burn::module::Param;
 use burn::nn::conv::Conv2dConfig;
@@ -12,6 +17,41 @@ use burn::prelude::*;
 use burn::tensor::Slice;
 use burn::tensor::module::conv2d;
 use burn::tensor::ops::{ConvOptions, PadMode};
+use burn::tensor::{DType, TensorData};
+use kernels::Nchw;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// Below this many input or output channels burn-flex's own convolution is as fast: the
+/// transforms, not the products, dominate.
+pub const WINOGRAD_MIN_CHANNELS: usize = 16;
+
+/// Which convolution inference on the CPU uses for the 3×3 stride-1 layers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CpuConv {
+    /// burn-flex's own conv2d (im2col and a matrix product).
+    Burn,
+    /// Winograd F(2×2, 3×3): the default; a direct convolution's rounding, so the parity test
+    /// against the official RAFT-Stereo keeps its bounds.
+    WinogradF2,
+    /// Winograd F(4×4, 3×3): fewer products, about 25× the rounding error (RAFT-Stereo's
+    /// context features then miss the parity bounds by up to 2×).
+    WinogradF4,
+}
+
+static CPU_CONV: AtomicU8 = AtomicU8::new(CpuConv::WinogradF2 as u8);
+
+/// Sets the process's [`CpuConv`] (benchmarks compare them in one build).
+pub fn set_cpu_conv(conv: CpuConv) {
+    CPU_CONV.store(conv as u8, Ordering::Relaxed);
+}
+
+pub fn cpu_conv() -> CpuConv {
+    match CPU_CONV.load(Ordering::Relaxed) {
+        0 => CpuConv::Burn,
+        1 => CpuConv::WinogradF2,
+        _ => CpuConv::WinogradF4,
+    }
+}
 
 /// A k×k convolution with symmetric zero padding and a bias.
 #[derive(Module, Debug)]
@@ -51,6 +91,14 @@ impl Conv {
 
     /// `[B, Cin, H, W] → [B, Cout, ⌊(H + 2p − k)/s⌋ + 1, …]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        match self.winograd_tile(&x) {
+            Some(tile) => self.winograd(x, tile),
+            None => self.backend(x),
+        }
+    }
+
+    /// burn's conv2d, or im2col for the narrow layers in training (see the module comment).
+    fn backend(&self, x: Tensor<4>) -> Tensor<4> {
         let w = self.weight.val();
         let b = self.bias.as_ref().map(|b| b.val());
         // burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs and a
@@ -62,6 +110,54 @@ impl Conv {
             let (s, p) = (self.stride, self.padding);
             conv2d(x, w, b, ConvOptions::new([s, s], [p, p], [1, 1], 1))
         }
+    }
+
+    /// The Winograd tile where `kernels::winograd` applies: a 3×3 stride-1 padding-1
+    /// convolution in inference (no autodiff) on burn-flex, in f32, with enough channels.
+    fn winograd_tile(&self, x: &Tensor<4>) -> Option<kernels::winograd::Tile> {
+        let tile = match cpu_conv() {
+            CpuConv::Burn => return None,
+            CpuConv::WinogradF2 => kernels::winograd::Tile::F2,
+            CpuConv::WinogradF4 => kernels::winograd::Tile::F4,
+        };
+        let [o, c, kh, kw] = self.weight.dims();
+        let device = x.device();
+        let applies = (kh, kw, self.stride, self.padding) == (3, 3, 1, 1)
+            && c.min(o) >= WINOGRAD_MIN_CHANNELS
+            && !device.is_autodiff()
+            && device == Device::flex()
+            && x.dtype() == DType::F32
+            && self.weight.val().dtype() == DType::F32;
+        applies.then_some(tile)
+    }
+
+    /// The convolution through `kernels::winograd`. Taking `x` by value lets burn-flex hand
+    /// over its buffer without a copy when nothing else holds it.
+    fn winograd(&self, x: Tensor<4>, tile: kernels::winograd::Tile) -> Tensor<4> {
+        let [o, c, _, _] = self.weight.dims();
+        let device = x.device();
+        let [batch, channels, height, width] = x.dims();
+        let shape = Nchw {
+            batch,
+            channels,
+            height,
+            width,
+        };
+        let wd = self.weight.val().into_data();
+        let bd = self.bias.as_ref().map(|b| b.val().into_data());
+        let xd = x.into_data();
+        // The dtypes were checked; a buffer burn cannot view as f32 goes to burn's conv.
+        let view = |d: &TensorData| d.as_slice::<f32>().is_ok();
+        if !(view(&xd) && view(&wd) && bd.as_ref().is_none_or(view)) {
+            return self.backend(Tensor::from_data(xd, &device));
+        }
+        let f32s = |d: &TensorData| d.as_slice::<f32>().unwrap_or_default().to_vec();
+        let bias = bd.as_ref().map(f32s);
+        let weights = wd.as_slice::<f32>().unwrap_or_default();
+        let filter = kernels::winograd::Filter::new(tile, weights, o, c, bias.as_deref());
+        let y =
+            kernels::winograd::conv3x3(xd.as_slice::<f32>().unwrap_or_default(), shape, &filter);
+        Tensor::from_data(TensorData::new(y, [batch, o, height, width]), &device)
     }
 }
 
@@ -119,6 +215,32 @@ pub fn im2col_conv(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn winograd_inference_equals_the_backend_convolution() {
+        let dev = Device::flex();
+        dev.seed(2);
+        assert_eq!(cpu_conv(), CpuConv::WinogradF2, "the default");
+        for (cin, cout, h, w) in [(16, 16, 7, 9), (24, 40, 13, 6), (33, 17, 10, 10)] {
+            let c = Conv::new([cin, cout], 3, 1, None, &dev);
+            let x: Tensor<4> = Tensor::random(
+                [2, cin, h, w],
+                burn::tensor::Distribution::Normal(0.0, 1.0),
+                &dev,
+            );
+            assert!(c.winograd_tile(&x).is_some());
+            let got = c.forward(x.clone());
+            let b = c.bias.as_ref().map(|b| b.val());
+            let want = conv2d(x, c.weight.val(), b, ConvOptions::new([1, 1], [1, 1], [1, 1], 1));
+            assert_eq!(got.dims(), want.dims());
+            let e: f32 = (got - want).abs().max().into_scalar();
+            assert!(e < 1e-5, "{cin}→{cout}: {e}");
+        }
+        // Training keeps burn's convolution (the kernel has no backward pass).
+        let c = Conv::new([16, 16], 3, 1, None, &dev.clone().autodiff());
+        let x: Tensor<4> = Tensor::zeros([1, 16, 4, 4], &dev.autodiff());
+        assert!(c.winograd_tile(&x).is_none());
+    }
 
     #[test]
     fn im2col_equals_the_backend_convolution() {

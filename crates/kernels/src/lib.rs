@@ -1,0 +1,30 @@
+//! CPU kernels for the convolutions fogbench's networks spend their time in, on plain `f32`
+//! slices in NCHW order: the 3×3 stride-1 convolution by Winograd's minimal filtering
+//! F(4×4, 3×3) ([`winograd`]), and a plain direct convolution it is tested against
+//! ([`reference`]). Results depend only on the inputs and shapes, never on the thread count.
+//!
+//! It is not a tensor library and knows nothing of burn or autodiff: `netcore::conv` decides
+//! when a network's convolution runs here (inference on burn's CPU backend) and moves tensors
+//! to and from these slices.
+
+pub mod reference;
+pub mod winograd;
+
+/// An NCHW activation's dimensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Nchw {
+    pub batch: usize,
+    pub channels: usize,
+    pub height: usize,
+    pub width: usize,
+}
+
+impl Nchw {
+    pub fn len(&self) -> usize {
+        self.batch * self.channels * self.height * self.width
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}

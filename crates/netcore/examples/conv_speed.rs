@@ -1,0 +1,59 @@
+//! Dev aid: median time of one 3×3 convolution, burn-flex's against the `kernels` crate's, at
+//! the widths and resolutions RAFT-Stereo runs (`cargo run --release -p netcore --example
+//! conv_speed`).
+use burn::prelude::*;
+use netcore::conv::{Conv, CpuConv, set_cpu_conv};
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let dev = Device::flex();
+    println!(
+        "| in→out | H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up | max |Δ| F2 / F4 |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|");
+    for (cin, cout, h, w) in [
+        (128, 128, 96, 312),
+        (256, 128, 96, 312),
+        (128, 128, 48, 156),
+        (64, 64, 192, 624),
+        (96, 96, 64, 128),
+        (32, 32, 64, 128),
+        (16, 16, 128, 256),
+    ] {
+        let conv = Conv::new([cin, cout], 3, 1, None, &dev);
+        let x: Tensor<4> = Tensor::random(
+            [1, cin, h, w],
+            burn::tensor::Distribution::Normal(0.0, 1.0),
+            &dev,
+        );
+        let time = |choice: CpuConv| {
+            set_cpu_conv(choice);
+            let mut ts = vec![];
+            let mut out = None;
+            for _ in 0..10 {
+                let t = Instant::now();
+                let y = conv.forward(x.clone());
+                let _: f32 = y.clone().slice([0..1, 0..1, 0..1, 0..1]).into_scalar();
+                ts.push(t.elapsed().as_secs_f64() * 1e3);
+                out = Some(y);
+            }
+            ts.remove(0);
+            (median(ts), out.unwrap())
+        };
+        let (tb, yb) = time(CpuConv::Burn);
+        let (t2, y2) = time(CpuConv::WinogradF2);
+        let (t4, y4) = time(CpuConv::WinogradF4);
+        let d2: f32 = (yb.clone() - y2).abs().max().into_scalar();
+        let d4: f32 = (yb - y4).abs().max().into_scalar();
+        println!(
+            "| {cin}→{cout} | {h}×{w} | {tb:.1} | {t2:.1} | {t4:.1} | {:.2}× | {:.2}× | {d2:.1e} / {d4:.1e} |",
+            tb / t2,
+            tb / t4
+        );
+    }
+}
