@@ -74,14 +74,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let threads = rayon::current_num_threads();
-    let exe = std::env::current_exe()?;
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/raft_pytorch.py");
     let mut rows = Vec::new();
     for preset in &a.preset {
         for (phase, pname) in phases {
             let ((h, w), b) = size_batch(phase);
-            let mut cmd = std::process::Command::new(&exe);
-            cmd.args(["--threads", &threads.to_string(), "bench-cfdnet"])
+            let mut cmd = super::child_process(threads)?;
+            cmd.args(["bench-cfdnet"])
                 .args(["--child", &format!("{preset}/{pname}")])
                 .args([
                     "--iters",

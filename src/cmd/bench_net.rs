@@ -101,7 +101,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     });
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/raft_pytorch.py");
     let tmp = tempfile::tempdir()?;
-    let exe = std::env::current_exe()?;
     let mut rows = Vec::new();
     for (l, r) in pairs(&a)? {
         let name = l
@@ -111,8 +110,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         for &iters in &a.iters {
             let spec = a.model.replace("{iters}", &iters.to_string());
             let ours_out = tmp.path().join(format!("{name}-{iters}.pfm"));
-            let mut cmd = std::process::Command::new(&exe);
-            cmd.args(["--threads", &threads.to_string(), "bench-net", "--child"])
+            let mut cmd = super::child_process(threads)?;
+            cmd.args(["bench-net", "--child"])
                 .args(["--model", &spec, "--reps", &a.reps.to_string()])
                 .arg("--pair")
                 .arg(format!("{},{}", l.display(), r.display()))

@@ -45,6 +45,11 @@ pub struct Cli {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, global = true, value_name = "N")]
     pub threads: Option<usize>,
+    /// The networks' 3×3 convolutions in CPU inference: Winograd F(2×2,3×3) (the default; a
+    /// direct convolution's rounding), F(4×4,3×3) (fewer products, ~25× the rounding) or
+    /// burn's own conv2d. For benchmarks that compare them.
+    #[arg(long, global = true, value_enum, default_value_t = CpuConvArg::WinogradF2)]
+    pub cpu_conv: CpuConvArg,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -98,6 +103,36 @@ pub enum Command {
     BenchSgm(bench_sgm::Args),
 }
 
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CpuConvArg {
+    Burn,
+    WinogradF2,
+    WinogradF4,
+}
+
+impl From<CpuConvArg> for netcore::conv::CpuConv {
+    fn from(a: CpuConvArg) -> Self {
+        match a {
+            CpuConvArg::Burn => Self::Burn,
+            CpuConvArg::WinogradF2 => Self::WinogradF2,
+            CpuConvArg::WinogradF4 => Self::WinogradF4,
+        }
+    }
+}
+
+/// `fogbench --threads N --cpu-conv C`: a fresh fogbench process for one measurement, with
+/// this process's thread count and convolution.
+pub fn child_process(threads: usize) -> anyhow::Result<std::process::Command> {
+    let conv = match netcore::conv::cpu_conv() {
+        netcore::conv::CpuConv::Burn => "burn",
+        netcore::conv::CpuConv::WinogradF2 => "winograd-f2",
+        netcore::conv::CpuConv::WinogradF4 => "winograd-f4",
+    };
+    let mut cmd = std::process::Command::new(std::env::current_exe()?);
+    cmd.args(["--threads", &threads.to_string(), "--cpu-conv", conv]);
+    Ok(cmd)
+}
+
 /// The most worker threads a command starts: past this, start-up alone takes seconds to
 /// minutes (it grows faster than linearly) and nothing runs faster.
 pub const MAX_THREADS: usize = 1024;
@@ -113,6 +148,7 @@ pub fn check_threads(flag: &str, n: usize) -> anyhow::Result<()> {
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    netcore::conv::set_cpu_conv(cli.cpu_conv.into());
     if let Some(n) = cli.threads {
         check_threads("--threads", n)?;
         rayon::ThreadPoolBuilder::new()

@@ -1,6 +1,6 @@
 //! The networks on burn's wgpu backend against burn-flex, with the same weights: the tiny
 //! student's prediction, two training steps' losses (the second after a wgpu backward pass and
-//! optimizer step), and RAFT-Stereo from official-format weights. Built only with the `wgpu`
+//! an optimizer step that depends smoothly on the gradients), and RAFT-Stereo from official-format weights. Built only with the `wgpu`
 //! feature; without a GPU, Debian's software Vulkan driver (mesa-vulkan-drivers) runs it.
 #![cfg(feature = "wgpu")]
 
@@ -34,6 +34,15 @@ fn predict(weights: &Path, iters: usize, device: &str) -> stereo_io::DisparityMa
 const CONFIG: &str = "stage = \"student-c\"\nsteps = 2\nbatch = 1\niters = 2\nseed = 4\n\
     [data]\ncount = 2\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n";
 
+/// The optimizer of the compared runs. AdamW's first step moves every weight by about ±lr
+/// whatever its gradient's size (m̂/√v̂ = g/|g|), so weights whose gradient is rounding noise
+/// would move by lr in a direction that noise picks, and the second step's loss would compare
+/// the two backends' noise (1.4e-3 apart in one build). With epsilon = 1 the step is
+/// lr·g/(|g| + 1) ≈ lr·g, so the second loss depends smoothly on the gradients; lr = 0.5 (the
+/// clip keeps the step's norm ≤ 0.5) makes it depend on them enough that a wrong backward pass
+/// shows.
+const SMOOTH_STEP: [&str; 2] = ["optim.lr=0.5", "optim.epsilon=1.0"];
+
 /// Trains CONFIG with `sets` overrides into `dir/name`; returns the total loss of each step.
 fn train(dir: &Path, name: &str, sets: &[String]) -> (PathBuf, Vec<f32>) {
     let cfg = dir.join(format!("{name}.toml"));
@@ -58,8 +67,13 @@ fn tiny_student_predicts_and_trains_on_wgpu_as_on_flex() {
     assert!(d <= 1e-4, "{d}");
 
     let init = format!("init={:?}", w.to_str().unwrap());
-    let (_, on_cpu) = train(dir.path(), "cpu", &[init.clone(), "device=\"cpu\"".into()]);
-    let (_, on_gpu) = train(dir.path(), "gpu", &[init, "device=\"wgpu\"".into()]);
+    let sets = |device: &str| {
+        let mut s = vec![init.clone(), format!("device={device:?}")];
+        s.extend(SMOOTH_STEP.map(String::from));
+        s
+    };
+    let (_, on_cpu) = train(dir.path(), "cpu", &sets("cpu"));
+    let (_, on_gpu) = train(dir.path(), "gpu", &sets("wgpu"));
     println!("losses flex {on_cpu:?} wgpu {on_gpu:?}");
     assert_eq!(on_cpu.len(), 2);
     for (a, b) in on_cpu.iter().zip(&on_gpu) {

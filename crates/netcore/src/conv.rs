@@ -91,20 +91,33 @@ impl Conv {
 
     /// `[B, Cin, H, W] → [B, Cout, ⌊(H + 2p − k)/s⌋ + 1, …]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        match self.winograd_tile(&x) {
+        let tile = self.winograd_tile(&x);
+        let [o, c, k, _] = self.weight.dims();
+        let path = match tile {
+            Some(kernels::winograd::Tile::F2) => "winograd-f2",
+            Some(kernels::winograd::Tile::F4) => "winograd-f4",
+            None if self.narrow_training(&x) => "im2col",
+            None => "burn",
+        };
+        let kind = || format!("conv {k}×{k} s{} {path}", self.stride);
+        crate::profile::timed(kind, x.dims(), [o, c, k, self.stride], || match tile {
             Some(tile) => self.winograd(x, tile),
             None => self.backend(x),
-        }
+        })
+    }
+
+    /// burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs and a
+    /// batch ≤ 4; past that batch its own conv2d is faster (AOD-Net, batch 16: 0.63 s a step
+    /// against 1.03 s through im2col).
+    fn narrow_training(&self, x: &Tensor<4>) -> bool {
+        self.weight.is_require_grad() && self.weight.dims()[0] <= 16 && x.dims()[0] <= 4
     }
 
     /// burn's conv2d, or im2col for the narrow layers in training (see the module comment).
     fn backend(&self, x: Tensor<4>) -> Tensor<4> {
         let w = self.weight.val();
         let b = self.bias.as_ref().map(|b| b.val());
-        // burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs and a
-        // batch ≤ 4; past that batch its own conv2d is faster (AOD-Net, batch 16: 0.63 s a step
-        // against 1.03 s through im2col).
-        if w.is_require_grad() && w.dims()[0] <= 16 && x.dims()[0] <= 4 {
+        if self.narrow_training(&x) {
             im2col_conv(x, w, b, self.stride, self.padding)
         } else {
             let (s, p) = (self.stride, self.padding);
@@ -231,7 +244,12 @@ mod tests {
             assert!(c.winograd_tile(&x).is_some());
             let got = c.forward(x.clone());
             let b = c.bias.as_ref().map(|b| b.val());
-            let want = conv2d(x, c.weight.val(), b, ConvOptions::new([1, 1], [1, 1], [1, 1], 1));
+            let want = conv2d(
+                x,
+                c.weight.val(),
+                b,
+                ConvOptions::new([1, 1], [1, 1], [1, 1], 1),
+            );
             assert_eq!(got.dims(), want.dims());
             let e: f32 = (got - want).abs().max().into_scalar();
             assert!(e < 1e-5, "{cin}→{cout}: {e}");

@@ -5,7 +5,8 @@
 //! them ([`paths`]), the weight-file container every network's files use ([`record`]: a magic,
 //! JSON metadata, weights by path, the optimizer state, a SHA-256 trailer), one family of such
 //! files holding a trained network with the metadata all of them record ([`family`]), and the
-//! restricted reader of PyTorch `.pth` state dicts ([`pth`]). It holds no block that only one
+//! restricted reader of PyTorch `.pth` state dicts ([`pth`]), and time per layer kind while
+//! profiling ([`profile`]). It holds no block that only one
 //! network uses and interprets no network's configuration: each network crate owns its own.
 
 pub mod attention;
@@ -14,6 +15,7 @@ pub mod family;
 pub mod image;
 pub mod norm;
 pub mod paths;
+pub mod profile;
 pub mod pth;
 pub mod record;
 

@@ -61,11 +61,22 @@ impl Norm {
 
     /// `[B, C, H, W] → [B, C, H, W]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        match self {
-            Norm::Batch(n) => n.forward(x),
-            Norm::Instance(n) => n.forward(x),
-            Norm::Group(n) => n.forward(x),
-            Norm::None(_) => x,
-        }
+        let kind = match self {
+            Norm::Batch(_) => "norm batch",
+            Norm::Instance(_) => "norm instance",
+            Norm::Group(_) => "norm group",
+            Norm::None(_) => return x,
+        };
+        crate::profile::timed(
+            || kind.to_string(),
+            x.dims(),
+            [0; 4],
+            || match self {
+                Norm::Batch(n) => n.forward(x),
+                Norm::Instance(n) => n.forward(x),
+                Norm::Group(n) => n.forward(x),
+                Norm::None(_) => x,
+            },
+        )
     }
 }
