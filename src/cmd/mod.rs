@@ -45,9 +45,10 @@ pub struct Cli {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, global = true, value_name = "N")]
     pub threads: Option<usize>,
-    /// The networks' 3×3 convolutions in CPU inference: Winograd F(2×2,3×3) (the default; a
-    /// direct convolution's rounding), F(4×4,3×3) (fewer products, ~25× the rounding) or
-    /// burn's own conv2d. For benchmarks that compare them.
+    /// The networks' 3×3 convolutions on the CPU, in inference and training (both
+    /// gradients): Winograd F(2×2,3×3) (the default; a direct convolution's rounding),
+    /// F(4×4,3×3) (fewer products, ~25× the rounding) or burn's own conv2d. For benchmarks
+    /// that compare them.
     #[arg(long, global = true, value_enum, default_value_t = CpuConvArg::WinogradF2)]
     pub cpu_conv: CpuConvArg,
     #[command(subcommand)]

@@ -1,4 +1,5 @@
-//! Dev aid: times the parts of one training step of a preset.
+//! Dev aid: times the parts of one training step of a preset:
+//! `cargo run --release -p cfdnet --example stepprof -- PRESET [ITERS] [burn]`.
 use burn::prelude::*;
 use cfdnet::model::normalize;
 use cfdnet::{RaftStereo, RaftStereoConfig};
@@ -8,6 +9,10 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let preset = args.get(1).map(String::as_str).unwrap_or("tiny");
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(8);
+    // A third argument `burn` times burn's own convolutions (the kernels' baseline).
+    if args.get(3).map(String::as_str) == Some("burn") {
+        netcore::conv::set_cpu_conv(netcore::conv::CpuConv::Burn);
+    }
     let (h, w, b) = (96, 192, 2);
     let dev = Device::flex();
     let ad = dev.clone().autodiff();

@@ -72,8 +72,10 @@ impl ConvGru {
     pub fn forward(&self, h: Tensor<4>, bias: &GateBias, x: Vec<Tensor<4>>) -> Tensor<4> {
         let x = Tensor::cat(x, 1);
         let hx = Tensor::cat(vec![h.clone(), x.clone()], 1);
-        let z = sigmoid(self.convz.forward(hx.clone()) + bias.z.clone());
-        let r = sigmoid(self.convr.forward(hx) + bias.r.clone());
+        // convz and convr read the same input: one convolution for both.
+        let (z, r) = self.convz.forward_pair(&self.convr, hx);
+        let z = sigmoid(z + bias.z.clone());
+        let r = sigmoid(r + bias.r.clone());
         let q = tanh(self.convq.forward(Tensor::cat(vec![r * h.clone(), x], 1)) + bias.q.clone());
         h.clone() + z * (q - h)
     }

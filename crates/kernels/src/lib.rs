@@ -1,11 +1,13 @@
 //! CPU kernels for the convolutions fogbench's networks spend their time in, on plain `f32`
-//! slices in NCHW order: the 3×3 stride-1 convolution by Winograd's minimal filtering
-//! F(4×4, 3×3) ([`winograd`]), and a plain direct convolution it is tested against
+//! slices in NCHW order: the 3×3 stride-1 convolution by Winograd's minimal filtering,
+//! F(2×2, 3×3) and F(4×4, 3×3), and its two gradients for training ([`winograd`]), and a plain
+//! direct convolution and its gradients from their definitions, which they are tested against
 //! ([`reference`]). Results depend only on the inputs and shapes, never on the thread count.
 //!
 //! It is not a tensor library and knows nothing of burn or autodiff: `netcore::conv` decides
-//! when a network's convolution runs here (inference on burn's CPU backend) and moves tensors
-//! to and from these slices.
+//! when a network's convolution runs here (inference and training on burn's CPU backend) and
+//! `netcore::winograd` moves tensors to and from these slices and wires the gradients into
+//! burn's autodiff.
 
 pub mod reference;
 pub mod winograd;

@@ -1,6 +1,6 @@
 //! Dev aid: median time of one 3×3 convolution, burn-flex's against the `kernels` crate's, at
 //! the widths and resolutions RAFT-Stereo runs (`cargo run --release -p netcore --example
-//! conv_speed`).
+//! conv_speed`), or forward and backward on batch 2 at its training crop's (`… -- train`).
 use burn::prelude::*;
 use netcore::conv::{Conv, CpuConv, set_cpu_conv};
 use std::time::Instant;
@@ -10,7 +10,56 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// Forward + backward (both gradients) of one convolution, training-step sized.
+fn train() {
+    let dev = Device::flex().autodiff();
+    println!(
+        "| in→out | B×H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|");
+    for (cin, cout, h, w) in [
+        (128, 128, 32, 64),
+        (256, 128, 32, 64),
+        (128, 256, 32, 64),
+        (256, 2, 32, 64),
+        (64, 64, 64, 128),
+        (32, 32, 64, 128),
+        (16, 16, 96, 96),
+    ] {
+        let conv = Conv::new([cin, cout], 3, 1, None, &dev);
+        let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
+        let x: Tensor<4> = Tensor::random([2, cin, h, w], normal, &dev).require_grad();
+        let probe: Tensor<4> = Tensor::random([2, cout, h, w], normal, &dev);
+        let time = |choice: CpuConv| {
+            set_cpu_conv(choice);
+            let mut ts = vec![];
+            for _ in 0..6 {
+                let t = Instant::now();
+                let grads = (conv.forward(x.clone()) * probe.clone()).sum().backward();
+                let g = conv.weight.grad(&grads).expect("a weight gradient");
+                let _: f32 = g.slice([0..1, 0..1, 0..1, 0..1]).into_scalar();
+                ts.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            ts.remove(0);
+            median(ts)
+        };
+        let (tb, t2, t4) = (
+            time(CpuConv::Burn),
+            time(CpuConv::WinogradF2),
+            time(CpuConv::WinogradF4),
+        );
+        println!(
+            "| {cin}→{cout} | 2×{h}×{w} | {tb:.1} | {t2:.1} | {t4:.1} | {:.2}× | {:.2}× |",
+            tb / t2,
+            tb / t4
+        );
+    }
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("train") {
+        return train();
+    }
     let dev = Device::flex();
     println!(
         "| in→out | H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up | max |Δ| F2 / F4 |"

@@ -1,8 +1,9 @@
 //! The 2-D convolution every network uses: the backend's conv2d, except
-//! - in inference on burn's CPU backend (flex), where 3×3 stride-1 convolutions with at least
-//!   [`WINOGRAD_MIN_CHANNELS`] channels on each side run the `kernels` crate's Winograd
-//!   convolution ([`CpuConv`]: 4 multiply-adds per output and channel pair instead of 9;
-//!   docs/cfdnet.md has the timings), and
+//! - on burn's CPU backend (flex), in inference and training, where 3×3 stride-1 convolutions
+//!   with at least [`WINOGRAD_MIN_CHANNELS`] channels on each side run the `kernels` crate's
+//!   Winograd convolution and its gradients ([`CpuConv`]: 4 multiply-adds per output and
+//!   channel pair instead of 9; [`crate::winograd`] is burn's side; docs/cfdnet.md has the
+//!   timings), and
 //! - in training for convs with at most 16 output channels on a batch of at most 4, which are
 //!   computed as im2col (strided slices) times a matrix. burn derives the weight gradient of
 //!   conv2d as a convolution whose input channels are the batch and whose kernel is the whole
@@ -14,11 +15,10 @@ use burn::module::Param;
 use burn::nn::conv::Conv2dConfig;
 use burn::nn::{Initializer, PaddingConfig2d};
 use burn::prelude::*;
+use burn::tensor::DType;
 use burn::tensor::Slice;
 use burn::tensor::module::conv2d;
 use burn::tensor::ops::{ConvOptions, PadMode};
-use burn::tensor::{DType, TensorData};
-use kernels::Nchw;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Below this many input or output channels burn-flex's own convolution is as fast: the
@@ -91,86 +91,80 @@ impl Conv {
 
     /// `[B, Cin, H, W] → [B, Cout, ⌊(H + 2p − k)/s⌋ + 1, …]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let tile = self.winograd_tile(&x);
-        let [o, c, k, _] = self.weight.dims();
+        let b = self.bias.as_ref().map(|b| b.val());
+        self.apply(x, self.weight.val(), b)
+    }
+
+    /// `(self(x), other(x))` for two convolutions of one shape: one convolution with both
+    /// weight sets stacked, so the Winograd path copies and transforms `x` once (a ConvGRU's
+    /// update and reset gates). The same values as two calls, to rounding.
+    pub fn forward_pair(&self, other: &Conv, x: Tensor<4>) -> (Tensor<4>, Tensor<4>) {
+        let o = self.weight.dims()[0];
+        let same = other.weight.dims() == self.weight.dims()
+            && (other.stride, other.padding) == (self.stride, self.padding)
+            && other.bias.is_some() == self.bias.is_some();
+        if !same {
+            return (self.forward(x.clone()), other.forward(x));
+        }
+        let w = Tensor::cat(vec![self.weight.val(), other.weight.val()], 0);
+        let b = match (&self.bias, &other.bias) {
+            (Some(a), Some(b)) => Some(Tensor::cat(vec![a.val(), b.val()], 0)),
+            _ => None,
+        };
+        let y = self.apply(x, w, b);
+        let [n, _, h, wd] = y.dims();
+        (
+            y.clone().slice([0..n, 0..o, 0..h, 0..wd]),
+            y.slice([0..n, o..2 * o, 0..h, 0..wd]),
+        )
+    }
+
+    /// This layer's convolution (stride, padding, path) with weights `w` and bias `b`.
+    fn apply(&self, x: Tensor<4>, w: Tensor<4>, b: Option<Tensor<1>>) -> Tensor<4> {
+        let tile = self.winograd_tile(&x, &w);
+        let narrow = self.narrow_training(&x, &w);
+        let [o, c, k, _] = w.dims();
         let path = match tile {
             Some(kernels::winograd::Tile::F2) => "winograd-f2",
             Some(kernels::winograd::Tile::F4) => "winograd-f4",
-            None if self.narrow_training(&x) => "im2col",
+            None if narrow => "im2col",
             None => "burn",
         };
         let kind = || format!("conv {k}×{k} s{} {path}", self.stride);
-        crate::profile::timed(kind, x.dims(), [o, c, k, self.stride], || match tile {
-            Some(tile) => self.winograd(x, tile),
-            None => self.backend(x),
+        let (s, p) = (self.stride, self.padding);
+        crate::profile::timed(kind, x.dims(), [o, c, k, s], || match tile {
+            Some(tile) => crate::winograd::conv3x3(x, w, b, tile),
+            None if narrow => im2col_conv(x, w, b, s, p),
+            None => conv2d(x, w, b, ConvOptions::new([s, s], [p, p], [1, 1], 1)),
         })
     }
 
     /// burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs and a
     /// batch ≤ 4; past that batch its own conv2d is faster (AOD-Net, batch 16: 0.63 s a step
     /// against 1.03 s through im2col).
-    fn narrow_training(&self, x: &Tensor<4>) -> bool {
-        self.weight.is_require_grad() && self.weight.dims()[0] <= 16 && x.dims()[0] <= 4
-    }
-
-    /// burn's conv2d, or im2col for the narrow layers in training (see the module comment).
-    fn backend(&self, x: Tensor<4>) -> Tensor<4> {
-        let w = self.weight.val();
-        let b = self.bias.as_ref().map(|b| b.val());
-        if self.narrow_training(&x) {
-            im2col_conv(x, w, b, self.stride, self.padding)
-        } else {
-            let (s, p) = (self.stride, self.padding);
-            conv2d(x, w, b, ConvOptions::new([s, s], [p, p], [1, 1], 1))
-        }
+    fn narrow_training(&self, x: &Tensor<4>, w: &Tensor<4>) -> bool {
+        self.weight.is_require_grad() && w.dims()[0] <= 16 && x.dims()[0] <= 4
     }
 
     /// The Winograd tile where `kernels::winograd` applies: a 3×3 stride-1 padding-1
-    /// convolution in inference (no autodiff) on burn-flex, in f32, with enough channels.
-    fn winograd_tile(&self, x: &Tensor<4>) -> Option<kernels::winograd::Tile> {
+    /// convolution on burn-flex (with or without autodiff), in f32, with enough channels.
+    fn winograd_tile(&self, x: &Tensor<4>, w: &Tensor<4>) -> Option<kernels::winograd::Tile> {
         let tile = match cpu_conv() {
             CpuConv::Burn => return None,
             CpuConv::WinogradF2 => kernels::winograd::Tile::F2,
             CpuConv::WinogradF4 => kernels::winograd::Tile::F4,
         };
-        let [o, c, kh, kw] = self.weight.dims();
+        let [o, c, kh, kw] = w.dims();
         let device = x.device();
         let applies = (kh, kw, self.stride, self.padding) == (3, 3, 1, 1)
-            && c.min(o) >= WINOGRAD_MIN_CHANNELS
-            && !device.is_autodiff()
+            && c >= WINOGRAD_MIN_CHANNELS
+            // A narrow output in training: the alternatives (im2col, or burn's small-channel
+            // weight-gradient path) are slower than the transforms' overhead.
+            && (o >= WINOGRAD_MIN_CHANNELS || device.is_autodiff())
             && device == Device::flex()
             && x.dtype() == DType::F32
-            && self.weight.val().dtype() == DType::F32;
+            && w.dtype() == DType::F32;
         applies.then_some(tile)
-    }
-
-    /// The convolution through `kernels::winograd`. Taking `x` by value lets burn-flex hand
-    /// over its buffer without a copy when nothing else holds it.
-    fn winograd(&self, x: Tensor<4>, tile: kernels::winograd::Tile) -> Tensor<4> {
-        let [o, c, _, _] = self.weight.dims();
-        let device = x.device();
-        let [batch, channels, height, width] = x.dims();
-        let shape = Nchw {
-            batch,
-            channels,
-            height,
-            width,
-        };
-        let wd = self.weight.val().into_data();
-        let bd = self.bias.as_ref().map(|b| b.val().into_data());
-        let xd = x.into_data();
-        // The dtypes were checked; a buffer burn cannot view as f32 goes to burn's conv.
-        let view = |d: &TensorData| d.as_slice::<f32>().is_ok();
-        if !(view(&xd) && view(&wd) && bd.as_ref().is_none_or(view)) {
-            return self.backend(Tensor::from_data(xd, &device));
-        }
-        let f32s = |d: &TensorData| d.as_slice::<f32>().unwrap_or_default().to_vec();
-        let bias = bd.as_ref().map(f32s);
-        let weights = wd.as_slice::<f32>().unwrap_or_default();
-        let filter = kernels::winograd::Filter::new(tile, weights, o, c, bias.as_deref());
-        let y =
-            kernels::winograd::conv3x3(xd.as_slice::<f32>().unwrap_or_default(), shape, &filter);
-        Tensor::from_data(TensorData::new(y, [batch, o, height, width]), &device)
     }
 }
 
@@ -241,7 +235,7 @@ mod tests {
                 burn::tensor::Distribution::Normal(0.0, 1.0),
                 &dev,
             );
-            assert!(c.winograd_tile(&x).is_some());
+            assert!(c.winograd_tile(&x, &c.weight.val()).is_some());
             let got = c.forward(x.clone());
             let b = c.bias.as_ref().map(|b| b.val());
             let want = conv2d(
@@ -254,10 +248,51 @@ mod tests {
             let e: f32 = (got - want).abs().max().into_scalar();
             assert!(e < 1e-5, "{cin}→{cout}: {e}");
         }
-        // Training keeps burn's convolution (the kernel has no backward pass).
-        let c = Conv::new([16, 16], 3, 1, None, &dev.clone().autodiff());
-        let x: Tensor<4> = Tensor::zeros([1, 16, 4, 4], &dev.autodiff());
-        assert!(c.winograd_tile(&x).is_none());
+        // Training takes it too (`winograd::tests` checks its gradients), narrow outputs
+        // included; inference keeps burn's conv for them, and both for narrow inputs.
+        let ad = dev.clone().autodiff();
+        let tile = |cin, cout, dev: &Device| {
+            let c = Conv::new([cin, cout], 3, 1, None, dev);
+            let x: Tensor<4> = Tensor::zeros([1, cin, 4, 4], dev);
+            c.winograd_tile(&x, &c.weight.val()).is_some()
+        };
+        assert!(tile(16, 16, &ad) && tile(16, 2, &ad));
+        assert!(!tile(16, 2, &dev) && !tile(8, 16, &ad) && !tile(8, 16, &dev));
+    }
+
+    #[test]
+    fn a_pair_equals_two_convolutions_forward_and_backward() {
+        let dev = Device::flex().autodiff();
+        dev.seed(3);
+        let (a, b) = (
+            Conv::new([24, 16], 3, 1, None, &dev),
+            Conv::new([24, 16], 3, 1, None, &dev),
+        );
+        let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
+        let x: Tensor<4> = Tensor::random([2, 24, 9, 7], normal, &dev).require_grad();
+        let (pa, pb) = (
+            Tensor::<4>::random([2, 16, 9, 7], normal, &dev),
+            Tensor::<4>::random([2, 16, 9, 7], normal, &dev),
+        );
+        let loss = |ya: Tensor<4>, yb: Tensor<4>| (ya * pa.clone() + yb * pb.clone()).sum();
+        let (ya, yb) = a.forward_pair(&b, x.clone());
+        let g_pair = loss(ya.clone(), yb.clone()).backward();
+        let g_two = loss(a.forward(x.clone()), b.forward(x.clone())).backward();
+        let diff = |p: Tensor<4>, q: Tensor<4>| -> f32 { (p - q).abs().max().into_scalar() };
+        assert!(diff(ya, a.forward(x.clone())) < 1e-5);
+        assert!(diff(yb, b.forward(x.clone())) < 1e-5);
+        for (w, name) in [(&a.weight, "first"), (&b.weight, "second")] {
+            let e = diff(w.grad(&g_pair).unwrap(), w.grad(&g_two).unwrap());
+            assert!(e < 1e-4, "{name} weight gradient {e}");
+        }
+        let e = diff(x.grad(&g_pair).unwrap(), x.grad(&g_two).unwrap());
+        assert!(e < 1e-4, "input gradient {e}");
+        let bias = |c: &Conv, g| c.bias.as_ref().unwrap().grad(g).unwrap();
+        let e: f32 = (bias(&b, &g_pair) - bias(&b, &g_two))
+            .abs()
+            .max()
+            .into_scalar();
+        assert!(e < 1e-4, "bias gradient {e}");
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! What fogbench's networks share below their architectures: the convolution every network
-//! uses, with its training path for narrow layers ([`conv`]), FFA-Net's feature attention and
+//! uses, with its training path for narrow layers ([`conv`]) and burn's side of the Winograd
+//! kernels, forward and backward ([`winograd`]), FFA-Net's feature attention and
 //! basic block (FFA-Net's and SSMDNet's, [`attention`]), the normalisation layers
 //! ([`norm`]), images in and out of a network ([`image`]), module paths as burn's visitors walk
 //! them ([`paths`]), the weight-file container every network's files use ([`record`]: a magic,
@@ -18,6 +19,7 @@ pub mod paths;
 pub mod profile;
 pub mod pth;
 pub mod record;
+pub mod winograd;
 
 pub use paths::PathStack;
 pub use record::RecordError;

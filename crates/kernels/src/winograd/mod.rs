@@ -16,6 +16,9 @@
 //! results do not depend on the thread count.
 
 use crate::Nchw;
+
+mod backward;
+pub use backward::{conv3x3_input_grad, conv3x3_weight_grad};
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::mem::MaybeUninit;
@@ -48,6 +51,12 @@ trait Variant: Sync {
     fn output_1d(m: [Lanes; MAX_ALPHA]) -> [Lanes; MAX_TILE];
     /// `G g`.
     fn weight_1d(g: [Lanes; 3]) -> [Lanes; MAX_ALPHA];
+    /// `A y`, the adjoint of [`Variant::output_1d`]: the backward passes carry an output
+    /// tile's gradient into the transform domain with it.
+    fn output_adjoint_1d(y: [Lanes; MAX_TILE]) -> [Lanes; MAX_ALPHA];
+    /// `Gᵀ r`, the adjoint of [`Variant::weight_1d`]: the weight gradient leaves the
+    /// transform domain with it.
+    fn weight_adjoint_1d(r: [f64; MAX_ALPHA]) -> [f64; 3];
 }
 
 struct F2;
@@ -89,6 +98,26 @@ impl Variant for F2 {
             r[3][l] = c;
         }
         r
+    }
+
+    #[inline(always)]
+    fn output_adjoint_1d(y: [Lanes; MAX_TILE]) -> [Lanes; MAX_ALPHA] {
+        let mut r = [[0f32; LANES]; MAX_ALPHA];
+        for l in 0..LANES {
+            r[0][l] = y[0][l];
+            r[1][l] = y[0][l] + y[1][l];
+            r[2][l] = y[0][l] - y[1][l];
+            r[3][l] = -y[1][l];
+        }
+        r
+    }
+
+    fn weight_adjoint_1d(r: [f64; MAX_ALPHA]) -> [f64; 3] {
+        [
+            r[0] + 0.5 * (r[1] + r[2]),
+            0.5 * (r[1] - r[2]),
+            0.5 * (r[1] + r[2]) + r[3],
+        ]
     }
 }
 
@@ -137,6 +166,32 @@ impl Variant for F4 {
             r[5][l] = c;
         }
         r
+    }
+
+    #[inline(always)]
+    fn output_adjoint_1d(y: [Lanes; MAX_TILE]) -> [Lanes; MAX_ALPHA] {
+        let mut r = [[0f32; LANES]; MAX_ALPHA];
+        for l in 0..LANES {
+            let (y0, y1, y2, y3) = (y[0][l], y[1][l], y[2][l], y[3][l]);
+            let (even, odd) = (y0 + y2, y1 + y3);
+            let (even4, odd2) = (y0 + 4.0 * y2, 2.0 * y1 + 8.0 * y3);
+            r[0][l] = y0;
+            r[1][l] = even + odd;
+            r[2][l] = even - odd;
+            r[3][l] = even4 + odd2;
+            r[4][l] = even4 - odd2;
+            r[5][l] = y3;
+        }
+        r
+    }
+
+    fn weight_adjoint_1d(r: [f64; MAX_ALPHA]) -> [f64; 3] {
+        let (s12, d12, s34, d34) = (r[1] + r[2], r[1] - r[2], r[3] + r[4], r[3] - r[4]);
+        [
+            0.25 * r[0] - s12 / 6.0 + s34 / 24.0,
+            -d12 / 6.0 + d34 / 12.0,
+            (s34 - s12) / 6.0 + r[5],
+        ]
     }
 }
 
@@ -617,7 +672,7 @@ mod tests {
     use super::*;
     use crate::reference::conv_same;
 
-    fn noise(n: usize, seed: u32) -> Vec<f32> {
+    pub(super) fn noise(n: usize, seed: u32) -> Vec<f32> {
         let mut s = seed.wrapping_mul(2654435761).wrapping_add(1);
         (0..n)
             .map(|_| {
@@ -645,7 +700,7 @@ mod tests {
             .fold(0.0, f32::max)
     }
 
-    fn shape(batch: usize, channels: usize, height: usize, width: usize) -> Nchw {
+    pub(super) fn shape(batch: usize, channels: usize, height: usize, width: usize) -> Nchw {
         Nchw {
             batch,
             channels,
