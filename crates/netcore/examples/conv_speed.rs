@@ -14,19 +14,21 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn train() {
     let dev = Device::flex().autodiff();
     println!(
-        "| in→out | B×H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up |"
+        "| kernel in→out | B×H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up |"
     );
     println!("|---|---|---:|---:|---:|---:|---:|");
-    for (cin, cout, h, w) in [
-        (128, 128, 32, 64),
-        (256, 128, 32, 64),
-        (128, 256, 32, 64),
-        (256, 2, 32, 64),
-        (64, 64, 64, 128),
-        (32, 32, 64, 128),
-        (16, 16, 96, 96),
+    for (k, cin, cout, h, w) in [
+        (3, 128, 128, 32, 64),
+        (3, 256, 128, 32, 64),
+        (3, 128, 256, 32, 64),
+        (3, 256, 2, 32, 64),
+        (3, 64, 64, 64, 128),
+        (3, 32, 32, 64, 128),
+        (3, 16, 16, 96, 96),
+        (1, 256, 128, 32, 64),
+        (1, 64, 96, 64, 128),
     ] {
-        let conv = Conv::new([cin, cout], 3, 1, None, &dev);
+        let conv = Conv::new([cin, cout], k, 1, None, &dev);
         let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
         let x: Tensor<4> = Tensor::random([2, cin, h, w], normal, &dev).require_grad();
         let probe: Tensor<4> = Tensor::random([2, cout, h, w], normal, &dev);
@@ -49,7 +51,7 @@ fn train() {
             time(CpuConv::WinogradF4),
         );
         println!(
-            "| {cin}→{cout} | 2×{h}×{w} | {tb:.1} | {t2:.1} | {t4:.1} | {:.2}× | {:.2}× |",
+            "| {k}×{k} {cin}→{cout} | 2×{h}×{w} | {tb:.1} | {t2:.1} | {t4:.1} | {:.2}× | {:.2}× |",
             tb / t2,
             tb / t4
         );
@@ -62,19 +64,21 @@ fn main() {
     }
     let dev = Device::flex();
     println!(
-        "| in→out | H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up | max |Δ| F2 / F4 |"
+        "| kernel in→out | H×W | burn ms | F(2×2) ms | F(4×4) ms | F(2×2) speed-up | F(4×4) speed-up | max |Δ| F2 / F4 |"
     );
     println!("|---|---|---:|---:|---:|---:|---:|---:|");
-    for (cin, cout, h, w) in [
-        (128, 128, 96, 312),
-        (256, 128, 96, 312),
-        (128, 128, 48, 156),
-        (64, 64, 192, 624),
-        (96, 96, 64, 128),
-        (32, 32, 64, 128),
-        (16, 16, 128, 256),
+    for (k, cin, cout, h, w) in [
+        (3, 128, 128, 96, 312),
+        (3, 256, 128, 96, 312),
+        (3, 128, 128, 48, 156),
+        (3, 64, 64, 192, 624),
+        (3, 96, 96, 64, 128),
+        (3, 32, 32, 64, 128),
+        (3, 16, 16, 128, 256),
+        (1, 256, 128, 96, 312),
+        (1, 64, 96, 192, 624),
     ] {
-        let conv = Conv::new([cin, cout], 3, 1, None, &dev);
+        let conv = Conv::new([cin, cout], k, 1, None, &dev);
         let x: Tensor<4> = Tensor::random(
             [1, cin, h, w],
             burn::tensor::Distribution::Normal(0.0, 1.0),
@@ -100,7 +104,7 @@ fn main() {
         let d2: f32 = (yb.clone() - y2).abs().max().into_scalar();
         let d4: f32 = (yb - y4).abs().max().into_scalar();
         println!(
-            "| {cin}→{cout} | {h}×{w} | {tb:.1} | {t2:.1} | {t4:.1} | {:.2}× | {:.2}× | {d2:.1e} / {d4:.1e} |",
+            "| {k}×{k} {cin}→{cout} | {h}×{w} | {tb:.1} | {t2:.1} | {t4:.1} | {:.2}× | {:.2}× | {d2:.1e} / {d4:.1e} |",
             tb / t2,
             tb / t4
         );

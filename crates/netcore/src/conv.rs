@@ -4,6 +4,8 @@
 //!   Winograd convolution and its gradients ([`CpuConv`]: 4 multiply-adds per output and
 //!   channel pair instead of 9; [`crate::winograd`] is burn's side; docs/cfdnet.md has the
 //!   timings), and
+//! - in training for 1×1 stride-1 convolutions, which are one matrix product per image (unless
+//!   [`CpuConv::Burn`] asks for burn's conv2d), and
 //! - in training for convs with at most 16 output channels on a batch of at most 4, which are
 //!   computed as im2col (strided slices) times a matrix. burn derives the weight gradient of
 //!   conv2d as a convolution whose input channels are the batch and whose kernel is the whole
@@ -122,11 +124,20 @@ impl Conv {
     /// This layer's convolution (stride, padding, path) with weights `w` and bias `b`.
     fn apply(&self, x: Tensor<4>, w: Tensor<4>, b: Option<Tensor<1>>) -> Tensor<4> {
         let tile = self.winograd_tile(&x, &w);
-        let narrow = self.narrow_training(&x, &w);
         let [o, c, k, _] = w.dims();
+        // In training a 1×1 stride-1 convolution is one matrix product per image, forward and
+        // backward (burn's conv2d backward takes a transposed convolution and a weight-gradient
+        // convolution for it; `conv_speed -- train`: 1.6–2.4× faster). In inference burn's
+        // conv2d is faster than the product (`conv_speed`: 0.6–0.9×), so it stays.
+        let pointwise = (k, self.stride, self.padding) == (1, 1, 0)
+            && self.weight.is_require_grad()
+            && x.device().is_autodiff()
+            && cpu_conv() != CpuConv::Burn;
+        let narrow = pointwise || self.narrow_training(&x, &w);
         let path = match tile {
             Some(kernels::winograd::Tile::F2) => "winograd-f2",
             Some(kernels::winograd::Tile::F4) => "winograd-f4",
+            None if pointwise => "matmul",
             None if narrow => "im2col",
             None => "burn",
         };
@@ -293,6 +304,27 @@ mod tests {
             .max()
             .into_scalar();
         assert!(e < 1e-4, "bias gradient {e}");
+    }
+
+    #[test]
+    fn pointwise_training_equals_burns_convolution_and_its_gradients() {
+        let dev = Device::flex().autodiff();
+        dev.seed(4);
+        let c = Conv::new([24, 40], 1, 1, None, &dev);
+        let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
+        let x: Tensor<4> = Tensor::random([2, 24, 5, 7], normal, &dev).require_grad();
+        let probe: Tensor<4> = Tensor::random([2, 40, 5, 7], normal, &dev);
+        let ours = c.forward(x.clone());
+        let b = c.bias.as_ref().map(|b| b.val());
+        let opts = ConvOptions::new([1, 1], [0, 0], [1, 1], 1);
+        let want = conv2d(x.clone(), c.weight.val(), b, opts);
+        let e: f32 = (ours.clone() - want.clone()).abs().max().into_scalar();
+        assert!(e < 1e-5, "forward {e}");
+        let g1 = (ours * probe.clone()).sum().backward();
+        let g2 = (want * probe).sum().backward();
+        let d = |p: Tensor<4>, q: Tensor<4>| -> f32 { (p - q).abs().max().into_scalar() };
+        assert!(d(x.grad(&g1).unwrap(), x.grad(&g2).unwrap()) < 1e-4);
+        assert!(d(c.weight.grad(&g1).unwrap(), c.weight.grad(&g2).unwrap()) < 1e-4);
     }
 
     #[test]
