@@ -5,9 +5,18 @@ use burn::prelude::*;
 use netcore::conv::{Conv, CpuConv, set_cpu_conv};
 use std::time::Instant;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// Median wall time in ms of `runs` calls of `f` after one warm-up call.
+fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut ts: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ts.sort_by(f64::total_cmp);
+    ts[ts.len() / 2]
 }
 
 /// Forward + backward (both gradients) of one convolution, training-step sized.
@@ -34,16 +43,11 @@ fn train() {
         let probe: Tensor<4> = Tensor::random([2, cout, h, w], normal, &dev);
         let time = |choice: CpuConv| {
             set_cpu_conv(choice);
-            let mut ts = vec![];
-            for _ in 0..6 {
-                let t = Instant::now();
+            median_ms(5, || {
                 let grads = (conv.forward(x.clone()) * probe.clone()).sum().backward();
                 let g = conv.weight.grad(&grads).expect("a weight gradient");
                 let _: f32 = g.slice([0..1, 0..1, 0..1, 0..1]).into_scalar();
-                ts.push(t.elapsed().as_secs_f64() * 1e3);
-            }
-            ts.remove(0);
-            median(ts)
+            })
         };
         let (tb, t2, t4) = (
             time(CpuConv::Burn),
@@ -86,17 +90,13 @@ fn main() {
         );
         let time = |choice: CpuConv| {
             set_cpu_conv(choice);
-            let mut ts = vec![];
             let mut out = None;
-            for _ in 0..10 {
-                let t = Instant::now();
+            let ms = median_ms(9, || {
                 let y = conv.forward(x.clone());
                 let _: f32 = y.clone().slice([0..1, 0..1, 0..1, 0..1]).into_scalar();
-                ts.push(t.elapsed().as_secs_f64() * 1e3);
                 out = Some(y);
-            }
-            ts.remove(0);
-            (median(ts), out.unwrap())
+            });
+            (ms, out.expect("at least one run"))
         };
         let (tb, yb) = time(CpuConv::Burn);
         let (t2, y2) = time(CpuConv::WinogradF2);

@@ -1,7 +1,7 @@
 //! The 2-D convolution every network uses: the backend's conv2d, except
 //! - on burn's CPU backend (flex), in inference and training, where 3×3 stride-1 convolutions
-//!   with at least [`WINOGRAD_MIN_CHANNELS`] channels on each side run the `kernels` crate's
-//!   Winograd convolution and its gradients ([`CpuConv`]: 4 multiply-adds per output and
+//!   with at least [`WINOGRAD_MIN_CHANNELS`] input channels (and as many outputs, in
+//!   inference) run the `kernels` crate's Winograd convolution and its gradients ([`CpuConv`]: 4 multiply-adds per output and
 //!   channel pair instead of 9; [`crate::winograd`] is burn's side; docs/cfdnet.md has the
 //!   timings), and
 //! - in training for 1×1 stride-1 convolutions, which are one matrix product per image (unless
@@ -52,6 +52,28 @@ pub fn cpu_conv() -> CpuConv {
         0 => CpuConv::Burn,
         1 => CpuConv::WinogradF2,
         _ => CpuConv::WinogradF4,
+    }
+}
+
+/// The implementation one convolution call takes (see the module comment).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Path {
+    Winograd(kernels::winograd::Tile),
+    Matmul,
+    Im2col,
+    Burn,
+}
+
+impl Path {
+    /// Its name in profiles.
+    fn name(self) -> &'static str {
+        match self {
+            Path::Winograd(kernels::winograd::Tile::F2) => "winograd-f2",
+            Path::Winograd(kernels::winograd::Tile::F4) => "winograd-f4",
+            Path::Matmul => "matmul",
+            Path::Im2col => "im2col",
+            Path::Burn => "burn",
+        }
     }
 }
 
@@ -123,31 +145,36 @@ impl Conv {
 
     /// This layer's convolution (stride, padding, path) with weights `w` and bias `b`.
     fn apply(&self, x: Tensor<4>, w: Tensor<4>, b: Option<Tensor<1>>) -> Tensor<4> {
-        let tile = self.winograd_tile(&x, &w);
+        let path = self.path(&x, &w);
         let [o, c, k, _] = w.dims();
+        let (s, p) = (self.stride, self.padding);
+        let kind = || format!("conv {k}×{k} s{s} {}", path.name());
+        crate::profile::timed(kind, x.dims(), [o, c, k, s], || match path {
+            Path::Winograd(tile) => crate::winograd::conv3x3(x, w, b, tile),
+            // A 1×1 stride-1 im2col is the input itself: one matrix product per image.
+            Path::Matmul | Path::Im2col => im2col_conv(x, w, b, s, p),
+            Path::Burn => conv2d(x, w, b, ConvOptions::new([s, s], [p, p], [1, 1], 1)),
+        })
+    }
+
+    /// Which implementation runs this convolution of `x` with `w`.
+    fn path(&self, x: &Tensor<4>, w: &Tensor<4>) -> Path {
+        if let Some(tile) = self.winograd_tile(x, w) {
+            return Path::Winograd(tile);
+        }
+        let k = w.dims()[2];
         // In training a 1×1 stride-1 convolution is one matrix product per image, forward and
         // backward (burn's conv2d backward takes a transposed convolution and a weight-gradient
         // convolution for it; `conv_speed -- train`: 1.6–2.4× faster). In inference burn's
         // conv2d is faster than the product (`conv_speed`: 0.6–0.9×), so it stays.
-        let pointwise = (k, self.stride, self.padding) == (1, 1, 0)
-            && self.weight.is_require_grad()
-            && x.device().is_autodiff()
-            && cpu_conv() != CpuConv::Burn;
-        let narrow = pointwise || self.narrow_training(&x, &w);
-        let path = match tile {
-            Some(kernels::winograd::Tile::F2) => "winograd-f2",
-            Some(kernels::winograd::Tile::F4) => "winograd-f4",
-            None if pointwise => "matmul",
-            None if narrow => "im2col",
-            None => "burn",
-        };
-        let kind = || format!("conv {k}×{k} s{} {path}", self.stride);
-        let (s, p) = (self.stride, self.padding);
-        crate::profile::timed(kind, x.dims(), [o, c, k, s], || match tile {
-            Some(tile) => crate::winograd::conv3x3(x, w, b, tile),
-            None if narrow => im2col_conv(x, w, b, s, p),
-            None => conv2d(x, w, b, ConvOptions::new([s, s], [p, p], [1, 1], 1)),
-        })
+        let training = self.weight.is_require_grad() && x.device().is_autodiff();
+        if training && (k, self.stride, self.padding) == (1, 1, 0) && cpu_conv() != CpuConv::Burn {
+            Path::Matmul
+        } else if self.narrow_training(x, w) {
+            Path::Im2col
+        } else {
+            Path::Burn
+        }
     }
 
     /// burn-flex's small-channel path takes a weight-gradient conv with ≤ 16 outputs and a
@@ -314,6 +341,7 @@ mod tests {
         let normal = burn::tensor::Distribution::Normal(0.0, 1.0);
         let x: Tensor<4> = Tensor::random([2, 24, 5, 7], normal, &dev).require_grad();
         let probe: Tensor<4> = Tensor::random([2, 40, 5, 7], normal, &dev);
+        assert_eq!(c.path(&x, &c.weight.val()), Path::Matmul);
         let ours = c.forward(x.clone());
         let b = c.bias.as_ref().map(|b| b.val());
         let opts = ConvOptions::new([1, 1], [0, 0], [1, 1], 1);
