@@ -233,8 +233,8 @@ fn demo_writes_the_report_with_every_model_and_dataset() {
         "CFDNet tiny (student)",
         "CFDNet tiny (teacher*)",
     ] {
-        // One row in each of the five dataset tables and in the sweep table.
-        assert_eq!(md.matches(&format!("| {m} |")).count(), 6, "{m}:\n{md}");
+        // One row in each of the five dataset tables and in the sweep's two (EPE, P1).
+        assert_eq!(md.matches(&format!("| {m} |")).count(), 7, "{m}:\n{md}");
     }
     for f in [
         "robustness.png",
@@ -243,4 +243,99 @@ fn demo_writes_the_report_with_every_model_and_dataset() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+}
+
+#[test]
+fn ablation_rows_are_the_mean_and_deviation_of_the_training_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("t.toml"),
+        "stage = \"student-c\"\nsteps = 2\nbatch = 1\niters = 2\n[data]\ncount = 2\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n",
+    )
+    .unwrap();
+    let config = r#"
+title = "seeds"
+seed = 3
+
+[[dataset]]
+name = "fs"
+flyingshapes = { count = 2, width = 96, height = 64, seed = 5 }
+protocol = "sceneflow"
+metrics = ["epe", "bad3"]
+max_disp = 24
+
+[[condition]]
+name = "clean"
+
+[[model]]
+name = "Net"
+spec = "cfdnet:{weights}"
+train = { config = "t.toml", out = "runs/net", seeds = [1, 2] }
+
+[tables]
+ablation = ["Net"]
+"#;
+    // Relative paths in a config are relative to the current folder.
+    let config = config
+        .replace("\"t.toml\"", &format!("{:?}", dir.path().join("t.toml")))
+        .replace(
+            "\"runs/net\"",
+            &format!("{:?}", dir.path().join("runs/net")),
+        );
+    let cfg = dir.path().join("b.toml");
+    std::fs::write(&cfg, &config).unwrap();
+    let out = dir.path().join("res");
+    let cache = dir.path().join("cache");
+    ok(&["bench", s(&cfg), "--out", s(&out), "--cache", s(&cache)]);
+
+    // One run per seed, each with its own weights.
+    let w =
+        |s: u64| std::fs::read(dir.path().join(format!("runs/net/seed-{s}/model.cfd"))).unwrap();
+    assert_ne!(w(1), w(2), "the seeds trained the same weights");
+
+    let md = read(&out.join("table.md"));
+    for row in ["| Net · seed 1 |", "| Net · seed 2 |"] {
+        assert_eq!(md.matches(row).count(), 1, "{row} in\n{md}");
+    }
+    let abl = md
+        .split("## Ablation on fs")
+        .nth(1)
+        .expect("ablation table");
+    let line = abl
+        .lines()
+        .find(|l| l.starts_with("| Net |"))
+        .expect("Net row");
+    assert_eq!(line.matches(" ± ").count(), 2, "{line}");
+
+    // The mean of the two rows and their sample standard deviation, from table.csv.
+    let csv = read(&out.join("table.csv"));
+    assert!(csv.starts_with("table,dataset,method,condition,metric,value,status,std,n\n"));
+    for metric in ["epe", "bad3"] {
+        let a = csv_value(&csv, "Net · seed 1", "clean", metric).unwrap();
+        let b = csv_value(&csv, "Net · seed 2", "clean", metric).unwrap();
+        let f: Vec<&str> = csv
+            .lines()
+            .find(|l| l.starts_with(&format!("ablation,fs,Net,clean,{metric},")))
+            .expect("ablation line")
+            .split(',')
+            .collect();
+        let (mean, sd): (f64, f64) = (f[5].parse().unwrap(), f[7].parse().unwrap());
+        assert!(
+            (mean - (a + b) / 2.0).abs() < 1e-9,
+            "{metric}: {mean} vs {a}, {b}"
+        );
+        assert!(
+            (sd - (a - b).abs() / 2f64.sqrt()).abs() < 1e-9,
+            "{metric}: sd {sd}"
+        );
+        assert_eq!(f[8], "2");
+    }
+
+    // A repeated seed is a config error naming the model.
+    std::fs::write(&cfg, config.replace("seeds = [1, 2]", "seeds = [1, 1]")).unwrap();
+    let e = fails(&["bench", s(&cfg), "--out", s(&out), "--cache", s(&cache)]);
+    assert!(
+        e.contains("b.toml") && e.contains("Net") && e.contains("repeats"),
+        "{e}"
+    );
 }

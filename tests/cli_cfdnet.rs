@@ -207,3 +207,65 @@ fn devices_are_checked_by_name() {
         assert!(e.contains("--features wgpu"), "{e}");
     }
 }
+
+/// The logged (total loss, batch EPE) of every step of a run.
+fn losses(out: &Path) -> Vec<(f64, f64)> {
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let head: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (t, e) = (col("total"), col("epe"));
+    log.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[t].parse().unwrap(), f[e].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn a_batch_split_over_two_devices_trains_as_the_whole_batch() {
+    // Three samples over two devices (parts of 2 and 1), a smooth step (epsilon 1: the update
+    // is lr·g, so step 2's loss reads the summed gradients, not Adam's sign of them), no clip.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(
+        &cfg,
+        "stage = \"student-c\"\nsteps = 3\nbatch = 3\niters = 2\n[optim]\nlr = 0.05\nepsilon = 1.0\nclip = 0.0\nweight_decay = 0.0\nschedule = \"constant\"\n[data]\ncount = 3\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n",
+    )
+    .unwrap();
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    ok(&["train", "--config", s(&cfg), "--out", s(&one)]);
+    ok(&[
+        "train",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&two),
+        "--devices",
+        "cpu,cpu",
+    ]);
+    let (a, b) = (losses(&one), losses(&two));
+    assert_eq!(a.len(), 3);
+    for (step, (x, y)) in a.iter().zip(&b).enumerate() {
+        let close = |p: f64, q: f64| (p - q).abs() <= 1e-4 * p.abs().max(1.0);
+        assert!(
+            close(x.0, y.0) && close(x.1, y.1),
+            "step {}: {x:?} vs {y:?}",
+            step + 1
+        );
+    }
+    // The steps moved the weights (otherwise equal losses would prove nothing).
+    assert!((a[0].0 - a[2].0).abs() > 1e-3, "{a:?}");
+    // More devices than samples is refused.
+    let e = fails(&[
+        "train",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&dir.path().join("x")),
+        "--devices",
+        "cpu,cpu,cpu,cpu",
+    ]);
+    assert!(e.contains("4 devices for a batch of 3"), "{e}");
+}

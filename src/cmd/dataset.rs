@@ -12,7 +12,8 @@ pub struct DatasetArgs {
     #[arg(long)]
     pub root: PathBuf,
     /// Layout (default: detected): sceneflow, sceneflow-flat, kitti2012, kitti2015,
-    /// middlebury2014, middlebury2006, eth3d, pixelaccurate, flyingshapes.
+    /// middlebury2014, middlebury2006, eth3d, pixelaccurate, flyingshapes, drivingstereo,
+    /// drivingstereo-weather.
     #[arg(long, value_parser = LayoutKind::parse)]
     pub layout: Option<LayoutKind>,
     /// Restrict to a split: a file of ids or paths (the first author's lists work as they are),

@@ -10,10 +10,11 @@ pub struct Args {
     /// Dataset root folder.
     pub root: PathBuf,
     /// Layout name (default: detected). One of: sceneflow, sceneflow-flat, kitti2012,
-    /// kitti2015, middlebury2014, middlebury2006, eth3d, pixelaccurate, flyingshapes.
+    /// kitti2015, middlebury2014, middlebury2006, eth3d, pixelaccurate, flyingshapes,
+    /// drivingstereo, drivingstereo-weather.
     #[arg(long, value_parser = LayoutKind::parse)]
     pub layout: Option<LayoutKind>,
-    /// Restrict to a split (a file of ids or paths, or sceneflow-test, weather:fog45, first:N).
+    /// Restrict to a split (a file of ids or paths, or sceneflow-test, weather:fog45 or weather:foggy, first:N).
     #[arg(long)]
     pub split: Option<String>,
     /// SceneFlow pass: clean or final.

@@ -14,6 +14,7 @@ mod dehaze;
 mod densify;
 mod eval;
 mod eval_quality;
+mod fit_fog;
 mod fog;
 mod fogargs;
 mod generate;
@@ -69,6 +70,9 @@ pub enum Command {
     Synth(Box<synth::Args>),
     /// Pseudo-dense disparity for sparse-GT datasets (KITTI), for `synth --disparity dense:DIR`.
     Densify(densify::Args),
+    /// Fit β and airlight of real foggy images from their depth (and clean images), for
+    /// `--preset fitted:FILE`.
+    FitFog(fit_fog::Args),
     /// Run a stereo model on one pair or a whole dataset (resumable).
     Predict(Box<predict::Args>),
     /// List the models `--model` accepts, with their parameters.
@@ -164,6 +168,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fog(a) => fog::run(*a),
         Command::Synth(a) => synth::run(*a),
         Command::Densify(a) => densify::run(a),
+        Command::FitFog(a) => fit_fog::run(a),
         Command::Eval(a) => eval::run(*a),
         Command::Predict(a) => predict::run(*a),
         Command::Dehaze(a) => dehaze::run(a),

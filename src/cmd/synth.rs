@@ -7,7 +7,7 @@ use clap::Parser;
 use fogsynth::SkyPolicy;
 use fogsynth::params::beta_from_visibility;
 use fogsynth::params_list::ParamsList;
-use fogsynth::plan::{AirlightSource, BetaSource, FogPlan, PRESETS, parse_range, preset};
+use fogsynth::plan::{AirlightSource, BetaSource, FogPlan, named_preset, parse_range};
 use fogsynth::synth::{DisparitySource, SynthJob, run_synth};
 use std::path::PathBuf;
 use stereo_io::LayoutKind;
@@ -20,7 +20,8 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// The first author's protocol: dssmd-sceneflow (β 0.02…0.30, A 0.8/0.9/1.0, f 1050, B 0.1)
-    /// or dssmd-kitti (β 0.008…0.060, A 0.85…1.00, f 721.277, B 0.54).
+    /// or dssmd-kitti (β 0.008…0.060, A 0.85…1.00, f 721.277, B 0.54); or fitted:FILE, the
+    /// (β, airlight) pairs `fogbench fit-fog` fitted from real fog (its fitted.csv).
     #[arg(long, group = "density")]
     pub preset: Option<String>,
     /// Fixed β (1/m).
@@ -111,13 +112,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .as_ref()
         .map(|p| ParamsList::read(p))
         .transpose()?;
-    let preset =
-        match &a.preset {
-            Some(name) => Some(preset(name).with_context(|| {
-                format!("unknown preset {name:?} (known: {})", PRESETS.join(", "))
-            })?),
-            None => None,
-        };
+    let preset = match &a.preset {
+        Some(name) => Some(named_preset(name).map_err(anyhow::Error::msg)?),
+        None => None,
+    };
     let beta = match (
         &preset,
         a.beta,

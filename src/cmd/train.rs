@@ -33,12 +33,21 @@ pub struct Args {
     /// feature; the same as --set device=NAME.
     #[arg(long)]
     pub device: Option<String>,
+    /// Data-parallel training: the batch split over these devices, gradients summed on the
+    /// first (`--devices wgpu:0,wgpu:1`; `cpu,cpu` splits on the one CPU device); the same as
+    /// --set devices=[...].
+    #[arg(long, value_delimiter = ',')]
+    pub devices: Vec<String>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let mut sets = a.set.clone();
     if let Some(d) = &a.device {
         sets.push(format!("device={d:?}"));
+    }
+    if !a.devices.is_empty() {
+        let list: Vec<String> = a.devices.iter().map(|d| format!("{d:?}")).collect();
+        sets.push(format!("devices=[{}]", list.join(", ")));
     }
     let t = models::training::trainer(&a.config, &a.out, &sets).map_err(|e| anyhow::anyhow!(e))?;
     let r = t.run_config();

@@ -67,7 +67,7 @@ pub struct RaftStereoConfig {
 }
 
 /// The names [`RaftStereoConfig::preset`] knows.
-pub const PRESETS: [&str; 4] = ["raft-stereo", "realtime", "cfdnet", "tiny"];
+pub const PRESETS: [&str; 5] = ["raft-stereo", "realtime", "cfdnet", "tiny", "small"];
 
 impl RaftStereoConfig {
     /// A named configuration (see docs/cfdnet.md for the reasons behind each).
@@ -103,6 +103,12 @@ impl RaftStereoConfig {
                 .with_head_dim(64)
                 .with_iters(8)
                 .with_converter(ConverterKind::Paper),
+            // For CPUs, where `tiny`'s 1/8 field is too coarse for bad-3: `tiny`'s widths at
+            // RAFT-Stereo's 1/4 resolution, with four correlation levels so that the coarsest
+            // still reaches ±96 px.
+            "small" => RaftStereoConfig::preset("tiny")?
+                .with_n_downsample(2)
+                .with_corr_levels(4),
             _ => return None,
         })
     }
@@ -215,6 +221,8 @@ mod tests {
         assert_eq!(raft.converter, ConverterKind::None);
         let tiny = RaftStereoConfig::preset("tiny").unwrap();
         assert_eq!((tiny.factor(), tiny.corr_planes()), (8, 21));
+        let small = RaftStereoConfig::preset("small").unwrap();
+        assert_eq!((small.factor(), small.corr_planes()), (4, 28));
         assert!(RaftStereoConfig::preset("huge").is_none());
         assert!(raft.clone().with_n_gru_layers(4).validate().is_err());
         assert!(raft.clone().with_hidden_dims(vec![128]).validate().is_err());

@@ -103,6 +103,15 @@ impl Task for CfdTask {
     fn gt_limit(&self) -> Option<f32> {
         self.max_disp
     }
+    /// L_disp is a mean over the supervised pixels, so a part weighs its pixels; L_dist and
+    /// L_cont are means over samples, so a stage with them weighs samples (exact when the
+    /// parts' pixel counts are in proportion, as on fully supervised crops).
+    fn share(&self, part: &HostBatch) -> f64 {
+        match self.stage {
+            Stage::Student(v) if v.dist || v.cont => part.batch as f64,
+            _ => part.valid.iter().filter(|&&v| v > 0.0).count() as f64,
+        }
+    }
     fn init(&self, init: Option<&Path>, device: &Device) -> Result<Network, TrainError> {
         let net = Network::init(&self.meta, device);
         let net = match init {

@@ -14,6 +14,9 @@ pub enum BetaSource {
     VisibilityRange(f64, f64),
     /// One of these, uniformly.
     Set(Vec<f64>),
+    /// One (β, airlight) pair of these, uniformly: fog fitted from real images
+    /// (`fitted:FILE`); the airlight comes from the same pair unless one is given.
+    Fitted(std::sync::Arc<Vec<(f64, [f32; 3])>>),
 }
 
 /// Where the (grey or colour) airlight comes from.
@@ -24,6 +27,8 @@ pub enum AirlightSource {
     Range(f32, f32),
     /// Grey, one of these.
     Set(Vec<f32>),
+    /// The airlight of the fitted pair β was drawn from ([`BetaSource::Fitted`]).
+    Fitted,
 }
 
 /// A named parameter set reproducing a published protocol.
@@ -63,6 +68,88 @@ pub fn preset(name: &str) -> Option<Preset> {
 
 pub const PRESETS: [&str; 2] = ["dssmd-sceneflow", "dssmd-kitti"];
 
+/// The largest fitted manifest read (a row is under 200 bytes: millions of images).
+const MAX_FITTED_BYTES: u64 = 256 << 20;
+
+/// A preset by name: one of [`PRESETS`], or `fitted:FILE`, the (β, airlight) pairs of a
+/// `fogbench fit-fog` manifest (`fitted.csv`: its `beta`, `airlight_r`, `airlight_g`,
+/// `airlight_b` columns, rows whose `status` is `ok`), each drawn uniformly.
+pub fn named_preset(name: &str) -> Result<Preset, String> {
+    if let Some(file) = name.strip_prefix("fitted:") {
+        return fitted_preset(std::path::Path::new(file));
+    }
+    preset(name).ok_or_else(|| {
+        format!(
+            "unknown fog preset {name:?} (known: {}, fitted:FILE)",
+            PRESETS.join(", ")
+        )
+    })
+}
+
+fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
+    let fail = |why: String| format!("fitted fog {}: {why}", path.display());
+    let len = std::fs::metadata(path)
+        .map_err(|e| fail(e.to_string()))?
+        .len();
+    if len > MAX_FITTED_BYTES {
+        return Err(fail(format!(
+            "{len} bytes; a manifest is at most {MAX_FITTED_BYTES}"
+        )));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |n: &str| {
+        head.iter()
+            .position(|h| h.trim() == n)
+            .ok_or_else(|| fail(format!("no {n} column (a fogbench fit-fog fitted.csv)")))
+    };
+    let (b, r, g, bl) = (
+        col("beta")?,
+        col("airlight_r")?,
+        col("airlight_g")?,
+        col("airlight_b")?,
+    );
+    let status = head.iter().position(|h| h.trim() == "status");
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if status.is_some_and(|s| f.get(s).is_some_and(|v| v.trim() != "ok")) {
+            continue;
+        }
+        let num = |i: usize| -> Result<f64, String> {
+            f.get(i)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    fail(format!(
+                        "line {}: column {} is not a number",
+                        k + 2,
+                        head[i]
+                    ))
+                })
+        };
+        let params = FogParams {
+            beta: num(b)?,
+            airlight: [num(r)? as f32, num(g)? as f32, num(bl)? as f32],
+        };
+        params
+            .validate()
+            .map_err(|e| fail(format!("line {}: {e}", k + 2)))?;
+        rows.push((params.beta, params.airlight));
+    }
+    if rows.is_empty() {
+        return Err(fail("no fitted rows".into()));
+    }
+    Ok(Preset {
+        name: "fitted",
+        beta: BetaSource::Fitted(std::sync::Arc::new(rows)),
+        airlight: AirlightSource::Fitted,
+        calib: None,
+        sky: SkyPolicy::Infinite,
+    })
+}
+
 /// Everything that decides one sample's fog.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FogPlan {
@@ -97,11 +184,20 @@ impl FogPlan {
                 vec![beta_from_visibility(*lo), beta_from_visibility(*hi)]
             }
             BetaSource::Set(v) => v.clone(),
+            BetaSource::Fitted(rows) => rows.iter().map(|r| r.0).collect(),
         };
-        let airlights: Vec<[f32; 3]> = match &self.airlight {
-            AirlightSource::Fixed(a) => vec![*a],
-            AirlightSource::Range(lo, hi) => vec![[*lo; 3], [*hi; 3]],
-            AirlightSource::Set(v) => v.iter().map(|a| [*a; 3]).collect(),
+        let airlights: Vec<[f32; 3]> = match (&self.airlight, &self.beta) {
+            (AirlightSource::Fixed(a), _) => vec![*a],
+            (AirlightSource::Range(lo, hi), _) => vec![[*lo; 3], [*hi; 3]],
+            (AirlightSource::Set(v), _) => v.iter().map(|a| [*a; 3]).collect(),
+            (AirlightSource::Fitted, BetaSource::Fitted(rows)) => {
+                rows.iter().map(|r| r.1).collect()
+            }
+            (AirlightSource::Fitted, _) => {
+                return Err(crate::error::FogError::InvalidParameter(
+                    "a fitted airlight needs fitted β (fitted:FILE)".into(),
+                ));
+            }
         };
         for &beta in &betas {
             for &airlight in &airlights {
@@ -114,16 +210,23 @@ impl FogPlan {
     /// Draws the fog of sample `id`: β first, then the airlight, then the noise salt.
     pub fn draw(&self, id: &str) -> Draw {
         let mut rng = Rng::new(sample_seed(self.seed, id));
+        let mut fitted_airlight = [1.0; 3];
         let beta = match &self.beta {
             BetaSource::Fixed(b) => *b,
             BetaSource::Range(lo, hi) => rng.uniform(*lo, *hi),
             BetaSource::VisibilityRange(lo, hi) => beta_from_visibility(rng.uniform(*lo, *hi)),
             BetaSource::Set(v) => *rng.choose(v),
+            BetaSource::Fitted(rows) => {
+                let r = rng.choose(rows);
+                fitted_airlight = r.1;
+                r.0
+            }
         };
         let airlight = match &self.airlight {
             AirlightSource::Fixed(a) => *a,
             AirlightSource::Range(lo, hi) => [rng.uniform(*lo as f64, *hi as f64) as f32; 3],
             AirlightSource::Set(v) => [*rng.choose(v); 3],
+            AirlightSource::Fitted => fitted_airlight,
         };
         Draw {
             params: FogParams { beta, airlight },
@@ -175,6 +278,48 @@ mod tests {
         assert_eq!((a.len(), a[0], a[15]), (16, 0.85, 1.0));
         assert_eq!(k.calib, Some((721.277, 0.54)));
         assert!(preset("nope").is_none());
+    }
+
+    #[test]
+    fn fitted_presets_draw_the_manifests_pairs() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("fitted.csv");
+        std::fs::write(
+            &p,
+            "id,beta,beta_se,visibility_m,airlight_r,airlight_g,airlight_b,pixels,rms,method,status\n\
+             a,0.05,0.001,59.9,0.8,0.81,0.82,100,0.01,with-clean,ok\n\
+             b,,,,,,,,,,failed: no depth\n\
+             c,0.02,0.001,149.8,0.9,0.9,0.9,100,0.01,foggy-only,ok\n",
+        )
+        .unwrap();
+        let pr = named_preset(&format!("fitted:{}", p.display())).unwrap();
+        let plan = FogPlan {
+            beta: pr.beta,
+            airlight: pr.airlight,
+            opts: FogOptions::default(),
+            calib: pr.calib,
+            seed: 1,
+        };
+        plan.validate().unwrap();
+        let mut seen = std::collections::BTreeSet::new();
+        for i in 0..200 {
+            let d = plan.draw(&format!("s{i}"));
+            // Each draw is one of the two fitted pairs, β and airlight together.
+            let pair = if d.params.beta == 0.05 {
+                (d.params.airlight == [0.8, 0.81, 0.82], 'a')
+            } else if d.params.beta == 0.02 {
+                (d.params.airlight == [0.9; 3], 'c')
+            } else {
+                panic!("β {} is not fitted", d.params.beta)
+            };
+            assert!(pair.0, "{d:?}");
+            seen.insert(pair.1);
+        }
+        assert_eq!(seen.len(), 2);
+        std::fs::write(&p, "beta,airlight_r\n0.1,0.5\n").unwrap();
+        let e = named_preset(&format!("fitted:{}", p.display())).unwrap_err();
+        assert!(e.contains("airlight_g") && e.contains("fitted.csv"), "{e}");
+        assert!(named_preset("nope").unwrap_err().contains("fitted:FILE"));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use crate::error::{FogError, Result};
 use crate::pair::{FoggedPair, PairInput, fog_pair};
 use crate::params::{BetaProfile, Distance, FogOptions, SkyPolicy, parse_airlight, parse_guided};
-use crate::plan::{AirlightSource, BetaSource, FogPlan, PRESETS, parse_range, preset};
+use crate::plan::{AirlightSource, BetaSource, FogPlan, named_preset, parse_range};
 use serde::{Deserialize, Serialize};
 use stereo_io::{Calibration, DisparityMap, Image};
 
@@ -29,7 +29,8 @@ pub enum Airlight {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FogSpec {
-    /// `dssmd-sceneflow` or `dssmd-kitti`: the first author's β and airlight sets.
+    /// `dssmd-sceneflow` or `dssmd-kitti`: the first author's β and airlight sets; or
+    /// `fitted:FILE`, pairs fitted from real images by `fogbench fit-fog`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
     /// β in 1/m, fixed or `LO:HI`.
@@ -79,12 +80,7 @@ impl FogSpec {
     /// The plan this condition draws each sample's fog from, seeded by `seed`.
     pub fn plan(&self, seed: u64) -> Result<FogPlan> {
         let p = match &self.preset {
-            Some(name) => Some(preset(name).ok_or_else(|| {
-                bad(format!(
-                    "unknown fog preset {name:?} (known: {})",
-                    PRESETS.join(", ")
-                ))
-            })?),
+            Some(name) => Some(named_preset(name).map_err(bad)?),
             None => None,
         };
         let beta = match (&self.beta, &self.visibility, &p) {

@@ -56,6 +56,28 @@ fn sceneflow_pools_pixels_and_masks_at_192() {
 }
 
 #[test]
+fn drivingstereo_pools_and_averages_per_image() {
+    let p = Protocol::parse("drivingstereo", None).unwrap();
+    let r = run(&p, two_images());
+    // Pooled: 5 valid pixels, errors 0, 0, 0, 4, 0.5.
+    assert!(close(get(&r, "epe"), 0.9));
+    assert!(close(get(&r, "bad1"), 0.2) && close(get(&r, "bad2"), 0.2));
+    assert!(close(get(&r, "bad3"), 0.2) && close(get(&r, "d1"), 0.2));
+    // Per image: A has EPE 1 and one pixel of 4 > 3 px in 4; B EPE 0.5, none.
+    assert!(close(get(&r, "epe_img"), 0.75));
+    assert!(close(get(&r, "d1_img"), (0.25 + 0.0) / 2.0));
+    assert!(close(get(&r, "bad1_img"), 0.125));
+    // 0 (no LiDAR return) and ≥ 192 are outside the mask; an image with no valid pixel is left
+    // out of the per-image mean (pooled counts are unaffected).
+    let c = EvalSample::new("c", map(3, &[5.0, 7.0, 1.0]), map(3, &[0.0, 192.0, N]));
+    let mut with_c = two_images();
+    with_c.push(c);
+    let r = run(&p, with_c);
+    assert!(close(get(&r, "epe"), 0.9) && close(get(&r, "epe_img"), 0.75));
+    assert_eq!(p.name(), "drivingstereo");
+}
+
+#[test]
 fn raft_stereo_averages_epe_per_image_but_pools_outliers() {
     let r = run(&Protocol::RaftStereo(RaftSet::Things), two_images());
     assert!(close(get(&r, "epe"), 0.75));

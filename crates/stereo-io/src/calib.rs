@@ -120,6 +120,10 @@ pub enum KittiCameras {
     Gray,
     /// Colour cameras 2/3 (`colored_0/1` in 2012, `image_2/3` in 2015).
     Color,
+    /// DrivingStereo's cameras 101/103 (`P_rect_101`, `P_rect_103`, `T_103`). The baseline is
+    /// `|T_103[0]|` (metres): the half-size files' `P_rect_103[0,3]` is −2·f·B (the
+    /// full-resolution focal kept), so KITTI's formula would double it.
+    DrivingStereo,
 }
 
 /// Parses a KITTI 2012 `calib/*.txt` (`P0:`…`P3:`) or a KITTI 2015 `calib_cam_to_cam/*.txt`
@@ -129,6 +133,7 @@ pub fn read_kitti(path: &Path, cams: KittiCameras) -> Result<Calibration> {
     let (l, r) = match cams {
         KittiCameras::Gray => (["P0", "P_rect_00"], ["P1", "P_rect_01"]),
         KittiCameras::Color => (["P2", "P_rect_02"], ["P3", "P_rect_03"]),
+        KittiCameras::DrivingStereo => (["P_rect_101", "P_rect_101"], ["P_rect_103", "P_rect_103"]),
     };
     let find = |keys: [&str; 2]| -> Result<Option<[f64; 12]>> {
         for k in keys {
@@ -141,9 +146,13 @@ pub fn read_kitti(path: &Path, cams: KittiCameras) -> Result<Calibration> {
     let pl = find(l)?.ok_or_else(|| bad(path, format!("no {} or {} line", l[0], l[1])))?;
     let pr = find(r)?.ok_or_else(|| bad(path, format!("no {} or {} line", r[0], r[1])))?;
     let focal = pl[0];
+    let baseline = match cams {
+        KittiCameras::DrivingStereo => driving_stereo_baseline(path, &text)?,
+        _ => (pl[3] - pr[3]) / focal,
+    };
     let c = Calibration {
         focal,
-        baseline: (pl[3] - pr[3]) / focal,
+        baseline,
         doffs: 0.0,
         cx: pl[2],
         cy: pl[6],
@@ -151,6 +160,20 @@ pub fn read_kitti(path: &Path, cams: KittiCameras) -> Result<Calibration> {
     };
     c.validate()?;
     Ok(c)
+}
+
+/// `|T_103[0]|`, the translation of camera 103 from 101 in metres.
+fn driving_stereo_baseline(path: &Path, text: &str) -> Result<f64> {
+    let line = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("T_103:"))
+        .ok_or_else(|| bad(path, "no T_103 line (the DrivingStereo baseline)"))?;
+    let x: f64 = line
+        .split_whitespace()
+        .next()
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| bad(path, format!("T_103: {line:?} is not three numbers")))?;
+    Ok(x.abs())
 }
 
 /// Extra fields of a Middlebury / ETH3D `calib.txt`.
@@ -346,6 +369,37 @@ mod tests {
                 .to_string()
                 .contains("no P0")
         );
+    }
+
+    #[test]
+    fn driving_stereo_baseline_comes_from_t_103() {
+        // The half-size calibration of the foggy sequence 2018-10-25-07-37-26 (DrivingStereo):
+        // P_rect_103[0,3] = -1091.469 would give 1.09 m; T_103 says 0.545 m.
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("2018-10-25-07-37-26.txt");
+        std::fs::write(
+            &p,
+            "T_103: -5.449150e-01 -1.550000e-04 -2.260000e-03\n\
+             P_rect_101: 1.001496e+3 0.000000e+0 4.526664e+2 0.000000e+0 0.000000e+0 1.001496e+3 1.942570e+2 0.000000e+0 0.000000e+0 0.000000e+0 1.000000e+0 0.000000e+0\n\
+             P_rect_103: 1.001496e+3 0.000000e+0 4.526664e+2 -1.091469e+3 0.000000e+0 1.001496e+3 1.942570e+2 0.000000e+0 0.000000e+0 0.000000e+0 1.000000e+0 0.000000e+0\n",
+        )
+        .unwrap();
+        let c = read_kitti(&p, KittiCameras::DrivingStereo).unwrap();
+        assert_eq!(
+            (c.focal, c.baseline, c.cx, c.cy),
+            (1001.496, 0.544915, 452.6664, 194.257)
+        );
+        // f·B = 545.7 px·m: 1 px of disparity at 545.7 m.
+        assert!((c.focal * c.baseline - 545.73).abs() < 0.01);
+        std::fs::write(
+            &p,
+            "P_rect_101: 1 0 0 0 0 1 0 0 0 0 1 0\nP_rect_103: 1 0 0 0 0 1 0 0 0 0 1 0\n",
+        )
+        .unwrap();
+        let e = read_kitti(&p, KittiCameras::DrivingStereo)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("T_103") && e.contains("2018-10-25"), "{e}");
     }
 
     #[test]

@@ -90,6 +90,11 @@ pub enum DispFormat {
     Pfm,
     /// KITTI uint16 PNG, `d = v / 256`, 0 invalid.
     KittiPng,
+    /// uint16 PNG with another scale, `d = v / scale`, 0 invalid (DrivingStereo's full-size
+    /// maps: 128).
+    Png16 {
+        scale: f32,
+    },
     /// Middlebury 2006 uint8 PNG, `d = v / scale`, 0 invalid.
     Middlebury2006 {
         scale: f32,
@@ -117,7 +122,7 @@ impl DispFormat {
         }
     }
 
-    /// Parses a format name: `pfm`, `kitti`, `mb2006:S`, `npy`, `exr`.
+    /// Parses a format name: `pfm`, `kitti`, `png16:S`, `mb2006:S`, `npy`, `exr`.
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
         match s {
             "pfm" => Ok(DispFormat::Pfm),
@@ -125,6 +130,14 @@ impl DispFormat {
             "npy" => Ok(DispFormat::Npy),
             "exr" => Ok(DispFormat::Exr),
             _ => {
+                if let Some(scale) = s.strip_prefix("png16:") {
+                    return match scale.parse::<f32>() {
+                        Ok(v) if v > 0.0 && v.is_finite() => Ok(DispFormat::Png16 { scale: v }),
+                        _ => Err(format!(
+                            "png16 scale must be a positive number, got {scale:?}"
+                        )),
+                    };
+                }
                 if let Some(scale) = s.strip_prefix("mb2006:") {
                     let scale: f32 = scale
                         .parse()
@@ -137,7 +150,7 @@ impl DispFormat {
                     ));
                 }
                 Err(format!(
-                    "unknown disparity format {s:?} (pfm, kitti, mb2006:SCALE, npy, exr)"
+                    "unknown disparity format {s:?} (pfm, kitti, png16:SCALE, mb2006:SCALE, npy, exr)"
                 ))
             }
         }
@@ -147,7 +160,9 @@ impl DispFormat {
     pub fn extension(self) -> &'static str {
         match self {
             DispFormat::Pfm => "pfm",
-            DispFormat::KittiPng | DispFormat::Middlebury2006 { .. } => "png",
+            DispFormat::KittiPng | DispFormat::Png16 { .. } | DispFormat::Middlebury2006 { .. } => {
+                "png"
+            }
             DispFormat::Npy => "npy",
             DispFormat::Exr => "exr",
         }
@@ -199,21 +214,25 @@ pub fn read_disparity(path: &Path, format: Option<DispFormat>) -> Result<Dispari
             }
             Ok(DisparityMap::from_vec(p.width, p.height, data))
         }
-        DispFormat::KittiPng => {
+        DispFormat::KittiPng | DispFormat::Png16 { .. } => {
+            let scale = match format {
+                DispFormat::Png16 { scale } => scale,
+                _ => 256.0,
+            };
             let (w, h, vals, bits) = read_png_u16(path)?;
             if bits != 16 {
                 return Err(bad(
                     path,
                     format!(
-                        "KITTI disparity PNGs are 16-bit (value/256), this one is {bits}-bit; \
-                         an 8-bit map would be read 256 times too small (give its format explicitly \
+                        "uint16 disparity PNGs are 16-bit (value/{scale}), this one is {bits}-bit; \
+                         an 8-bit map would be read {scale} times too small (give its format explicitly \
                          if it is a Middlebury 2006 map)"
                     ),
                 ));
             }
             let data = vals
                 .into_iter()
-                .map(|v| if v == 0 { f32::NAN } else { v as f32 / 256.0 })
+                .map(|v| if v == 0 { f32::NAN } else { v as f32 / scale })
                 .collect();
             Ok(DisparityMap::from_vec(w, h, data))
         }
@@ -317,14 +336,22 @@ pub fn encode_disparity(map: &DisparityMap, format: DispFormat) -> std::io::Resu
                 .collect();
             pfm::encode_gray(map.width, map.height, &d)
         }
-        DispFormat::KittiPng => {
-            check_png_range(map, 256.0, 65535.0, "KITTI uint16 PNG")?;
+        DispFormat::KittiPng | DispFormat::Png16 { .. } => {
+            let scale = match format {
+                DispFormat::Png16 { scale } => scale,
+                _ => 256.0,
+            };
+            let what = match format {
+                DispFormat::Png16 { .. } => "uint16 disparity PNG",
+                _ => "KITTI uint16 PNG",
+            };
+            check_png_range(map, scale, 65535.0, what)?;
             let vals: Vec<u8> = map
                 .data
                 .iter()
                 .map(|&d| {
                     if d.is_finite() && d >= 0.0 {
-                        (d * 256.0).round().clamp(1.0, 65535.0) as u16
+                        (d * scale).round().clamp(1.0, 65535.0) as u16
                     } else {
                         0
                     }
@@ -478,6 +505,24 @@ mod tests {
         assert!(d.data[1].is_nan());
         assert_eq!(d.valid_fraction(), 0.5);
         assert_eq!(d.range(), Some((1.0, 1.0)));
+    }
+
+    #[test]
+    fn png16_keeps_its_own_scale() {
+        // DrivingStereo's full-size maps: v = 128·d. Read as KITTI's ÷ 256 they would halve.
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("full.png");
+        let m = DisparityMap::from_vec(3, 1, vec![10.5, f32::NAN, 400.0]);
+        let f = DispFormat::Png16 { scale: 128.0 };
+        write_disparity(&p, &m, Some(f)).unwrap();
+        same(&read_disparity(&p, Some(f)).unwrap(), &m, 1.0 / 256.0);
+        let k = read_disparity(&p, Some(DispFormat::KittiPng)).unwrap();
+        assert_eq!(k.data[0], 10.5 / 2.0);
+        // 400 px fits at ÷ 128 (≤ 511.99) but not at ÷ 256.
+        let e = write_disparity(&p, &m, Some(DispFormat::KittiPng)).unwrap_err();
+        assert!(e.to_string().contains("KITTI"), "{e}");
+        assert_eq!(DispFormat::parse("png16:128"), Ok(f));
+        assert!(DispFormat::parse("png16:0").is_err());
     }
 
     #[test]

@@ -66,6 +66,10 @@ pub struct DatasetEntry {
     /// Per-condition fog replacing the condition's own for this dataset, e.g. the KITTI preset.
     #[serde(default)]
     pub fog: BTreeMap<String, FogSpec>,
+    /// The visibility (m) of the real fog this dataset was recorded in (PixelAccurateDepth's
+    /// `fog45` frames: 45). Datasets that say it form a table and a curve against visibility.
+    #[serde(default)]
+    pub visibility: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -140,6 +144,10 @@ pub struct TrainEntry {
     pub out: PathBuf,
     #[serde(default)]
     pub set: Vec<String>,
+    /// Training seeds: one run per seed (`--set seed=S`, weights in `out/seed-S`), each scored
+    /// as its own row; the ablation table shows their mean ± standard deviation.
+    #[serde(default)]
+    pub seeds: Vec<u64>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -316,6 +324,21 @@ impl BenchConfig {
             }
         }
         for m in &self.models {
+            if let Some(t) = &m.train {
+                let mut seen = t.seeds.clone();
+                seen.sort_unstable();
+                seen.dedup();
+                if seen.len() != t.seeds.len() {
+                    return Err(format!("model {}: train.seeds repeats a seed", m.label()));
+                }
+                if !t.seeds.is_empty() && t.set.iter().any(|s| s.trim_start().starts_with("seed="))
+                {
+                    return Err(format!(
+                        "model {}: train.seeds and a seed= in train.set conflict",
+                        m.label()
+                    ));
+                }
+            }
             if m.spec.contains("{weights}") && m.train.is_none() {
                 return Err(format!(
                     "model {}: {{weights}} needs a [model.train] table",

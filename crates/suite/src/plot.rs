@@ -1,5 +1,6 @@
-//! `robustness.png`: each model's metric against fog visibility, one panel per swept dataset,
-//! with the model's clean score as a dashed line.
+//! `robustness.png`: each model's metric against fog visibility, one panel per swept dataset
+//! and one for the datasets recorded in real fog at known visibilities, with the model's clean
+//! score as a dashed line.
 
 use crate::run::{Cell, Results};
 use crate::tables::{metric_label, value};
@@ -57,6 +58,9 @@ pub fn robustness(r: &Results, metric: Option<&str>) -> Option<Vec<u8>> {
             panels.push((d.name.clone(), key, curves));
         }
     }
+    if let Some(p) = real_panel(r, metric) {
+        panels.push(p);
+    }
     if panels.is_empty() {
         return None;
     }
@@ -87,6 +91,50 @@ pub fn robustness(r: &Results, metric: Option<&str>) -> Option<Vec<u8>> {
         [90; 3],
     );
     Some(c.png())
+}
+
+/// Datasets recorded in real fog (`visibility` in the config): each model's score against the
+/// recorded visibility, under the first clean condition; a dataset with infinite visibility
+/// (the clear recordings) gives the dashed line.
+fn real_panel(r: &Results, metric: Option<&str>) -> Option<(String, String, Vec<Curve>)> {
+    let real: Vec<usize> = (0..r.datasets.len())
+        .filter(|&di| r.datasets[di].visibility.is_some())
+        .collect();
+    let first = *real.first()?;
+    let key = metric
+        .map(str::to_string)
+        .or_else(|| r.datasets[first].metrics.first().cloned())
+        .unwrap_or_else(|| "epe".into());
+    let ci = r.conditions.iter().position(|c| c.is_clean())?;
+    let score = |di: usize, mi: usize| match r.cells.get(&(di, ci, mi)) {
+        Some(Cell::Scored(e)) => value(e, &key).map(|x| x.0),
+        _ => None,
+    };
+    let mut curves = Vec::new();
+    for mi in 0..r.models.len() {
+        let mut points: Vec<(f64, f64)> = real
+            .iter()
+            .filter_map(|&di| {
+                let v = r.datasets[di].visibility?;
+                (v.is_finite() && v > 0.0)
+                    .then(|| score(di, mi).map(|y| (v, y)))
+                    .flatten()
+            })
+            .collect();
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let clean = real
+            .iter()
+            .find(|&&di| r.datasets[di].visibility.is_some_and(f64::is_infinite))
+            .and_then(|&di| score(di, mi));
+        if points.len() >= 2 {
+            curves.push(Curve {
+                model: mi,
+                points,
+                clean,
+            });
+        }
+    }
+    (!curves.is_empty()).then(|| ("real fog".to_string(), key, curves))
 }
 
 fn panel(c: &mut Canvas, ox: i64, name: &str, key: &str, curves: &[Curve]) {

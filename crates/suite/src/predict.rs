@@ -145,6 +145,7 @@ mod tests {
     fn model(identity: &str) -> BenchModel {
         BenchModel {
             label: "m".into(),
+            group: None,
             spec: "m".into(),
             matcher: Err("not built".into()),
             identity: identity.into(),

@@ -1,7 +1,7 @@
 //! From the config to what the run works on: opened datasets (FlyingShapes generated into the
 //! cache), the fog conditions per dataset, and built models (trained first where asked).
 
-use crate::config::{BenchConfig, DatasetEntry, ModelEntry, hex, sweep_condition_name};
+use crate::config::{BenchConfig, DatasetEntry, hex, sweep_condition_name};
 use crate::error::{Result, SuiteError};
 use fogsynth::spec::FogSpec;
 use matcher::Matcher;
@@ -18,6 +18,8 @@ pub struct BenchDataset {
     pub protocol_name: String,
     pub metrics: Option<Vec<String>>,
     pub max_disp: Option<usize>,
+    /// The visibility (m) real fog had when this dataset was recorded.
+    pub visibility: Option<f64>,
     /// What identifies its content for the fog cache (root, layout, split, generator settings).
     pub identity: String,
     /// How it was made, for the report.
@@ -49,6 +51,8 @@ impl Condition {
 /// A table row: the model, or why it could not be built.
 pub struct BenchModel {
     pub label: String,
+    /// The config entry's label when the entry trains one model per seed.
+    pub group: Option<String>,
     pub spec: String,
     pub matcher: std::result::Result<Box<dyn Matcher>, String>,
     /// Name and parameters plus the hash of every file the spec names (weights, scripts).
@@ -190,6 +194,7 @@ pub fn datasets(
             protocol,
             metrics: d.metrics.clone(),
             max_disp: d.max_disp.or(desc.max_disp),
+            visibility: d.visibility,
             identity,
             source: format!(
                 "{source} ({} layout, {} samples)",
@@ -220,51 +225,68 @@ pub fn models(
 ) -> Result<Vec<BenchModel>> {
     let mut out = Vec::new();
     for m in &cfg.models {
-        let label = m.label();
-        let (spec, train_seconds) = match &m.train {
-            Some(t) => {
-                let out_dir = base.join(&t.out);
-                let weights = out_dir.join("model.cfd");
-                let secs = if weights.is_file() {
-                    None
-                } else {
-                    Some(train(m, &label, &base.join(&t.config), &out_dir, on_train)?)
-                };
-                (
-                    m.spec.replace("{weights}", &weights.to_string_lossy()),
-                    secs,
-                )
-            }
-            None => (m.spec.clone(), None),
+        let entry = m.label();
+        // One run per training seed, or the entry itself.
+        let runs: Vec<(String, Option<u64>)> = match &m.train {
+            Some(t) if !t.seeds.is_empty() => t
+                .seeds
+                .iter()
+                .map(|&s| (format!("{entry} · seed {s}"), Some(s)))
+                .collect(),
+            _ => vec![(entry.clone(), None)],
         };
-        let spec = spec.replace("{base}", &base.to_string_lossy());
-        let matcher = models::build_str(&spec).map_err(|e| e.to_string());
-        let identity = models::identity(&spec, matcher.as_ref().ok().map(|m| m.as_ref()));
-        out.push(BenchModel {
-            label,
-            cacheable: !spec.starts_with("preds:"),
-            spec,
-            matcher,
-            identity,
-            train_seconds,
-        });
+        for (label, seed) in runs {
+            let (spec, train_seconds) = match &m.train {
+                Some(t) => {
+                    let mut out_dir = base.join(&t.out);
+                    let mut sets = t.set.clone();
+                    if let Some(s) = seed {
+                        out_dir = out_dir.join(format!("seed-{s}"));
+                        sets.push(format!("seed={s}"));
+                    }
+                    let weights = out_dir.join("model.cfd");
+                    let secs = if weights.is_file() {
+                        None
+                    } else {
+                        let config = base.join(&t.config);
+                        Some(train(&label, &config, &out_dir, &sets, on_train)?)
+                    };
+                    (
+                        m.spec.replace("{weights}", &weights.to_string_lossy()),
+                        secs,
+                    )
+                }
+                None => (m.spec.clone(), None),
+            };
+            let spec = spec.replace("{base}", &base.to_string_lossy());
+            let matcher = models::build_str(&spec).map_err(|e| e.to_string());
+            let identity = models::identity(&spec, matcher.as_ref().ok().map(|m| m.as_ref()));
+            out.push(BenchModel {
+                label,
+                group: seed.map(|_| entry.clone()),
+                cacheable: !spec.starts_with("preds:"),
+                spec,
+                matcher,
+                identity,
+                train_seconds,
+            });
+        }
     }
     Ok(out)
 }
 
 fn train(
-    m: &ModelEntry,
     label: &str,
     config: &Path,
     out: &Path,
+    sets: &[String],
     on_train: &mut dyn FnMut(&str, usize, usize),
 ) -> Result<f64> {
     let fail = |e: models::training::BoxError| SuiteError::Train {
         model: label.to_string(),
         reason: e.to_string(),
     };
-    let sets = m.train.as_ref().map(|t| t.set.clone()).unwrap_or_default();
-    let t = models::training::trainer(config, out, &sets).map_err(fail)?;
+    let t = models::training::trainer(config, out, sets).map_err(fail)?;
     let total = t.run_config().cfg.steps;
     let mut step = |l: &train::StepLog| on_train(label, l.step, total);
     let s = t

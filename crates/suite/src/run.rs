@@ -32,6 +32,8 @@ pub enum Cell {
 #[derive(Clone, Debug)]
 pub struct ModelInfo {
     pub label: String,
+    /// The config entry this row is one training seed of.
+    pub group: Option<String>,
     pub spec: String,
     pub identity: String,
     pub build_error: Option<String>,
@@ -50,6 +52,8 @@ pub struct DatasetInfo {
     pub source: String,
     pub ids: Vec<String>,
     pub max_disp: Option<usize>,
+    /// The visibility (m) of the real fog it was recorded in, if the config says.
+    pub visibility: Option<f64>,
 }
 
 /// Everything a run produced, indexed by (dataset, condition, model) positions.
@@ -79,7 +83,7 @@ pub fn default_metrics(protocol: &str, available: &[String]) -> Vec<String> {
     let want: &[&str] = match protocol {
         p if p.starts_with("dssmd") => &["epe", "p1"],
         p if p.starts_with("kitti2012") => &["epe_noc", "bad3_noc"],
-        p if p.starts_with("kitti") => &["epe", "d1"],
+        p if p.starts_with("kitti") || p == "drivingstereo" => &["epe", "d1"],
         p if p.starts_with("middlebury") => &["avgerr_nonocc", "bad2_nonocc"],
         p if p.starts_with("eth3d") => &["avgerr", "bad1"],
         p if p.starts_with("pixelaccurate") || p == "depth" => {
@@ -215,6 +219,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
             source: d.source.clone(),
             ids,
             max_disp: d.max_disp,
+            visibility: d.visibility,
         });
     }
     timings.push(("evaluate".to_string(), t.elapsed().as_secs_f64()));
@@ -257,6 +262,7 @@ fn one_line(s: &str) -> String {
 fn model_info(m: &BenchModel) -> ModelInfo {
     ModelInfo {
         label: m.label.clone(),
+        group: m.group.clone(),
         spec: m.spec.clone(),
         identity: m.identity.clone(),
         build_error: m.matcher.as_ref().err().cloned(),

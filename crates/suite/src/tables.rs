@@ -5,13 +5,70 @@
 use crate::run::{Cell, Results};
 use std::fmt::Write;
 
+/// A column source: (dataset, condition) positions.
+pub type Col = (usize, usize);
+
 /// One table: a heading, column groups (condition → metric keys) and rows of models.
 pub struct Table {
     pub kind: &'static str,
     pub title: String,
     pub dataset: usize,
-    pub groups: Vec<(usize, Vec<String>)>,
-    pub rows: Vec<usize>,
+    /// Column groups: (dataset, condition) → metric keys. Most tables hold one dataset; the
+    /// real-visibility table one dataset per recorded visibility.
+    pub groups: Vec<(Col, Vec<String>)>,
+    pub rows: Vec<Row>,
+}
+
+/// A table row: one model, or the training seeds of one config entry, shown as their mean ±
+/// sample standard deviation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub label: String,
+    pub members: Vec<usize>,
+}
+
+impl Row {
+    fn one(r: &Results, mi: usize) -> Row {
+        Row {
+            label: r.models[mi].label.clone(),
+            members: vec![mi],
+        }
+    }
+}
+
+/// What a row holds in one column.
+enum Stat {
+    Missing,
+    Failed(String),
+    /// The value, or the mean, its standard deviation and count over the seeds.
+    Value(f64, Option<(f64, usize)>),
+}
+
+fn stat(r: &Results, col: Col, row: &Row, key: &str) -> Stat {
+    let mut vals = Vec::new();
+    for &mi in &row.members {
+        match r.cells.get(&(col.0, col.1, mi)) {
+            Some(Cell::Scored(e)) => match e.get(key).filter(|v| v.is_finite()) {
+                Some(v) => vals.push(v),
+                None => return Stat::Missing,
+            },
+            Some(Cell::Failed(why)) => return Stat::Failed(why.clone()),
+            None => return Stat::Missing,
+        }
+    }
+    match vals.len() {
+        0 => Stat::Missing,
+        1 if row.members.len() == 1 => Stat::Value(vals[0], None),
+        n => {
+            let mean = vals.iter().sum::<f64>() / n as f64;
+            let var = if n > 1 {
+                vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+            } else {
+                0.0
+            };
+            Stat::Value(mean, Some((var.sqrt(), n)))
+        }
+    }
 }
 
 fn higher_is_better(key: &str) -> bool {
@@ -47,34 +104,54 @@ pub fn metric_label(key: &str) -> String {
     s
 }
 
+/// The factor from a report's value to the shown one: rates in percent unless already.
+fn scale(r: &metrics::EvalReport, key: &str) -> f64 {
+    let rate = is_rate(key) || key.starts_with("delta");
+    if rate && !r.percent_keys.iter().any(|k| k == key) {
+        100.0
+    } else {
+        1.0
+    }
+}
+
+/// Rates with 2 decimals, the rest with 3.
+fn decimals(key: &str) -> usize {
+    if is_rate(key) || key.starts_with("delta") {
+        2
+    } else {
+        3
+    }
+}
+
 /// A value as the tables print it: rates in percent with 2 decimals, the rest with 3.
 pub fn value(r: &metrics::EvalReport, key: &str) -> Option<(f64, String)> {
     let v = r.get(key)?;
     if !v.is_finite() {
         return None;
     }
-    let shown = if r.percent_keys.iter().any(|k| k == key) {
-        v
-    } else if is_rate(key) || key.starts_with("delta") {
-        100.0 * v
-    } else {
-        v
-    };
-    let decimals = if is_rate(key) || key.starts_with("delta") {
-        2
-    } else {
-        3
-    };
-    Some((shown, format!("{shown:.decimals$}")))
+    let shown = v * scale(r, key);
+    Some((shown, format!("{shown:.*}", decimals(key))))
 }
 
 /// Every table of a run, in a fixed order.
 pub fn tables(r: &Results, ablation: &[String]) -> Vec<Table> {
     let mut out = Vec::new();
-    let all_rows: Vec<usize> = (0..r.models.len()).collect();
-    let abl_rows: Vec<usize> = ablation
+    let all_rows: Vec<Row> = (0..r.models.len()).map(|mi| Row::one(r, mi)).collect();
+    // An ablation name is a model, or a config entry trained with several seeds.
+    let abl_rows: Vec<Row> = ablation
         .iter()
-        .filter_map(|a| r.models.iter().position(|m| &m.label == a))
+        .filter_map(|a| {
+            let members: Vec<usize> = (0..r.models.len())
+                .filter(|&mi| {
+                    let m = &r.models[mi];
+                    m.group.as_ref().map_or(&m.label == a, |g| g == a)
+                })
+                .collect();
+            (!members.is_empty()).then(|| Row {
+                label: a.clone(),
+                members,
+            })
+        })
         .collect();
     for (di, d) in r.datasets.iter().enumerate() {
         let plain: Vec<usize> = r
@@ -86,7 +163,7 @@ pub fn tables(r: &Results, ablation: &[String]) -> Vec<Table> {
             })
             .map(|(ci, _)| ci)
             .collect();
-        let groups = |keys: &[String]| plain.iter().map(|&ci| (ci, keys.to_vec())).collect();
+        let groups = |keys: &[String]| plain.iter().map(|&ci| ((di, ci), keys.to_vec())).collect();
         if !plain.is_empty() {
             out.push(Table {
                 kind: "main",
@@ -139,37 +216,91 @@ pub fn tables(r: &Results, ablation: &[String]) -> Vec<Table> {
             })
             .map(|(ci, _)| ci)
             .collect();
-        if !sweep.is_empty() {
-            let key = d.metrics.first().cloned().unwrap_or_else(|| "epe".into());
+        // One table per headline metric: a method can win on EPE and lose on bad-3.
+        let keys = if d.metrics.is_empty() {
+            vec!["epe".to_string()]
+        } else {
+            d.metrics.clone()
+        };
+        for key in keys.iter().filter(|_| !sweep.is_empty()) {
             out.push(Table {
                 kind: "sweep",
-                title: format!("{} of {} against visibility", metric_label(&key), d.name),
+                title: format!("{} of {} against visibility", metric_label(key), d.name),
                 dataset: di,
-                groups: sweep.iter().map(|&ci| (ci, vec![key.clone()])).collect(),
+                groups: sweep
+                    .iter()
+                    .map(|&ci| ((di, ci), vec![key.clone()]))
+                    .collect(),
                 rows: all_rows.clone(),
             });
         }
     }
+    out.extend(real_visibility(r, &all_rows));
     out
 }
 
-/// Cell text and, for the best-in-column mark, its value.
-fn cell_text(r: &Results, t: &Table, ci: usize, mi: usize, key: &str) -> (String, Option<f64>) {
-    match r.cells.get(&(t.dataset, ci, mi)) {
-        Some(Cell::Scored(e)) => match value(e, key) {
-            Some((v, s)) => (s, Some(v)),
-            None => ("–".into(), None),
-        },
-        Some(Cell::Failed(_)) => ("failed".into(), None),
-        None => ("".into(), None),
+/// Datasets recorded in real fog at known visibilities (clear ones last), one column each under
+/// the first clean condition, one table per headline metric.
+fn real_visibility(r: &Results, rows: &[Row]) -> Vec<Table> {
+    let mut real: Vec<usize> = (0..r.datasets.len())
+        .filter(|&di| r.datasets[di].visibility.is_some())
+        .collect();
+    let vis = |di: usize| r.datasets[di].visibility.unwrap_or(f64::INFINITY);
+    real.sort_by(|&a, &b| vis(a).total_cmp(&vis(b)).then(a.cmp(&b)));
+    let (Some(&first), Some(ci)) = (real.first(), r.conditions.iter().position(|c| c.is_clean()))
+    else {
+        return vec![];
+    };
+    if real.len() < 2 {
+        return vec![];
+    }
+    r.datasets[first]
+        .metrics
+        .iter()
+        .map(|key| Table {
+            kind: "sweep",
+            title: format!("{} against real visibility", metric_label(key)),
+            dataset: first,
+            groups: real
+                .iter()
+                .map(|&di| ((di, ci), vec![key.clone()]))
+                .collect(),
+            rows: rows.to_vec(),
+        })
+        .collect()
+}
+
+/// Cell text and, for the best-in-column mark, its value (a seed group's mean).
+fn cell_text(r: &Results, col: Col, row: &Row, key: &str) -> (String, Option<f64>) {
+    let Some(e) = row
+        .members
+        .iter()
+        .find_map(|&mi| match r.cells.get(&(col.0, col.1, mi)) {
+            Some(Cell::Scored(e)) => Some(e),
+            _ => None,
+        })
+    else {
+        return match stat(r, col, row, key) {
+            Stat::Failed(_) => ("failed".into(), None),
+            _ => ("".into(), None),
+        };
+    };
+    match stat(r, col, row, key) {
+        Stat::Value(v, None) => (value(e, key).map(|x| x.1).unwrap_or_default(), Some(v)),
+        Stat::Value(v, Some((sd, _))) => {
+            let (k, d) = (scale(e, key), decimals(key));
+            (format!("{:.d$} ± {:.d$}", v * k, sd * k), Some(v * k))
+        }
+        Stat::Failed(_) => ("failed".into(), None),
+        Stat::Missing => ("–".into(), None),
     }
 }
 
-fn best(r: &Results, t: &Table, ci: usize, key: &str) -> Option<f64> {
+fn best(r: &Results, t: &Table, col: Col, key: &str) -> Option<f64> {
     let vals = t
         .rows
         .iter()
-        .filter_map(|&mi| cell_text(r, t, ci, mi, key).1);
+        .filter_map(|row| cell_text(r, col, row, key).1);
     if higher_is_better(key) {
         vals.fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))))
     } else {
@@ -177,17 +308,22 @@ fn best(r: &Results, t: &Table, ci: usize, key: &str) -> Option<f64> {
     }
 }
 
-fn group_label(r: &Results, ci: usize) -> String {
+fn group_label(r: &Results, (di, ci): Col) -> String {
+    match r.datasets[di].visibility {
+        Some(v) if v.is_infinite() => return "clear".into(),
+        Some(v) => return format!("V = {v} m"),
+        None => {}
+    }
     match &r.conditions[ci].sweep {
         Some((_, v)) => format!("V = {v} m"),
         None => r.conditions[ci].name.clone(),
     }
 }
 
-fn columns(t: &Table) -> Vec<(usize, String)> {
+fn columns(t: &Table) -> Vec<(Col, String)> {
     t.groups
         .iter()
-        .flat_map(|(ci, keys)| keys.iter().map(move |k| (*ci, k.clone())))
+        .flat_map(|(col, keys)| keys.iter().map(move |k| (*col, k.clone())))
         .collect()
 }
 
@@ -212,10 +348,10 @@ pub fn markdown(r: &Results, tables: &[Table]) -> String {
             cols.iter().map(|_| "---:|").collect::<String>()
         );
         let bests: Vec<Option<f64>> = cols.iter().map(|(ci, k)| best(r, t, *ci, k)).collect();
-        for &mi in &t.rows {
-            let mut row = vec![r.models[mi].label.clone()];
+        for rw in &t.rows {
+            let mut row = vec![rw.label.clone()];
             for ((ci, k), b) in cols.iter().zip(&bests) {
-                let (txt, v) = cell_text(r, t, *ci, mi, k);
+                let (txt, v) = cell_text(r, *ci, rw, k);
                 let bold = t.rows.len() > 1 && v.is_some() && v == *b;
                 row.push(if bold { format!("**{txt}**") } else { txt });
             }
@@ -299,10 +435,10 @@ pub fn latex(r: &Results, tables: &[Table]) -> String {
         }));
         let _ = writeln!(s, "{} \\\\\n\\hline", header.join(" & "));
         let bests: Vec<Option<f64>> = cols.iter().map(|(ci, k)| best(r, t, *ci, k)).collect();
-        for &mi in &t.rows {
-            let mut row = vec![tex_escape(&r.models[mi].label)];
+        for rw in &t.rows {
+            let mut row = vec![tex_escape(&rw.label)];
             for ((ci, k), b) in cols.iter().zip(&bests) {
-                let (txt, v) = cell_text(r, t, *ci, mi, k);
+                let (txt, v) = cell_text(r, *ci, rw, k);
                 let bold = t.rows.len() > 1 && v.is_some() && v == *b;
                 row.push(if bold {
                     format!("\\textbf{{{txt}}}")
@@ -318,6 +454,7 @@ pub fn latex(r: &Results, tables: &[Table]) -> String {
 }
 
 /// Long format: one line per (table, method, condition, metric), with the full-precision value.
+/// Seed groups add their standard deviation and count; `value` is then their mean.
 pub fn csv(r: &Results, tables: &[Table]) -> String {
     let mut s = stereo_io::csv::line(&[
         "table",
@@ -327,29 +464,45 @@ pub fn csv(r: &Results, tables: &[Table]) -> String {
         "metric",
         "value",
         "status",
+        "std",
+        "n",
     ]);
     for t in tables {
-        for &mi in &t.rows {
+        for row in &t.rows {
             for (ci, k) in columns(t) {
-                let (value, status) = match r.cells.get(&(t.dataset, ci, mi)) {
-                    Some(Cell::Scored(e)) => (
-                        e.get(&k)
-                            .filter(|v| v.is_finite())
-                            .map(|v| format!("{v}"))
-                            .unwrap_or_default(),
-                        "ok".to_string(),
+                let (value, status, std, n) = match stat(r, ci, row, &k) {
+                    Stat::Value(v, None) => {
+                        (format!("{v}"), "ok".into(), String::new(), String::new())
+                    }
+                    Stat::Value(v, Some((sd, n))) => {
+                        (format!("{v}"), "ok".into(), format!("{sd}"), format!("{n}"))
+                    }
+                    Stat::Failed(why) => (
+                        String::new(),
+                        format!("failed: {why}"),
+                        String::new(),
+                        String::new(),
                     ),
-                    Some(Cell::Failed(why)) => (String::new(), format!("failed: {why}")),
-                    None => continue,
+                    Stat::Missing => {
+                        let scored = row.members.iter().any(|&mi| {
+                            matches!(r.cells.get(&(ci.0, ci.1, mi)), Some(Cell::Scored(_)))
+                        });
+                        if !scored {
+                            continue;
+                        }
+                        (String::new(), "ok".into(), String::new(), String::new())
+                    }
                 };
                 s.push_str(&stereo_io::csv::line(&[
                     t.kind.to_string(),
-                    r.datasets[t.dataset].name.clone(),
-                    r.models[mi].label.clone(),
-                    r.conditions[ci].name.clone(),
+                    r.datasets[ci.0].name.clone(),
+                    row.label.clone(),
+                    r.conditions[ci.1].name.clone(),
                     k,
                     value,
                     status,
+                    std,
+                    n,
                 ]));
             }
         }

@@ -36,7 +36,7 @@ impl DeviceName {
 }
 
 /// The keys of [`RunConfig`], which [`split`] takes out of a config file.
-pub const RUN_KEYS: [&str; 12] = [
+pub const RUN_KEYS: [&str; 13] = [
     "network",
     "steps",
     "batch",
@@ -44,6 +44,7 @@ pub const RUN_KEYS: [&str; 12] = [
     "checkpoint_every",
     "init",
     "device",
+    "devices",
     "optim",
     "data",
     "augment",
@@ -70,6 +71,10 @@ pub struct RunConfig {
     pub init: Option<PathBuf>,
     #[serde(default)]
     pub device: DeviceName,
+    /// Data-parallel training: the batch split over these devices (`cpu`, `wgpu:0`, `cuda:1`,
+    /// …), the gradients summed on the first one, one optimizer step there. Empty: `device`.
+    #[serde(default)]
+    pub devices: Vec<String>,
     #[serde(default)]
     pub optim: OptimConfig,
     #[serde(default)]
@@ -102,6 +107,13 @@ impl RunConfig {
         }
         if let Some(v) = &self.validate {
             v.check()?;
+        }
+        if self.devices.len() > self.batch {
+            return Err(TrainError::Config(format!(
+                "devices: {} devices for a batch of {}; each device needs at least one sample",
+                self.devices.len(),
+                self.batch
+            )));
         }
         Ok(())
     }

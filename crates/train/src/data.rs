@@ -265,6 +265,50 @@ struct Slot {
 }
 
 impl HostBatch {
+    /// The batch cut into `n` consecutive parts whose sizes differ by at most one (the first
+    /// ones larger), for data-parallel training; `n` is at most the batch.
+    pub fn split(&self, n: usize) -> Vec<HostBatch> {
+        let n = n.clamp(1, self.batch.max(1));
+        let px = self.height * self.width;
+        let fog_truth = self.t_left.len() == self.batch * px;
+        let mut out = Vec::with_capacity(n);
+        let mut start = 0;
+        for k in 0..n {
+            let len = self.batch / n + usize::from(k < self.batch % n);
+            let cut = |v: &[f32], per: usize| {
+                if v.is_empty() {
+                    Vec::new()
+                } else {
+                    v[start * per..(start + len) * per].to_vec()
+                }
+            };
+            out.push(HostBatch {
+                batch: len,
+                height: self.height,
+                width: self.width,
+                clean_left: cut(&self.clean_left, 3 * px),
+                clean_right: cut(&self.clean_right, 3 * px),
+                fog_left: cut(&self.fog_left, 3 * px),
+                fog_right: cut(&self.fog_right, 3 * px),
+                disp: cut(&self.disp, px),
+                valid: cut(&self.valid, px),
+                t_left: if fog_truth {
+                    cut(&self.t_left, px)
+                } else {
+                    Vec::new()
+                },
+                airlight: if fog_truth {
+                    cut(&self.airlight, 3)
+                } else {
+                    Vec::new()
+                },
+                ids: self.ids[start..start + len].to_vec(),
+            });
+            start += len;
+        }
+        out
+    }
+
     /// One of the image fields as `[B, 3, H, W]`.
     pub fn images(&self, v: &[f32], dev: &Device) -> Tensor<4> {
         Tensor::from_data(

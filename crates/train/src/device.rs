@@ -19,8 +19,18 @@ pub fn known() -> Vec<&'static str> {
     v
 }
 
-/// The device called `name`.
+/// The device called `name`, optionally with an index: `wgpu:1` (the second discrete GPU;
+/// plain `wgpu` is wgpu's default adapter), `cuda:1`. The CPU backends have one device.
 pub fn device(name: &str) -> Result<Device, TrainError> {
+    if let Some((base, index)) = name.split_once(':') {
+        let index: usize = index.parse().map_err(|_| {
+            TrainError::Device(
+                name.to_string(),
+                "the index after ':' must be a number".into(),
+            )
+        })?;
+        return indexed(name, base, index);
+    }
     let missing = |feature: &str| {
         TrainError::Device(
             name.to_string(),
@@ -60,5 +70,34 @@ pub fn device(name: &str) -> Result<Device, TrainError> {
             other.to_string(),
             format!("unknown device (known: {})", known().join(", ")),
         )),
+    }
+}
+
+fn indexed(name: &str, base: &str, index: usize) -> Result<Device, TrainError> {
+    let _ = index;
+    match base {
+        "cpu" | "flex" | "ndarray" if index == 0 => device(base),
+        "cpu" | "flex" | "ndarray" => Err(TrainError::Device(
+            name.to_string(),
+            "the CPU backends have one device, index 0 (repeat `cpu` to split a batch on it)"
+                .into(),
+        )),
+        "wgpu" => {
+            #[cfg(feature = "wgpu")]
+            {
+                return Ok(Device::wgpu(burn::tensor::DeviceKind::DiscreteGpu(index)));
+            }
+            #[allow(unreachable_code)]
+            device("wgpu")
+        }
+        "cuda" => {
+            #[cfg(feature = "cuda")]
+            {
+                return Ok(Device::cuda(index));
+            }
+            #[allow(unreachable_code)]
+            device("cuda")
+        }
+        _ => device(base),
     }
 }

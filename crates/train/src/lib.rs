@@ -2,8 +2,8 @@
 //! AdamW with the paper's, RAFT-Stereo's and FFA-Net's schedules, global-norm clipping,
 //! checkpoints with the optimizer state so `--resume` continues exactly, the data pipeline
 //! (FlyingShapes or any `stereo-io` layout, fog from `fogsynth` on the fly, crops and jitter,
-//! every random choice from (seed, step, slot)), validation on a held-out set, `log.csv` and
-//! `training.png`.
+//! every random choice from (seed, step, slot)), data-parallel steps over several devices,
+//! validation on a held-out set, `log.csv` and `training.png`.
 //!
 //! A network takes part by implementing [`Task`]: its loss terms for a batch, how its weights
 //! are stored, how it is scored. This crate knows no network, no loss and no weight format.
@@ -14,6 +14,7 @@ pub mod device;
 pub mod error;
 pub mod log;
 pub mod optim;
+mod parallel;
 pub mod run;
 pub mod validate;
 

@@ -10,7 +10,7 @@ use crate::log::{self, StepLog, Values};
 use crate::optim::clip_global_norm;
 use crate::validate::ValSet;
 use burn::module::Module;
-use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer, OptimizerRecord};
+use burn::optim::{AdamWConfig, ModuleOptimizer, OptimizerRecord};
 use burn::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -102,6 +102,12 @@ pub trait Task {
         batch: &HostBatch,
         device: &Device,
     ) -> Result<Terms, TrainError>;
+    /// The weight of a part of a batch in data-parallel training: its share of what the loss
+    /// averages over (default: its samples; a loss that is a mean over pixels returns them),
+    /// so that the parts' weighted gradients sum to the whole batch's.
+    fn share(&self, part: &HostBatch) -> f64 {
+        part.batch as f64
+    }
     /// Scores on the held-out set, in the order of [`Task::val_columns`].
     fn validate(
         &self,
@@ -292,7 +298,19 @@ impl Run {
         on_step: &mut dyn FnMut(&StepLog),
     ) -> Result<Summary, TrainError> {
         task.check(&self.cfg)?;
-        let device = crate::device::device(self.cfg.device.as_str())?;
+        let device = match self.cfg.devices.first() {
+            Some(d) => crate::device::device(d)?,
+            None => crate::device::device(self.cfg.device.as_str())?,
+        };
+        // Data-parallel devices after the first (the CPU's one device may repeat: the parts
+        // then run one after another, which tests the summation).
+        let others = self
+            .cfg
+            .devices
+            .iter()
+            .skip(1)
+            .map(|d| crate::device::device(d).map(Device::autodiff))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut data = self.cfg.data.clone();
         for p in [&mut data.root, &mut data.fog_root].into_iter().flatten() {
             *p = self.resolve(p);
@@ -384,20 +402,19 @@ impl Run {
             let t0 = Instant::now();
             let hb = sampler.batch(step)?;
             let lr = self.cfg.optim.lr_at(step, total_steps);
-            let (optim_ref, ad_ref, hb_ref) = (&mut optim, &ad, &hb);
+            let (optim_ref, ad_ref, hb_ref, others_ref) = (&mut optim, &ad, &hb, &others);
             // A backend that cannot run an op panics inside burn; that becomes an error naming
             // the device and the step, and the last checkpoint stays as it was.
             let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
                 move || -> Result<(T::Model, Terms, f32), TrainError> {
-                    let terms = task.step(&model, hb_ref, ad_ref)?;
-                    let total: f32 = terms.total.clone().into_scalar();
+                    let (terms, total, mut grads) =
+                        crate::parallel::gradients(task, &model, hb_ref, ad_ref, others_ref)?;
                     if !total.is_finite() {
                         return Err(TrainError::Data(format!(
                             "the loss became {total} at step {} (lower optim.lr?)",
                             step + 1
                         )));
                     }
-                    let mut grads = GradientsParams::from_grads(terms.total.backward(), &model);
                     clip_global_norm(&model, &mut grads, self.cfg.optim.clip);
                     Ok((optim_ref.step(lr, model, grads), terms, total))
                 },

@@ -2,6 +2,7 @@
 //! aggregation of each source, documented in `docs/metrics.md` with that source.
 
 mod depth_protocols;
+mod drivingstereo;
 mod kitti;
 mod middlebury;
 mod raft;
@@ -47,6 +48,8 @@ pub enum Protocol {
     Depth,
     /// Every disparity metric over all valid GT (optionally below a max disparity), pooled.
     All { max_disp: Option<f32> },
+    /// DrivingStereo: EPE, D1, bad-1/2/3 over 0 < gt < 192, pooled and per image.
+    DrivingStereo,
 }
 
 /// One scored sample: display metrics for the per-sample table, and what aggregation needs.
@@ -62,7 +65,7 @@ pub struct Scored {
 pub(crate) const TAUS: [f32; 5] = [1.0, 2.0, 3.0, 4.0, 5.0];
 
 impl Protocol {
-    pub const NAMES: [&'static str; 18] = [
+    pub const NAMES: [&'static str; 19] = [
         "sceneflow",
         "dssmd",
         "dssmd-kitti",
@@ -81,6 +84,7 @@ impl Protocol {
         "pixelaccurate-binned-anchor",
         "depth",
         "all",
+        "drivingstereo",
     ];
 
     /// Parses a protocol name; `raft-stereo` picks the validator of `layout`; `dssmd:batch=N`
@@ -130,6 +134,7 @@ impl Protocol {
             "pixelaccurate-binned" => Protocol::PixelAccurate(Some(Binning::Corrected)),
             "pixelaccurate-binned-anchor" => Protocol::PixelAccurate(Some(Binning::Anchor)),
             "depth" => Protocol::Depth,
+            "drivingstereo" => Protocol::DrivingStereo,
             "all" => Protocol::All {
                 max_disp: num("max")?.map(|v| v as f32),
             },
@@ -158,6 +163,7 @@ impl Protocol {
             Protocol::PixelAccurate(Some(Binning::Corrected)) => "pixelaccurate-binned".into(),
             Protocol::PixelAccurate(Some(Binning::Anchor)) => "pixelaccurate-binned-anchor".into(),
             Protocol::Depth => "depth".into(),
+            Protocol::DrivingStereo => "drivingstereo".into(),
             Protocol::All { max_disp: None } => "all".into(),
             Protocol::All { max_disp: Some(m) } => format!("all:max={m}"),
         }
@@ -201,6 +207,7 @@ impl Protocol {
             Protocol::RaftStereo(set) => raft::score(s, *set),
             Protocol::PixelAccurate(b) => depth_protocols::score_pixelaccurate(s, *b)?,
             Protocol::Depth => depth_protocols::score_depth(s)?,
+            Protocol::DrivingStereo => drivingstereo::score(s),
         };
         sc.id = s.id.clone();
         Ok(sc)
@@ -215,6 +222,7 @@ impl Protocol {
             Protocol::Kitti2012 | Protocol::Middlebury | Protocol::Eth3d => mean_of_metrics(scored),
             Protocol::RaftStereo(set) => raft::aggregate(scored, *set),
             Protocol::PixelAccurate(_) | Protocol::Depth => mean_of_metrics(scored),
+            Protocol::DrivingStereo => drivingstereo::aggregate(scored),
         }
     }
 }

@@ -4,6 +4,7 @@
 //! A layout is named (`--layout kitti2015`) or detected: each layout's detector looks for the
 //! folder names its dataset ships and the first that finds samples wins.
 
+pub mod drivingstereo;
 mod kitti;
 mod middlebury;
 pub mod pixelaccurate;
@@ -38,16 +39,22 @@ pub enum LayoutKind {
     PixelAccurate,
     /// fogbench's generated scenes: the flat SceneFlow layout plus `calib.txt`.
     FlyingShapes,
+    /// DrivingStereo train/test: `{train,test}-left-image/[left-image-{half,full}-size/]<seq>/…`.
+    DrivingStereo,
+    /// DrivingStereo's weather sets: `{foggy,rainy,sunny,cloudy}/left-image-{half,full}-size/…`.
+    DrivingStereoWeather,
 }
 
 impl LayoutKind {
-    pub const ALL: [LayoutKind; 9] = [
+    pub const ALL: [LayoutKind; 11] = [
         LayoutKind::FlyingShapes,
         LayoutKind::SceneFlowFlat,
         LayoutKind::SceneFlow,
         LayoutKind::Kitti2015,
         LayoutKind::Kitti2012,
         LayoutKind::PixelAccurate,
+        LayoutKind::DrivingStereo,
+        LayoutKind::DrivingStereoWeather,
         LayoutKind::Eth3d,
         LayoutKind::Middlebury2014,
         LayoutKind::Middlebury2006,
@@ -64,6 +71,8 @@ impl LayoutKind {
             LayoutKind::Eth3d => "eth3d",
             LayoutKind::PixelAccurate => "pixelaccurate",
             LayoutKind::FlyingShapes => "flyingshapes",
+            LayoutKind::DrivingStereo => "drivingstereo",
+            LayoutKind::DrivingStereoWeather => "drivingstereo-weather",
         }
     }
 
@@ -385,6 +394,8 @@ pub fn discover(root: &Path, layout: Option<LayoutKind>, opts: &LayoutOptions) -
             LayoutKind::Middlebury2006 => middlebury::middlebury2006(root),
             LayoutKind::Eth3d => middlebury::eth3d(root),
             LayoutKind::PixelAccurate => pixelaccurate::samples(root),
+            LayoutKind::DrivingStereo => Ok(drivingstereo::train_test(root)),
+            LayoutKind::DrivingStereoWeather => Ok(drivingstereo::weather(root)),
         }
     };
     let finish = |layout: LayoutKind, mut samples: Vec<Sample>| -> Result<Dataset> {

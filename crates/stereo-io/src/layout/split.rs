@@ -6,7 +6,8 @@
 //!   first author's parameter lists (Magicboomliu/DSSMD `filenames/*.list`, `*_para.txt`)
 //!   select their samples directly;
 //! - `sceneflow-test` / `sceneflow-train`: FlyingThings3D `TEST` (4370 pairs) / `TRAIN`;
-//! - `weather:NAME`: PixelAccurateDepth samples of one weather (`weather:clear`, `weather:fog45`);
+//! - `weather:NAME`: PixelAccurateDepth samples of one weather (`weather:clear`, `weather:fog45`),
+//!   or DrivingStereo's (`weather:foggy`; `weather:rainy/full` for one size);
 //! - `first:N`: the first N samples by id (quick runs).
 
 use super::Dataset;
@@ -57,8 +58,11 @@ pub fn apply(ds: &mut Dataset, spec: &str) -> Result<()> {
         };
         ds.samples.retain(|s| components_contain(&s.id, part));
     } else if let Some(w) = spec.strip_prefix("weather:") {
+        // DrivingStereo ids start with the weather (and size): `foggy/half/…`.
+        let prefix = format!("{w}/");
         ds.samples.retain(|s| {
             super::pixelaccurate::PixelAccurateId::parse(&s.id).is_some_and(|p| p.weather == w)
+                || (s.id.starts_with(&prefix) && !w.is_empty())
         });
     } else if let Some(n) = spec.strip_prefix("first:") {
         let n: usize = n.parse().map_err(|_| IoError::Dataset {

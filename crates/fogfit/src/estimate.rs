@@ -1,0 +1,390 @@
+//! One image's fog: β and the airlight A of `I = J·T + A·(1 − T)`, `T = exp(−β·z)`, from the
+//! foggy image I and the distance z of each pixel, with or without the clean image J.
+//!
+//! - With J the model is exact: for a given β the airlight is linear least squares per channel,
+//!   `A = Σ(I − J·T)(1 − T) / Σ(1 − T)²`, and β minimises the residual (a log-spaced grid, then
+//!   golden section); pixels whose residual is far above the median are dropped once and the
+//!   fit repeated.
+//! - Without J: A from the most opaque pixels (the sky, `z = ∞`, when there is enough of it;
+//!   else the deepest 0.1 %), then β as minus the slope of `ln |I − A|` against z by robust
+//!   (Huber-weighted) least squares; `ln |J − A|` goes into the intercept, which is exact when
+//!   the scene's colours do not change with distance.
+
+use crate::error::FitError;
+use fogsynth::render::srgb_to_linear;
+
+/// A foggy image and the distance of its pixels.
+pub struct Observation<'a> {
+    pub width: usize,
+    pub height: usize,
+    /// 1 or 3, interleaved.
+    pub channels: usize,
+    /// Values in [0, 1].
+    pub foggy: &'a [f32],
+    /// The same scene without fog, if recorded.
+    pub clean: Option<&'a [f32]>,
+    /// Distance along which the fog attenuates (metres): NaN unknown, +∞ sky.
+    pub distance: &'a [f32],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    /// Fit in linear light (sRGB decoded), for fog rendered that way.
+    pub linear: bool,
+    /// At most this many pixels, taken at a fixed stride over the valid ones.
+    pub max_pixels: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            linear: false,
+            max_pixels: 1 << 16,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// With the clean image: the model fitted exactly.
+    WithClean,
+    /// From the foggy image alone.
+    FoggyOnly,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::WithClean => "with-clean",
+            Method::FoggyOnly => "foggy-only",
+        }
+    }
+}
+
+/// One image's fitted fog.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Fit {
+    pub beta: f64,
+    /// Standard error of β from the fit's residuals (its confidence).
+    pub beta_se: f64,
+    /// Grey images repeat their one value.
+    pub airlight: [f32; 3],
+    /// Pixels the fit used (after dropping outliers).
+    pub pixels: usize,
+    /// Root-mean-square residual of the fitted model (intensity, or ln-intensity without J).
+    pub rms: f64,
+    pub method: Method,
+}
+
+impl Fit {
+    /// Visibility in metres (the distance at which T = 5 %).
+    pub fn visibility(&self) -> f64 {
+        fogsynth::params::visibility_from_beta(self.beta)
+    }
+}
+
+/// Valid pixels: every `k`-th pixel with a known, positive distance (`k` so that at most
+/// `max` remain), as (distance, foggy, clean) with `c` values each.
+struct Samples {
+    z: Vec<f64>,
+    i: Vec<f64>,
+    j: Vec<f64>,
+    c: usize,
+}
+
+fn samples(o: &Observation, opts: &FitOptions) -> Result<Samples, FitError> {
+    let n = o.width * o.height;
+    let c = o.channels;
+    if !(c == 1 || c == 3) {
+        return Err(FitError::Input(format!("{c} channels: 1 or 3")));
+    }
+    if o.foggy.len() != n * c || o.distance.len() != n || o.clean.is_some_and(|j| j.len() != n * c)
+    {
+        return Err(FitError::Input(
+            "the image, the clean image and the distance map differ in size".into(),
+        ));
+    }
+    let valid: Vec<usize> = (0..n)
+        .filter(|&p| {
+            let z = o.distance[p];
+            !z.is_nan() && z > 0.0
+        })
+        .collect();
+    let step = valid.len().div_ceil(opts.max_pixels.max(1)).max(1);
+    let dec = |v: f32| {
+        let v = v.clamp(0.0, 1.0);
+        f64::from(if opts.linear { srgb_to_linear(v) } else { v })
+    };
+    let mut s = Samples {
+        z: Vec::new(),
+        i: Vec::new(),
+        j: Vec::new(),
+        c,
+    };
+    for &p in valid.iter().step_by(step) {
+        s.z.push(f64::from(o.distance[p]));
+        for k in 0..c {
+            s.i.push(dec(o.foggy[p * c + k]));
+            if let Some(j) = o.clean {
+                s.j.push(dec(j[p * c + k]));
+            }
+        }
+    }
+    if s.z.len() < 16 {
+        return Err(FitError::Input(format!(
+            "{} pixels with a known distance; at least 16 are needed",
+            s.z.len()
+        )));
+    }
+    Ok(s)
+}
+
+fn encode(a: f64, linear: bool) -> f32 {
+    let a = a.clamp(0.0, 1.0) as f32;
+    if linear {
+        fogsynth::render::linear_to_srgb(a)
+    } else {
+        a
+    }
+}
+
+fn to_rgb(a: &[f64], linear: bool) -> [f32; 3] {
+    match a {
+        [g] => [encode(*g, linear); 3],
+        [r, g, b] => [encode(*r, linear), encode(*g, linear), encode(*b, linear)],
+        _ => [0.0; 3],
+    }
+}
+
+/// Fits one image.
+pub fn fit(o: &Observation, opts: &FitOptions) -> Result<Fit, FitError> {
+    let s = samples(o, opts)?;
+    if o.clean.is_some() {
+        fit_with_clean(&s, opts)
+    } else {
+        fit_foggy_only(&s, opts)
+    }
+}
+
+/// For a given β: the least-squares airlight per channel and the residual sum of squares,
+/// over the pixels `keep` marks, in one pass: with `e = I − J·T` and `u = 1 − T`, the
+/// airlight is `Σe·u / Σu²` and the residual `Σe² − (Σe·u)² / Σu²` per channel.
+fn airlight_and_residual(s: &Samples, beta: f64, keep: &[bool]) -> (Vec<f64>, f64) {
+    let c = s.c;
+    let (mut eu, mut ee, mut uu) = ([0f64; 3], [0f64; 3], 0f64);
+    for (p, &z) in s.z.iter().enumerate() {
+        if !keep[p] {
+            continue;
+        }
+        let t = (-beta * z).exp();
+        let u = 1.0 - t;
+        uu += u * u;
+        for k in 0..c {
+            let e = s.i[p * c + k] - s.j[p * c + k] * t;
+            eu[k] += e * u;
+            ee[k] += e * e;
+        }
+    }
+    let a: Vec<f64> = (0..c)
+        .map(|k| if uu > 0.0 { eu[k] / uu } else { 0.0 })
+        .collect();
+    let r = (0..c)
+        .map(|k| {
+            if uu > 0.0 {
+                ee[k] - eu[k] * eu[k] / uu
+            } else {
+                ee[k]
+            }
+        })
+        .sum::<f64>()
+        .max(0.0);
+    (a, r)
+}
+
+fn pixel_residual(s: &Samples, p: usize, t: f64, a: &[f64]) -> f64 {
+    (0..s.c)
+        .map(|k| {
+            let e = s.i[p * s.c + k] - s.j[p * s.c + k] * t - a[k] * (1.0 - t);
+            e * e
+        })
+        .sum()
+}
+
+/// β minimising the residual: the best of a log-spaced grid over [1e-5, 5] m⁻¹ (on every
+/// 8th pixel), refined by golden section between its neighbours (on all of them); with
+/// `near`, only a ±10 % bracket around it is searched.
+fn best_beta(s: &Samples, keep: &[bool], near: Option<f64>) -> f64 {
+    const N: usize = 32;
+    let (lo, hi) = (1e-5f64.ln(), 5f64.ln());
+    let at = |k: usize| lo + (hi - lo) * k as f64 / (N - 1) as f64;
+    let cost = |lb: f64| airlight_and_residual(s, lb.exp(), keep).1;
+    let (mut a, mut b) = match near {
+        Some(beta) => (beta.ln() - 0.1, beta.ln() + 0.1),
+        None => {
+            let coarse: Vec<bool> = keep
+                .iter()
+                .enumerate()
+                .map(|(p, &k)| k && p % 8 == 0)
+                .collect();
+            let best = (0..N)
+                .map(|k| (k, airlight_and_residual(s, at(k).exp(), &coarse).1))
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .map_or(0, |b| b.0);
+            (at(best.saturating_sub(1)), at((best + 1).min(N - 1)))
+        }
+    };
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
+    let (mut f1, mut f2) = (cost(x1), cost(x2));
+    // 30 steps shrink the bracket by 0.618³⁰ ≈ 5e-7.
+    for _ in 0..30 {
+        if f1 < f2 {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = cost(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = cost(x2);
+        }
+    }
+    ((a + b) / 2.0).exp()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn fit_with_clean(s: &Samples, opts: &FitOptions) -> Result<Fit, FitError> {
+    let n = s.z.len();
+    let mut keep = vec![true; n];
+    let mut beta = best_beta(s, &keep, None);
+    // One robust pass: pixels the model cannot explain (noise spikes, saturation, moving
+    // objects between the clean and the foggy recording) are dropped and the fit repeated.
+    let (a, _) = airlight_and_residual(s, beta, &keep);
+    let res: Vec<f64> = (0..n)
+        .map(|p| pixel_residual(s, p, (-beta * s.z[p]).exp(), &a))
+        .collect();
+    let cut = 9.0 * median(res.clone()).max(1e-12);
+    for (k, r) in keep.iter_mut().zip(&res) {
+        *k = *r <= cut;
+    }
+    if keep.iter().filter(|&&k| k).count() >= n / 2 {
+        beta = best_beta(s, &keep, Some(beta));
+    } else {
+        keep.fill(true);
+    }
+    let (a, r) = airlight_and_residual(s, beta, &keep);
+    let used = keep.iter().filter(|&&k| k).count();
+    let dof = (used * s.c).saturating_sub(s.c + 1).max(1) as f64;
+    // Standard error from the curvature of the residual at its minimum.
+    let h = beta * 1e-3;
+    let rr = |b: f64| airlight_and_residual(s, b, &keep).1;
+    let curv = (rr(beta + h) - 2.0 * r + rr(beta - h)) / (h * h);
+    let sigma2 = r / dof;
+    let beta_se = if curv > 0.0 {
+        (2.0 * sigma2 / curv).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    Ok(Fit {
+        beta,
+        beta_se,
+        airlight: to_rgb(&a, opts.linear),
+        pixels: used,
+        rms: (r / (used * s.c) as f64).sqrt(),
+        method: Method::WithClean,
+    })
+}
+
+fn fit_foggy_only(s: &Samples, opts: &FitOptions) -> Result<Fit, FitError> {
+    let (n, c) = (s.z.len(), s.c);
+    // The most opaque pixels: the sky if it is at least 0.1 % of the pixels, else the deepest
+    // 0.1 % (at least 16).
+    let sky: Vec<usize> = (0..n).filter(|&p| s.z[p].is_infinite()).collect();
+    let want = (n / 1000).max(16);
+    let opaque: Vec<usize> = if sky.len() >= want {
+        sky
+    } else {
+        let mut idx: Vec<usize> = (0..n).filter(|&p| s.z[p].is_finite()).collect();
+        idx.sort_by(|&x, &y| s.z[y].total_cmp(&s.z[x]).then(x.cmp(&y)));
+        idx.truncate(want);
+        idx
+    };
+    let a: Vec<f64> = (0..c)
+        .map(|k| median(opaque.iter().map(|&p| s.i[p * c + k]).collect()))
+        .collect();
+    // ln |I − A| against z, where the difference is above quantisation.
+    let (mut zs, mut ys) = (Vec::new(), Vec::new());
+    for p in (0..n).filter(|&p| s.z[p].is_finite()) {
+        let d = (0..c).map(|k| (s.i[p * c + k] - a[k]).abs()).sum::<f64>() / c as f64;
+        if d > 1.0 / 255.0 {
+            zs.push(s.z[p]);
+            ys.push(d.ln());
+        }
+    }
+    if zs.len() < 16 {
+        return Err(FitError::Input(format!(
+            "only {} pixels differ from the airlight; the image holds too little contrast to fit",
+            zs.len()
+        )));
+    }
+    let (slope, se, rms) = huber_line(&zs, &ys);
+    let beta = -slope;
+    if beta.is_nan() || beta <= 0.0 {
+        return Err(FitError::Input(format!(
+            "the contrast does not fall with distance (slope {slope:.3e} per m): no fog to fit"
+        )));
+    }
+    Ok(Fit {
+        beta,
+        beta_se: se,
+        airlight: to_rgb(&a, opts.linear),
+        pixels: zs.len(),
+        rms,
+        method: Method::FoggyOnly,
+    })
+}
+
+/// Huber-weighted least squares of y = a + b·x (iteratively reweighted, scale from the MAD):
+/// (b, standard error of b, weighted RMS residual).
+fn huber_line(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let n = x.len();
+    let mut w = vec![1f64; n];
+    let (mut a, mut b) = (0f64, 0f64);
+    for _ in 0..10 {
+        let sw: f64 = w.iter().sum();
+        let mx = x.iter().zip(&w).map(|(v, w)| v * w).sum::<f64>() / sw;
+        let my = y.iter().zip(&w).map(|(v, w)| v * w).sum::<f64>() / sw;
+        let sxx: f64 = x.iter().zip(&w).map(|(v, w)| w * (v - mx).powi(2)).sum();
+        let sxy: f64 = (0..n).map(|i| w[i] * (x[i] - mx) * (y[i] - my)).sum();
+        b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        a = my - b * mx;
+        let r: Vec<f64> = (0..n).map(|i| y[i] - a - b * x[i]).collect();
+        let mad = median(r.iter().map(|v| v.abs()).collect()) / 0.6745;
+        let k = 1.345 * mad.max(1e-12);
+        for (wi, ri) in w.iter_mut().zip(&r) {
+            *wi = if ri.abs() <= k { 1.0 } else { k / ri.abs() };
+        }
+    }
+    let sw: f64 = w.iter().sum();
+    let mx = x.iter().zip(&w).map(|(v, w)| v * w).sum::<f64>() / sw;
+    let sxx: f64 = x.iter().zip(&w).map(|(v, w)| w * (v - mx).powi(2)).sum();
+    let ss: f64 = (0..n).map(|i| w[i] * (y[i] - a - b * x[i]).powi(2)).sum();
+    let sigma2 = ss / (sw - 2.0).max(1.0);
+    let se = if sxx > 0.0 {
+        (sigma2 / sxx).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    (b, se, (ss / sw).sqrt())
+}
