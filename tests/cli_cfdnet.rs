@@ -227,11 +227,13 @@ fn losses(out: &Path) -> Vec<(f64, f64)> {
 fn a_batch_split_over_two_devices_trains_as_the_whole_batch() {
     // Three samples over two devices (parts of 2 and 1), a smooth step (epsilon 1: the update
     // is lr·g, so step 2's loss reads the summed gradients, not Adam's sign of them), no clip.
+    // Disparities ≥ 12 px are not supervised, so the parts hold different pixel counts and
+    // weighing them by samples instead of pixels would show.
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("c.toml");
     std::fs::write(
         &cfg,
-        "stage = \"student-c\"\nsteps = 3\nbatch = 3\niters = 2\n[optim]\nlr = 0.05\nepsilon = 1.0\nclip = 0.0\nweight_decay = 0.0\nschedule = \"constant\"\n[data]\ncount = 3\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n",
+        "stage = \"student-c\"\nsteps = 3\nbatch = 3\niters = 2\n[loss]\nmax_disp = 12\n[optim]\nlr = 0.05\nepsilon = 1.0\nclip = 0.0\nweight_decay = 0.0\nschedule = \"constant\"\n[data]\ncount = 3\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n",
     )
     .unwrap();
     let (one, two) = (dir.path().join("one"), dir.path().join("two"));
@@ -248,7 +250,7 @@ fn a_batch_split_over_two_devices_trains_as_the_whole_batch() {
     let (a, b) = (losses(&one), losses(&two));
     assert_eq!(a.len(), 3);
     for (step, (x, y)) in a.iter().zip(&b).enumerate() {
-        let close = |p: f64, q: f64| (p - q).abs() <= 1e-4 * p.abs().max(1.0);
+        let close = |p: f64, q: f64| (p - q).abs() <= 1e-4 * p.abs();
         assert!(
             close(x.0, y.0) && close(x.1, y.1),
             "step {}: {x:?} vs {y:?}",

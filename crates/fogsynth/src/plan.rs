@@ -96,9 +96,14 @@ fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
             "{len} bytes; a manifest is at most {MAX_FITTED_BYTES}"
         )));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+    // Quoted fields (an id with a comma, a reason with a newline) are read as CSV.
+    let mut records = stereo_io::csv::records(&bytes);
+    let head: Vec<String> = match records.next() {
+        Some(Ok((_, h))) => h,
+        Some(Err((line, why))) => return Err(fail(format!("line {line}: {why}"))),
+        None => Vec::new(),
+    };
     let col = |n: &str| {
         head.iter()
             .position(|h| h.trim() == n)
@@ -112,8 +117,8 @@ fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
     );
     let status = head.iter().position(|h| h.trim() == "status");
     let mut rows = Vec::new();
-    for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
+    for rec in records {
+        let (line, f) = rec.map_err(|(line, why)| fail(format!("line {line}: {why}")))?;
         if status.is_some_and(|s| f.get(s).is_some_and(|v| v.trim() != "ok")) {
             continue;
         }
@@ -121,13 +126,7 @@ fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
             f.get(i)
                 .and_then(|v| v.trim().parse::<f64>().ok())
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    fail(format!(
-                        "line {}: column {} is not a number",
-                        k + 2,
-                        head[i]
-                    ))
-                })
+                .ok_or_else(|| fail(format!("line {line}: column {} is not a number", head[i])))
         };
         let params = FogParams {
             beta: num(b)?,
@@ -135,7 +134,7 @@ fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
         };
         params
             .validate()
-            .map_err(|e| fail(format!("line {}: {e}", k + 2)))?;
+            .map_err(|e| fail(format!("line {line}: {e}")))?;
         rows.push((params.beta, params.airlight));
     }
     if rows.is_empty() {
@@ -195,10 +194,19 @@ impl FogPlan {
             }
             (AirlightSource::Fitted, _) => {
                 return Err(crate::error::FogError::InvalidParameter(
-                    "a fitted airlight needs fitted β (fitted:FILE)".into(),
+                    "a fitted preset (fitted:FILE) sets β and airlight together: give it without \
+                     beta or visibility, or give those with an airlight and no preset"
+                        .into(),
                 ));
             }
         };
+        if let (BetaSource::Fitted(rows), AirlightSource::Fitted) = (&self.beta, &self.airlight) {
+            // The pairs as drawn (a manifest may hold millions: not their cross product).
+            for &(beta, airlight) in rows.iter() {
+                FogParams { beta, airlight }.validate()?;
+            }
+            return Ok(());
+        }
         for &beta in &betas {
             for &airlight in &airlights {
                 FogParams { beta, airlight }.validate()?;
@@ -287,8 +295,8 @@ mod tests {
         std::fs::write(
             &p,
             "id,beta,beta_se,visibility_m,airlight_r,airlight_g,airlight_b,pixels,rms,method,status\n\
-             a,0.05,0.001,59.9,0.8,0.81,0.82,100,0.01,with-clean,ok\n\
-             b,,,,,,,,,,failed: no depth\n\
+             \"a, the first\",0.05,0.001,59.9,0.8,0.81,0.82,100,0.01,with-clean,ok\n\
+             \"b, the second\",,,,,,,,,,\"failed: no depth\nat all\"\n\
              c,0.02,0.001,149.8,0.9,0.9,0.9,100,0.01,foggy-only,ok\n",
         )
         .unwrap();

@@ -2,7 +2,7 @@
 //! from, so that a number from fogbench means what the same number means in a paper.
 //!
 //! Protocols (`sceneflow`, `dssmd`, `kitti2015`, `kitti2012`, `middlebury`, `eth3d`,
-//! `raft-stereo`, `pixelaccurate` and variants) fix the masks, the treatment of invalid
+//! `raft-stereo`, `pixelaccurate`, `drivingstereo` and variants) fix the masks, the treatment of invalid
 //! predictions, the thresholds and the aggregation (pooled over pixels, averaged per image, or
 //! per distance bin). Samples are scored independently (in parallel) into small accumulators and
 //! then aggregated, so a 200-frame folder never sits in memory. The crate also draws the KITTI

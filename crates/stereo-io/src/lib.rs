@@ -2,9 +2,10 @@
 //!
 //! This crate is what every other fogbench crate reads the world through. It reads and writes
 //! the files stereo researchers exchange (PNG/JPEG/WebP images; PFM, KITTI and Middlebury PNG,
-//! NumPy and OpenEXR disparity), parses every calibration format of the supported datasets, and
-//! enumerates the samples of SceneFlow, KITTI 2012/2015, Middlebury 2006/2014, ETH3D,
-//! PixelAccurateDepth and FlyingShapes from a root folder. Every writer is atomic (temporary
+//! uint16 PNG at other scales, NumPy and OpenEXR disparity), parses every calibration format of
+//! the supported datasets, and enumerates the samples of SceneFlow, KITTI 2012/2015, Middlebury
+//! 2006/2014, ETH3D, PixelAccurateDepth, DrivingStereo (train/test and its weather sets) and
+//! FlyingShapes from a root folder. Every writer is atomic (temporary
 //! file, then rename) and every error names the file and what is wrong. It also keeps the
 //! records that make resuming safe (`provenance`: who made each output from which inputs) and
 //! checks memory estimates before large buffers are allocated (`memory`).

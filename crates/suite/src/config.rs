@@ -317,6 +317,16 @@ impl BenchConfig {
                 }
             }
         }
+        for d in &self.datasets {
+            if let Some(v) = d.visibility
+                && (v.is_nan() || v <= 0.0)
+            {
+                return Err(format!(
+                    "dataset {}: visibility {v} must be positive metres (inf for clear recordings)",
+                    d.name
+                ));
+            }
+        }
         let labels: Vec<String> = self.models.iter().map(ModelEntry::label).collect();
         for a in &self.tables.ablation {
             if !labels.contains(a) {

@@ -2,10 +2,12 @@
 //!
 //! A TOML config names datasets (on disk, or FlyingShapes generated on the spot), fog
 //! conditions (clean, presets, fixed β or visibility, visibility sweeps), models by their
-//! registry names and the figures wanted. The run fogs each dataset once per condition through
+//! registry names (trained first where asked, once per training seed) and the figures wanted;
+//! datasets recorded in real fog may state their visibility. The run fogs each dataset once per condition through
 //! fogsynth, predicts with every model through a content-addressed cache (model identity ×
 //! input bytes), scores with the dataset's devkit protocol through metrics, and writes tables in
-//! the paper's shapes (markdown, LaTeX, CSV), a per-sample CSV, a robustness curve, qualitative
+//! the paper's shapes (markdown, LaTeX, CSV; seed groups as mean ± std), a per-sample CSV,
+//! robustness curves (synthetic sweeps and real visibility), qualitative
 //! grids, the dehazing quality (PSNR, SSIM) of models with a dehazing stage, and a report with
 //! provenance. A failing model or sample is a table cell marked failed
 //! with its reason, not an aborted run.
@@ -22,6 +24,7 @@ pub mod predict;
 pub mod prepare;
 pub mod quality;
 pub mod run;
+pub mod table_csv;
 pub mod tables;
 
 pub use config::BenchConfig;

@@ -5,7 +5,7 @@
 use crate::config::{BenchConfig, slug};
 use crate::error::{Result, SuiteError};
 use crate::run::Results;
-use crate::{grid, plot, tables};
+use crate::{grid, plot, table_csv, tables};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use stereo_io::atomic::write_bytes_atomic;
@@ -43,7 +43,12 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
     let ts = tables::tables(r, &cfg.tables.ablation);
     let md = tables::markdown(r, &ts);
     put(out, "table.md", md.as_bytes(), &mut files)?;
-    put(out, "table.csv", tables::csv(r, &ts).as_bytes(), &mut files)?;
+    put(
+        out,
+        "table.csv",
+        table_csv::csv(r, &ts).as_bytes(),
+        &mut files,
+    )?;
     put(
         out,
         "table.tex",
@@ -53,7 +58,7 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
     put(
         out,
         "per_sample.csv",
-        tables::per_sample_csv(r).as_bytes(),
+        table_csv::per_sample_csv(r).as_bytes(),
         &mut files,
     )?;
     let robust = plot::robustness(r, cfg.figures.robustness_metric.as_deref());

@@ -1,6 +1,7 @@
 //! The tables in the paper's shapes: methods × (clean | foggy) × metrics per dataset, the
-//! ablation rows, the depth metrics and the visibility sweep; rendered as markdown, LaTeX and a
-//! long-format CSV. Only numbers go in (no timings), so the same inputs give the same bytes.
+//! ablation rows (seed groups as mean ± std), the depth metrics, the visibility sweeps and the
+//! real-visibility tables; rendered as markdown and LaTeX here and as CSV in `table_csv`. Only
+//! numbers go in (no timings), so the same inputs give the same bytes.
 
 use crate::run::{Cell, Results};
 use std::fmt::Write;
@@ -37,14 +38,14 @@ impl Row {
 }
 
 /// What a row holds in one column.
-enum Stat {
+pub(crate) enum Stat {
     Missing,
     Failed(String),
     /// The value, or the mean, its standard deviation and count over the seeds.
     Value(f64, Option<(f64, usize)>),
 }
 
-fn stat(r: &Results, col: Col, row: &Row, key: &str) -> Stat {
+pub(crate) fn stat(r: &Results, col: Col, row: &Row, key: &str) -> Stat {
     let mut vals = Vec::new();
     for &mi in &row.members {
         match r.cells.get(&(col.0, col.1, mi)) {
@@ -258,7 +259,7 @@ fn real_visibility(r: &Results, rows: &[Row]) -> Vec<Table> {
         .metrics
         .iter()
         .map(|key| Table {
-            kind: "sweep",
+            kind: "real-visibility",
             title: format!("{} against real visibility", metric_label(key)),
             dataset: first,
             groups: real
@@ -286,7 +287,11 @@ fn cell_text(r: &Results, col: Col, row: &Row, key: &str) -> (String, Option<f64
         };
     };
     match stat(r, col, row, key) {
-        Stat::Value(v, None) => (value(e, key).map(|x| x.1).unwrap_or_default(), Some(v)),
+        // The mark compares shown values, so a single row and a seed group's mean agree in unit.
+        Stat::Value(v, None) => (
+            value(e, key).map(|x| x.1).unwrap_or_default(),
+            Some(v * scale(e, key)),
+        ),
         Stat::Value(v, Some((sd, _))) => {
             let (k, d) = (scale(e, key), decimals(key));
             (format!("{:.d$} ± {:.d$}", v * k, sd * k), Some(v * k))
@@ -308,11 +313,15 @@ fn best(r: &Results, t: &Table, col: Col, key: &str) -> Option<f64> {
     }
 }
 
-fn group_label(r: &Results, (di, ci): Col) -> String {
-    match r.datasets[di].visibility {
-        Some(v) if v.is_infinite() => return "clear".into(),
-        Some(v) => return format!("V = {v} m"),
-        None => {}
+/// A column group's heading: the condition, a synthetic sweep's visibility, or in the
+/// real-visibility table the dataset's recorded one.
+fn group_label(r: &Results, t: &Table, (di, ci): Col) -> String {
+    if t.kind == "real-visibility" {
+        return match r.datasets[di].visibility {
+            Some(v) if v.is_infinite() => "clear".into(),
+            Some(v) => format!("V = {v} m"),
+            None => r.datasets[di].name.clone(),
+        };
     }
     match &r.conditions[ci].sweep {
         Some((_, v)) => format!("V = {v} m"),
@@ -320,7 +329,12 @@ fn group_label(r: &Results, (di, ci): Col) -> String {
     }
 }
 
-fn columns(t: &Table) -> Vec<(Col, String)> {
+/// Tables whose columns are visibilities of one metric (headed by the visibility alone).
+fn is_sweep(t: &Table) -> bool {
+    matches!(t.kind, "sweep" | "real-visibility")
+}
+
+pub(crate) fn columns(t: &Table) -> Vec<(Col, String)> {
     t.groups
         .iter()
         .flat_map(|(col, keys)| keys.iter().map(move |k| (*col, k.clone())))
@@ -335,10 +349,10 @@ pub fn markdown(r: &Results, tables: &[Table]) -> String {
         let mut header = vec!["Method".to_string()];
         header.extend(cols.iter().map(|(ci, k)| {
             let arrow = if higher_is_better(k) { "↑" } else { "↓" };
-            if t.kind == "sweep" {
-                group_label(r, *ci)
+            if is_sweep(t) {
+                group_label(r, t, *ci)
             } else {
-                format!("{} {} {arrow}", group_label(r, *ci), metric_label(k))
+                format!("{} {} {arrow}", group_label(r, t, *ci), metric_label(k))
             }
         }));
         let _ = writeln!(s, "| {} |", header.join(" | "));
@@ -413,21 +427,21 @@ pub fn latex(r: &Results, tables: &[Table]) -> String {
                 .join("|")
         });
         s.push_str("\\hline\n");
-        if t.kind != "sweep" {
+        if !is_sweep(t) {
             let mut top = vec!["".to_string()];
             for (ci, keys) in &t.groups {
                 top.push(format!(
                     "\\multicolumn{{{}}}{{c}}{{{}}}",
                     keys.len(),
-                    tex_escape(&group_label(r, *ci))
+                    tex_escape(&group_label(r, t, *ci))
                 ));
             }
             let _ = writeln!(s, "{} \\\\", top.join(" & "));
         }
         let mut header = vec!["Method".to_string()];
         header.extend(cols.iter().map(|(ci, k)| {
-            if t.kind == "sweep" {
-                tex_escape(&group_label(r, *ci))
+            if is_sweep(t) {
+                tex_escape(&group_label(r, t, *ci))
             } else {
                 let arrow = if higher_is_better(k) { "↑" } else { "↓" };
                 tex_escape(&format!("{}{arrow}", metric_label(k)))
@@ -454,126 +468,6 @@ pub fn latex(r: &Results, tables: &[Table]) -> String {
 }
 
 /// Long format: one line per (table, method, condition, metric), with the full-precision value.
-/// Seed groups add their standard deviation and count; `value` is then their mean.
-pub fn csv(r: &Results, tables: &[Table]) -> String {
-    let mut s = stereo_io::csv::line(&[
-        "table",
-        "dataset",
-        "method",
-        "condition",
-        "metric",
-        "value",
-        "status",
-        "std",
-        "n",
-    ]);
-    for t in tables {
-        for row in &t.rows {
-            for (ci, k) in columns(t) {
-                let (value, status, std, n) = match stat(r, ci, row, &k) {
-                    Stat::Value(v, None) => {
-                        (format!("{v}"), "ok".into(), String::new(), String::new())
-                    }
-                    Stat::Value(v, Some((sd, n))) => {
-                        (format!("{v}"), "ok".into(), format!("{sd}"), format!("{n}"))
-                    }
-                    Stat::Failed(why) => (
-                        String::new(),
-                        format!("failed: {why}"),
-                        String::new(),
-                        String::new(),
-                    ),
-                    Stat::Missing => {
-                        let scored = row.members.iter().any(|&mi| {
-                            matches!(r.cells.get(&(ci.0, ci.1, mi)), Some(Cell::Scored(_)))
-                        });
-                        if !scored {
-                            continue;
-                        }
-                        (String::new(), "ok".into(), String::new(), String::new())
-                    }
-                };
-                s.push_str(&stereo_io::csv::line(&[
-                    t.kind.to_string(),
-                    r.datasets[ci.0].name.clone(),
-                    row.label.clone(),
-                    r.conditions[ci.1].name.clone(),
-                    k,
-                    value,
-                    status,
-                    std,
-                    n,
-                ]));
-            }
-        }
-    }
-    s
-}
-
-/// Every sample's metrics: dataset, condition, method, sample id, status, then the metrics.
-pub fn per_sample_csv(r: &Results) -> String {
-    let mut s = String::new();
-    let mut keys: Vec<String> = Vec::new();
-    for c in r.cells.values() {
-        if let Cell::Scored(e) = c
-            && let Some(first) = e.per_sample.first()
-        {
-            for (k, _) in &first.metrics {
-                if !keys.contains(k) {
-                    keys.push(k.clone());
-                }
-            }
-        }
-    }
-    let mut header: Vec<String> = ["dataset", "condition", "method", "sample_id", "status"]
-        .iter()
-        .map(|x| x.to_string())
-        .collect();
-    header.extend(keys.iter().cloned());
-    s.push_str(&stereo_io::csv::line(&header));
-    for ((di, ci, mi), c) in &r.cells {
-        let lead = |id: &str, status: &str| {
-            vec![
-                r.datasets[*di].name.clone(),
-                r.conditions[*ci].name.clone(),
-                r.models[*mi].label.clone(),
-                id.to_string(),
-                status.to_string(),
-            ]
-        };
-        match c {
-            Cell::Scored(e) => {
-                for ps in &e.per_sample {
-                    let mut row = lead(&ps.id, "ok");
-                    for k in &keys {
-                        row.push(
-                            ps.metrics
-                                .iter()
-                                .find(|(n, _)| n == k)
-                                .map(|(_, v)| format!("{v}"))
-                                .unwrap_or_default(),
-                        );
-                    }
-                    s.push_str(&stereo_io::csv::line(&row));
-                }
-            }
-            Cell::Failed(why) => {
-                let failed = r.failures.get(&(*di, *ci, *mi));
-                for id in &r.datasets[*di].ids {
-                    let reason = failed
-                        .and_then(|f| f.iter().find(|(i, _)| i == id))
-                        .map(|(_, w)| format!("failed: {w}"))
-                        .unwrap_or_else(|| format!("not scored: {why}"));
-                    let mut row = lead(id, &reason);
-                    row.extend(keys.iter().map(|_| String::new()));
-                    s.push_str(&stereo_io::csv::line(&row));
-                }
-            }
-        }
-    }
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

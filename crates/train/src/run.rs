@@ -59,9 +59,9 @@ pub fn init_network<N: PartialEq, M>(
 }
 
 /// What a network implements to be trained by [`Run`].
-pub trait Task {
+pub trait Task: Sync {
     /// The module trained (forked onto the autodiff device during training).
-    type Model: Module + Clone;
+    type Model: Module + Clone + Send + Sync;
 
     /// Per-step columns of `log.csv` (loss terms, a score on the batch), in order.
     fn columns(&self) -> Vec<&'static str>;

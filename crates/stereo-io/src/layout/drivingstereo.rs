@@ -57,7 +57,13 @@ fn sequence(stem: &str) -> &str {
 fn calib_for(dirs: &[PathBuf], size: Size, seq: &str) -> CalibSource {
     let sub = format!("{}-image-calib", size.name());
     for d in dirs {
-        for dir in [d.join(&sub), d.clone()] {
+        // An unsized `SEQ.txt` is taken for half size only: full-size frames read with the
+        // half-size focal would halve every depth.
+        let unsized_ok = size == Size::Half;
+        for dir in [Some(d.join(&sub)), unsized_ok.then(|| d.clone())]
+            .into_iter()
+            .flatten()
+        {
             let p = dir.join(format!("{seq}.txt"));
             if p.is_file() {
                 return CalibSource::KittiFile(p, KittiCameras::DrivingStereo);
@@ -69,8 +75,8 @@ fn calib_for(dirs: &[PathBuf], size: Size, seq: &str) -> CalibSource {
     ))
 }
 
-/// Calibration folders beside `root` (and beside its parent, for a weather folder given as
-/// the root).
+/// Calibration folders: `root` itself (for its `*-image-calib/`), its `calib_*` and `calib`
+/// folders, and the same beside its parent (for a weather folder given as the root).
 fn calib_dirs(root: &Path, split: Option<&str>) -> Vec<PathBuf> {
     let mut bases = vec![root.to_path_buf()];
     if let Some(p) = root.parent() {
@@ -78,6 +84,8 @@ fn calib_dirs(root: &Path, split: Option<&str>) -> Vec<PathBuf> {
     }
     let mut out = Vec::new();
     for b in bases {
+        // `half-image-calib/` as the calibration archives unpack, beside the data.
+        out.push(b.clone());
         match split {
             Some(s) => out.push(b.join(format!("calib_{s}"))),
             None => {

@@ -58,11 +58,15 @@ pub fn apply(ds: &mut Dataset, spec: &str) -> Result<()> {
         };
         ds.samples.retain(|s| components_contain(&s.id, part));
     } else if let Some(w) = spec.strip_prefix("weather:") {
-        // DrivingStereo ids start with the weather (and size): `foggy/half/…`.
+        // DrivingStereo ids start with the weather (and size): `foggy/half/…`; only its four
+        // weathers count, so `weather:train` or `weather:TEST` select nothing.
         let prefix = format!("{w}/");
+        let driving = super::drivingstereo::WEATHERS
+            .iter()
+            .any(|d| w.split('/').next() == Some(*d));
         ds.samples.retain(|s| {
             super::pixelaccurate::PixelAccurateId::parse(&s.id).is_some_and(|p| p.weather == w)
-                || (s.id.starts_with(&prefix) && !w.is_empty())
+                || (driving && s.id.starts_with(&prefix))
         });
     } else if let Some(n) = spec.strip_prefix("first:") {
         let n: usize = n.parse().map_err(|_| IoError::Dataset {
