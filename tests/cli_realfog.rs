@@ -440,7 +440,10 @@ fn the_pixelaccurate_visibility_config_runs_on_a_miniature_copy() {
         assert_eq!(head.matches("V = ").count(), 17, "{head}");
     }
     // Each level's own table is headed by its condition, not by the recorded visibility.
-    let own = md.split("## fog45 (pixelaccurate, 1 sample)").nth(1).unwrap();
+    let own = md
+        .split("## fog45 (pixelaccurate, 1 sample)")
+        .nth(1)
+        .unwrap();
     let head = own.lines().find(|l| l.starts_with("| Method")).unwrap();
     assert!(head.contains("| as recorded RMSE ↓"), "{head}");
     assert!(out.join("robustness.png").is_file());
