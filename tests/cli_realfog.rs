@@ -304,6 +304,17 @@ fn fit_fog_recovers_synth_fog_and_fitted_presets_draw_it_back() {
         &format!("fitted:{}", bad.display()),
     ]);
     assert!(e.contains("bad.csv") && e.contains("airlight_r"), "{e}");
+    // The fit never writes into a dataset it reads.
+    let e = fails(&[
+        "fit-fog",
+        "--root",
+        s(&fog),
+        "--clean-root",
+        s(&fs),
+        "--out",
+        s(&fs.join("fit")),
+    ]);
+    assert!(e.contains("inside the dataset"), "{e}");
     // Without depth there is nothing to fit against.
     let e = fails(&[
         "fit-fog",

@@ -57,7 +57,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         max_pixels: a.max_pixels,
     };
     let csv_path = a.out.join("fitted.csv");
-    stereo_io::ensure_not_input(&csv_path, &[&a.data.root])?;
+    // The manifest goes beside the data, never into a dataset it reads.
+    for root in std::iter::once(&a.data.root).chain(a.clean_root.as_ref()) {
+        anyhow::ensure!(
+            !stereo_io::atomic::is_within(&a.out, root),
+            "--out {} is inside the dataset {}: write the fit elsewhere",
+            a.out.display(),
+            root.display()
+        );
+    }
     let pb = super::progress::bar(ds.samples.len() as u64, "fit-fog");
     let rows = fit_dataset(&ds, &clean, &opts, &|| pb.inc(1));
     pb.finish_and_clear();

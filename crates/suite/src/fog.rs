@@ -102,7 +102,17 @@ pub fn fog_all(
                 .unwrap_or((DisparitySource::GroundTruth, String::new()));
             let seed = condition_seed(cfg.seed, &c.name);
             let plan = spec.plan(seed).map_err(|e| fail(e.to_string()))?;
-            let spec_json = serde_json::to_string(spec).map_err(|e| fail(e.to_string()))?;
+            let mut spec_json = serde_json::to_string(spec).map_err(|e| fail(e.to_string()))?;
+            // A fitted preset names a file: its content, not its path, decides the fog.
+            if let Some(f) = spec
+                .preset
+                .as_deref()
+                .and_then(|p| p.strip_prefix("fitted:"))
+            {
+                let h = crate::prepare::file_hash(Path::new(f))
+                    .map_err(|e| fail(format!("{f}: {e}")))?;
+                spec_json.push_str(&format!("\nfitted {h}"));
+            }
             let dir = fog_dir(
                 cache,
                 d,
