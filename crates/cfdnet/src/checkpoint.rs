@@ -104,7 +104,12 @@ pub fn save(
 
 /// Reads only the metadata.
 pub fn read_meta(path: &Path) -> Result<Meta, CfdError> {
-    let bytes = std::fs::read(path).map_err(|e| werr(path, e.to_string()))?;
+    let bytes = std::fs::read(path).map_err(|source| {
+        CfdError::Io(stereo_io::IoError::Open {
+            path: path.to_path_buf(),
+            source,
+        })
+    })?;
     Ok(split(path, &bytes)?.0)
 }
 
@@ -132,7 +137,12 @@ fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Meta, Sections<'a>), CfdEr
 
 /// Reads a file and builds its network on `device`.
 pub fn load(path: &Path, device: &Device) -> Result<Loaded, CfdError> {
-    let bytes = std::fs::read(path).map_err(|e| werr(path, e.to_string()))?;
+    let bytes = std::fs::read(path).map_err(|source| {
+        CfdError::Io(stereo_io::IoError::Open {
+            path: path.to_path_buf(),
+            source,
+        })
+    })?;
     let (meta, s) = split(path, &bytes)?;
     let weights = netcore::record::decode_weights(path, s.weights)?;
     let network = netcore::record::apply_weights(Network::init(&meta, device), &weights, path)?;

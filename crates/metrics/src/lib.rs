@@ -22,6 +22,6 @@ pub mod sample;
 pub mod viz;
 
 pub use error::{MetricsError, Result};
-pub use protocols::{Protocol, evaluate};
+pub use protocols::{Accumulator, Protocol, evaluate};
 pub use report::EvalReport;
 pub use sample::EvalSample;

@@ -16,6 +16,19 @@ pub enum ModelsError {
     Unknown { name: String },
     #[error("model {model}: {reason}")]
     Build { model: String, reason: String },
+    /// The model's files could not be loaded (the source says why: a missing file, a bad header).
+    #[error("model {model}: {source}")]
+    Load {
+        model: String,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+fn load_err(spec: &ModelSpec, e: impl std::error::Error + Send + Sync + 'static) -> ModelsError {
+    ModelsError::Load {
+        model: spec.canonical(),
+        source: Box::new(e),
+    }
 }
 
 /// Every name the registry knows, for errors and `fogbench models`.
@@ -214,7 +227,7 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
         &device,
         strict != 0,
     )
-    .map_err(|e| bad(spec, e.to_string()))?;
+    .map_err(|e| load_err(spec, e))?;
     Ok(Box::new(m))
 }
 
@@ -231,7 +244,7 @@ fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
         std::path::Path::new(path),
         &device,
     )
-    .map_err(|e| bad(spec, e.to_string()))?;
+    .map_err(|e| load_err(spec, e))?;
     if m.config.name() != spec.name {
         return Err(bad(
             spec,

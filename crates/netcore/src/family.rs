@@ -60,7 +60,12 @@ impl Family {
         validate: impl Fn(&N) -> Result<(), String>,
         build: impl FnOnce(&N) -> M,
     ) -> Result<Loaded<N, M>, RecordError> {
-        let bytes = std::fs::read(path).map_err(|e| werr(path, e.to_string()))?;
+        let bytes = std::fs::read(path).map_err(|source| {
+            RecordError::Io(stereo_io::IoError::Open {
+                path: path.to_path_buf(),
+                source,
+            })
+        })?;
         let s = record::sections(path, &bytes, self.magic, self.not_ours)?;
         s.verify(path, true)?;
         let meta: TrainedMeta<N> =

@@ -73,7 +73,12 @@ fn member(
 /// Reads every tensor of the state dict in `path` (a top-level `state_dict` or `model` entry is
 /// unwrapped). Keys keep their names (a `module.` prefix is the caller's to strip).
 pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, RecordError> {
-    let file = std::fs::File::open(path).map_err(|e| err(path, e.to_string()))?;
+    let file = std::fs::File::open(path).map_err(|source| {
+        RecordError::Io(stereo_io::IoError::Open {
+            path: path.to_path_buf(),
+            source,
+        })
+    })?;
     let archive_len = file.metadata().map_err(|e| err(path, e.to_string()))?.len();
     let mut zip = zip::ZipArchive::new(file).map_err(|e| {
         err(

@@ -109,14 +109,24 @@ impl Image {
 }
 
 /// 8-bit quantisation used by every writer: `round(clamp(v, 0, 1) * 255)`, halves away from zero.
+#[inline]
 pub fn quantize8(v: f32) -> u8 {
-    // NaN stays NaN through clamp and casts to 0.
-    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+    round_half_up(v.clamp(0.0, 1.0) * 255.0) as u8
 }
 
 /// 16-bit quantisation: `round(clamp(v, 0, 1) * 65535)`.
+#[inline]
 pub fn quantize16(v: f32) -> u16 {
-    (v.clamp(0.0, 1.0) * 65535.0).round() as u16
+    round_half_up(v.clamp(0.0, 1.0) * 65535.0) as u16
+}
+
+/// `x.round()` for 0 ≤ x < 2²⁴ (and 0 for NaN), without the `roundf` call that baseline x86-64
+/// makes for `f32::round`, so quantising loops vectorise. Exact: `x − trunc(x)` has no
+/// rounding error in that range (Sterbenz), so comparing it with ½ is comparing x's fraction.
+#[inline]
+fn round_half_up(x: f32) -> u32 {
+    let i = x as u32; // NaN casts to 0
+    if x - i as f32 >= 0.5 { i + 1 } else { i }
 }
 
 /// Reads a PNG, JPEG or WebP file (format from its content).
@@ -357,6 +367,33 @@ pub fn write_rgb8_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> R
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn quantisation_rounds_as_f32_round() {
+        let reference8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        let reference16 = |v: f32| (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
+        let mut values: Vec<f32> = vec![f32::NAN, -0.0, -1.0, 2.0, f32::INFINITY, 1.0];
+        // Every value whose scaled form lies at or near a half: 16 ulps either side.
+        for k in 0..=65535u32 {
+            for scale in [255.0f32, 65535.0] {
+                let half = (k as f32 + 0.5) / scale;
+                let mut v = half;
+                for _ in 0..16 {
+                    v = f32::from_bits(v.to_bits() - 1);
+                }
+                for _ in 0..33 {
+                    values.push(v);
+                    v = f32::from_bits(v.to_bits() + 1);
+                }
+            }
+        }
+        // And a dense sweep of [0, 1].
+        values.extend((0..=1_000_000).map(|i| i as f32 / 1_000_000.0));
+        for v in values {
+            assert_eq!(quantize8(v), reference8(v), "{v:e}");
+            assert_eq!(quantize16(v), reference16(v), "{v:e}");
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -271,40 +271,96 @@ pub fn evaluate(
             r
         })
         .collect();
-    let mut scored = Vec::new();
-    let mut missing = Vec::new();
+    let mut acc = Accumulator::new(*protocol);
     for (id, r) in ids.iter().zip(results) {
         match r? {
-            Some(s) => scored.push(s),
-            None => missing.push(id.clone()),
+            Some(s) => acc.push(s),
+            None => acc.skip(id.clone()),
         }
     }
-    if scored.is_empty() {
-        return Err(MetricsError::Empty(format!(
-            "all {} predictions are missing",
-            ids.len()
-        )));
+    acc.report()
+}
+
+/// Samples scored one at a time and aggregated as [`evaluate`] does, for a validation loop
+/// that holds one frame at a time but wants a pooled protocol's numbers (KITTI's D1 pools
+/// pixel counts over the images, not their per-image rates).
+#[derive(Clone, Debug)]
+pub struct Accumulator {
+    protocol: Protocol,
+    scored: Vec<Scored>,
+    missing: Vec<String>,
+}
+
+impl Accumulator {
+    pub fn new(protocol: Protocol) -> Self {
+        Accumulator {
+            protocol,
+            scored: Vec::new(),
+            missing: Vec::new(),
+        }
     }
-    let valid: usize = scored.iter().map(|s| s.valid_pixels).sum();
-    if valid == 0 {
-        // Every error rate would read 0 % over nothing.
-        return Err(MetricsError::Empty(format!(
-            "protocol {} leaves 0 valid ground-truth pixels in {} sample(s)",
-            protocol.name(),
-            scored.len()
-        )));
+
+    pub fn protocol(&self) -> &Protocol {
+        &self.protocol
     }
-    let summary = protocol.aggregate(&scored);
-    Ok(EvalReport {
-        protocol: protocol.name(),
-        valid_pixels: valid,
-        summary,
-        per_sample: scored,
-        missing,
-        percent_keys: protocol
-            .percent_keys()
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
-    })
+
+    /// Scores `s` and keeps what aggregation needs (counts and sums, not pixels); returns its
+    /// own metrics.
+    pub fn add(&mut self, s: &EvalSample) -> Result<&Scored> {
+        let scored = self.protocol.score(s)?;
+        self.scored.push(scored);
+        Ok(self.scored.last().expect("just pushed"))
+    }
+
+    /// Adds a sample scored elsewhere (in parallel) under the same protocol.
+    pub fn push(&mut self, scored: Scored) {
+        self.scored.push(scored);
+    }
+
+    /// Records a sample without a prediction.
+    pub fn skip(&mut self, id: String) {
+        self.missing.push(id);
+    }
+
+    /// Samples scored so far.
+    pub fn len(&self) -> usize {
+        self.scored.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.scored.is_empty()
+    }
+
+    /// The aggregate over every sample added so far.
+    pub fn report(&self) -> Result<EvalReport> {
+        if self.scored.is_empty() {
+            return Err(MetricsError::Empty(if self.missing.is_empty() {
+                "no samples".into()
+            } else {
+                format!("all {} predictions are missing", self.missing.len())
+            }));
+        }
+        let valid: usize = self.scored.iter().map(|s| s.valid_pixels).sum();
+        if valid == 0 {
+            // Every error rate would read 0 % over nothing.
+            return Err(MetricsError::Empty(format!(
+                "protocol {} leaves 0 valid ground-truth pixels in {} sample(s)",
+                self.protocol.name(),
+                self.scored.len()
+            )));
+        }
+        Ok(EvalReport {
+            protocol: self.protocol.name(),
+            valid_pixels: valid,
+            summary: self.protocol.aggregate(&self.scored),
+            per_sample: self.scored.clone(),
+            missing: self.missing.clone(),
+            percent_keys: self
+                .protocol
+                .percent_keys()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+        })
+    }
 }

@@ -1,0 +1,469 @@
+//! `fogbench.fog` (one pair, fixed fog, as `fogbench fog`) and `fogbench.FogSampler` (each
+//! sample's fog drawn from a preset or ranges by (seed, sample id), as `fogbench synth`).
+
+use crate::arrays::{self, Held, OutPixels};
+use crate::error::py_err;
+use fogsynth::params::{
+    BetaProfile, Distance, FogOptions, FogParams, SkyPolicy, beta_from_visibility, parse_guided,
+    visibility_from_beta,
+};
+use fogsynth::spec::{Airlight, Amount};
+use fogsynth::{FogPlan, FogSpec, FoggedPair, PairInput};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use stereo_io::{Calibration, DisparityMap, Image};
+
+/// A pair borrowed from numpy: images as views (converted without the GIL), disparities read.
+struct InPair<'py> {
+    held: [Held<'py>; 2],
+    disp_left: DisparityMap,
+    disp_right: Option<DisparityMap>,
+}
+
+fn read_pair<'py>(
+    left: &Bound<'py, PyAny>,
+    right: &Bound<'py, PyAny>,
+    disp_left: &Bound<'py, PyAny>,
+    disp_right: Option<&Bound<'py, PyAny>>,
+) -> PyResult<InPair<'py>> {
+    let held = [Held::new(left, "left")?, Held::new(right, "right")?];
+    let (l, r) = (held[0].view("left")?, held[1].view("right")?);
+    let size = (l.width, l.height);
+    arrays::same_size("right", (r.width, r.height), size)?;
+    if l.pixel() != r.pixel() || l.channels != r.channels {
+        return Err(PyValueError::new_err(format!(
+            "left and right differ in kind: {:?} with {} channel(s) against {:?} with {}",
+            l.pixel(),
+            l.channels,
+            r.pixel(),
+            r.channels
+        )));
+    }
+    let disp_left = arrays::disparity(disp_left, "disp_left")?;
+    arrays::same_size("disp_left", (disp_left.width, disp_left.height), size)?;
+    let disp_right = disp_right
+        .map(|d| arrays::disparity(d, "disp_right"))
+        .transpose()?;
+    if let Some(d) = &disp_right {
+        arrays::same_size("disp_right", (d.width, d.height), size)?;
+    }
+    drop((l, r));
+    Ok(InPair {
+        held,
+        disp_left,
+        disp_right,
+    })
+}
+
+/// A fogged pair, quantised, with its transmissions.
+struct OutPair {
+    left: (OutPixels, [usize; 3]),
+    right: (OutPixels, [usize; 3]),
+    t: (Vec<f32>, Vec<f32>),
+    size: (usize, usize),
+}
+
+/// Converts the pair, fogs it with `fog` and quantises the result, all without the GIL.
+fn fog_without_gil(
+    py: Python<'_>,
+    pair: &InPair<'_>,
+    fog: impl Fn(&Image, &Image, &DisparityMap, Option<&DisparityMap>) -> fogsynth::Result<FoggedPair>
+    + Send
+    + Sync,
+) -> PyResult<(OutPair, bool)> {
+    let (l, r) = (pair.held[0].view("left")?, pair.held[1].view("right")?);
+    let (pixel, flat) = (l.pixel(), l.flat);
+    let (dl, dr) = (&pair.disp_left, pair.disp_right.as_ref());
+    let out = py
+        .detach(|| -> fogsynth::Result<OutPair> {
+            let (li, ri) = rayon::join(|| l.image(), || r.image());
+            let f = fog(&li, &ri, dl, dr)?;
+            let size = (f.left.width, f.left.height);
+            let (left, right) = rayon::join(
+                || arrays::quantise(f.left, pixel),
+                || arrays::quantise(f.right, pixel),
+            );
+            Ok(OutPair {
+                left,
+                right,
+                t: (f.t_left, f.t_right),
+                size,
+            })
+        })
+        .map_err(py_err)?;
+    Ok((out, flat))
+}
+
+/// The fogged pair as numpy (in the input's sample type), with the transmissions if asked.
+fn pair_out<'py>(
+    py: Python<'py>,
+    (out, flat): (OutPair, bool),
+    transmission: bool,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let (w, h) = out.size;
+    let mut items = vec![
+        arrays::pixels_out(py, out.left, flat)?,
+        arrays::pixels_out(py, out.right, flat)?,
+    ];
+    if transmission {
+        items.push(arrays::map_out(py, w, h, out.t.0)?);
+        items.push(arrays::map_out(py, w, h, out.t.1)?);
+    }
+    PyTuple::new(py, items)
+}
+
+/// A guided-filter argument: `(radius, eps)` or `"R,EPS"`.
+fn guided_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(usize, f32)>> {
+    let Some(obj) = obj else { return Ok(None) };
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if let Ok(s) = obj.extract::<String>() {
+        return parse_guided(&s).map(Some).map_err(PyValueError::new_err);
+    }
+    let (r, eps): (usize, f32) = obj.extract().map_err(|_| {
+        PyTypeError::new_err("guided takes (radius, eps) or \"R,EPS\", e.g. (20, 1e-3)")
+    })?;
+    parse_guided(&format!("{r},{eps}"))
+        .map(Some)
+        .map_err(PyValueError::new_err)
+}
+
+/// The string form of a guided-filter argument, as a config writes it.
+fn guided_string(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
+    Ok(guided_arg(obj)?.map(|(r, eps)| format!("{r},{eps}")))
+}
+
+/// An airlight argument: a grey value or an (r, g, b) triple.
+fn airlight_arg(obj: &Bound<'_, PyAny>) -> PyResult<[f32; 3]> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok([v as f32; 3]);
+    }
+    let c: (f64, f64, f64) = obj.extract().map_err(|_| {
+        PyTypeError::new_err("airlight takes a grey value or an (r, g, b) triple in [0, 1]")
+    })?;
+    Ok([c.0 as f32, c.1 as f32, c.2 as f32])
+}
+
+fn parse<T: std::str::FromStr<Err = String>>(what: &str, s: &str) -> PyResult<T> {
+    s.parse::<T>()
+        .map_err(|e| PyValueError::new_err(format!("{what}={s:?}: {e}")))
+}
+
+/// Fogs a stereo pair: I = J·T + A·(1 − T), T = exp(−∫β dz), each view with its own depth.
+///
+/// The same result, byte for byte, as `fogbench fog` on the same pixels.
+///
+/// left, right: H×W×3 or H×W arrays of uint8, uint16 or float32 (in [0, 1]); the fogged pair
+///     comes back in the same type and shape.
+/// disp_left: H×W float disparity of the left view (NaN, inf or ≤ 0 is invalid: see sky).
+/// disp_right: the right view's; without it the left map is forward-warped.
+/// focal, baseline, doffs: depth Z = focal·baseline / (d + doffs).
+/// principal: (cx, cy), for distance="ray" and height fog (default: the image centre).
+/// beta: attenuation in 1/m; or visibility in m (β = ln 20 / V). One of the two.
+/// airlight: grey value or (r, g, b) in [0, 1] (default 1).
+/// sky: "infinite" (T = 0), "clamp:D" (the first author's rule, D = 0.1 px) or "nearest".
+/// linear: blend in linear light (decode sRGB first, encode after).
+/// distance: "planar" (depth) or "ray" (length of the viewing ray).
+/// guided: (radius, eps) guided filter of T on the clean image (Foggy Cityscapes: (20, 1e-3)).
+/// profile: "homogeneous", "height:scale=H,camera_height=h[,pitch=DEG]" or
+///     "noise:scale=S[,amp=A][,octaves=N][,step=S]".
+/// seed: seed of the noise profile's field.
+/// return_transmission: also return both views' transmission maps (H×W float32).
+///
+/// Returns (left, right) or (left, right, t_left, t_right).
+#[pyfunction]
+#[pyo3(signature = (
+    left, right, disp_left, disp_right=None, *, focal, baseline, doffs=0.0, principal=None,
+    beta=None, visibility=None, airlight=None, sky="infinite", linear=false, distance="planar",
+    guided=None, profile=None, seed=0, return_transmission=false
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn fog<'py>(
+    py: Python<'py>,
+    left: &Bound<'py, PyAny>,
+    right: &Bound<'py, PyAny>,
+    disp_left: &Bound<'py, PyAny>,
+    disp_right: Option<&Bound<'py, PyAny>>,
+    focal: f64,
+    baseline: f64,
+    doffs: f64,
+    principal: Option<(f64, f64)>,
+    beta: Option<f64>,
+    visibility: Option<f64>,
+    airlight: Option<&Bound<'py, PyAny>>,
+    sky: &str,
+    linear: bool,
+    distance: &str,
+    guided: Option<&Bound<'py, PyAny>>,
+    profile: Option<&str>,
+    seed: u64,
+    return_transmission: bool,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let beta = match (beta, visibility) {
+        (Some(_), Some(_)) => {
+            return Err(PyValueError::new_err("give beta or visibility, not both"));
+        }
+        (Some(b), None) => b,
+        (None, Some(v)) if v > 0.0 && v.is_finite() => beta_from_visibility(v),
+        (None, Some(v)) => {
+            return Err(PyValueError::new_err(format!(
+                "visibility must be positive and finite, got {v}"
+            )));
+        }
+        (None, None) => {
+            return Err(PyValueError::new_err(
+                "say how dense the fog is: beta=… (1/m) or visibility=… (m)",
+            ));
+        }
+    };
+    let mut calib = Calibration::new(focal, baseline, doffs, "arguments");
+    if let Some((cx, cy)) = principal {
+        if !(cx.is_finite() && cy.is_finite()) {
+            return Err(PyValueError::new_err(
+                "principal: (cx, cy) must be finite pixel coordinates",
+            ));
+        }
+        calib.cx = cx;
+        calib.cy = cy;
+    }
+    calib.validate().map_err(py_err)?;
+    let params = FogParams {
+        beta,
+        airlight: match airlight {
+            Some(a) if !a.is_none() => airlight_arg(a)?,
+            _ => [1.0; 3],
+        },
+    };
+    params.validate().map_err(py_err)?;
+    let opts = FogOptions {
+        sky: parse::<SkyPolicy>("sky", sky)?,
+        linear,
+        distance: parse::<Distance>("distance", distance)?,
+        guided: guided_arg(guided)?,
+        profile: match profile {
+            Some(p) => parse::<BetaProfile>("profile", p)?,
+            None => BetaProfile::Homogeneous,
+        },
+    };
+    if let BetaProfile::Height { camera_height, .. } = opts.profile
+        && camera_height.is_nan()
+    {
+        return Err(PyValueError::new_err(
+            "profile=\"height:…\" needs camera_height=… (metres above the ground)",
+        ));
+    }
+    let pair = read_pair(left, right, disp_left, disp_right)?;
+    let out = fog_without_gil(py, &pair, |l, r, dl, dr| {
+        fogsynth::fog_pair(
+            &PairInput {
+                left: l,
+                right: r,
+                disp_left: dl,
+                disp_right: dr,
+                calib: &calib,
+            },
+            &params,
+            &opts,
+            seed,
+        )
+    })?;
+    pair_out(py, out, return_transmission)
+}
+
+/// A β or visibility argument: a number, `"LO:HI"` or a `(lo, hi)` pair.
+fn amount_arg(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Amount>> {
+    let Some(obj) = obj else { return Ok(None) };
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(Some(Amount::Value(v)));
+    }
+    if let Ok(s) = obj.extract::<String>() {
+        return Ok(Some(Amount::Range(s)));
+    }
+    let (lo, hi): (f64, f64) = obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what} takes a number, \"LO:HI\" or a (lo, hi) pair"
+        ))
+    })?;
+    Ok(Some(Amount::Range(format!("{lo}:{hi}"))))
+}
+
+/// An airlight argument for a sampler: grey, (r, g, b), `"LO:HI"` or a grey (lo, hi) range.
+fn sampler_airlight(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Airlight>> {
+    let Some(obj) = obj else { return Ok(None) };
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(Some(Airlight::Grey(v)));
+    }
+    if let Ok(s) = obj.extract::<String>() {
+        return Ok(Some(Airlight::Range(s)));
+    }
+    if let Ok((r, g, b)) = obj.extract::<(f64, f64, f64)>() {
+        return Ok(Some(Airlight::Colour([r, g, b])));
+    }
+    let (lo, hi): (f64, f64) = obj.extract().map_err(|_| {
+        PyTypeError::new_err(
+            "airlight takes a grey value, an (r, g, b) triple, \"LO:HI\" or a (lo, hi) range",
+        )
+    })?;
+    Ok(Some(Airlight::Range(format!("{lo}:{hi}"))))
+}
+
+/// A calibration dict (`focal`, `baseline`, optional `doffs`, `cx`, `cy`), as
+/// `fogbench.datasets` samples carry.
+pub fn calibration_arg(obj: &Bound<'_, PyAny>) -> PyResult<Calibration> {
+    let d = obj.cast::<PyDict>().map_err(|_| {
+        PyTypeError::new_err(
+            "calibration takes a dict with focal and baseline (and optionally doffs, cx, cy)",
+        )
+    })?;
+    let num = |k: &str, default: Option<f64>| -> PyResult<f64> {
+        match d.get_item(k)? {
+            Some(v) if !v.is_none() => v
+                .extract::<f64>()
+                .map_err(|_| PyTypeError::new_err(format!("calibration[{k:?}] must be a number"))),
+            _ => default.ok_or_else(|| PyValueError::new_err(format!("calibration needs {k:?}"))),
+        }
+    };
+    let mut c = Calibration::new(
+        num("focal", None)?,
+        num("baseline", None)?,
+        num("doffs", Some(0.0))?,
+        "calibration dict",
+    );
+    c.cx = num("cx", Some(f64::NAN))?;
+    c.cy = num("cy", Some(f64::NAN))?;
+    c.validate().map_err(py_err)?;
+    Ok(c)
+}
+
+/// Each sample's fog drawn from (seed, sample id) exactly as `fogbench synth --seed` draws it,
+/// so fog made on the fly in a data loader reproduces a `synth` run.
+///
+/// FogSampler(preset=None, *, beta=None, visibility=None, airlight=None, calibration=None,
+///            focal=None, baseline=None, sky=None, linear=False, distance=None, guided=None,
+///            profile=None, seed=0)
+///
+/// preset: "dssmd-sceneflow", "dssmd-kitti" (the CFDNet first author's β and airlight sets,
+///     with their fixed focal and baseline) or "fitted:FILE" (a `fogbench fit-fog` manifest).
+/// beta, visibility: a number, "LO:HI" or (lo, hi) (uniform; visibility in metres).
+/// airlight: grey, (r, g, b), "LO:HI" or (lo, hi).
+/// calibration: "preset" (a preset's f and B, the default) or "dataset" (each sample's own);
+///     focal and baseline fix both for every sample.
+/// sky, linear, distance, guided, profile: as in fogbench.fog (a preset sets its own sky).
+///
+/// sampler.params(sample_id) gives the drawn β, visibility and airlight;
+/// sampler(sample_id, left, right, disp_left, disp_right=None, calibration=None) fogs a pair
+/// (calibration: the sample's own dict, as fogbench.datasets gives it).
+#[pyclass(frozen, module = "fogbench")]
+pub struct FogSampler {
+    plan: FogPlan,
+    spec: FogSpec,
+}
+
+#[pymethods]
+impl FogSampler {
+    #[new]
+    #[pyo3(signature = (
+        preset=None, *, beta=None, visibility=None, airlight=None, calibration=None, focal=None,
+        baseline=None, sky=None, linear=false, distance=None, guided=None, profile=None, seed=0
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        preset: Option<String>,
+        beta: Option<&Bound<'_, PyAny>>,
+        visibility: Option<&Bound<'_, PyAny>>,
+        airlight: Option<&Bound<'_, PyAny>>,
+        calibration: Option<String>,
+        focal: Option<f64>,
+        baseline: Option<f64>,
+        sky: Option<String>,
+        linear: bool,
+        distance: Option<String>,
+        guided: Option<&Bound<'_, PyAny>>,
+        profile: Option<String>,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let spec = FogSpec {
+            preset,
+            beta: amount_arg(beta, "beta")?,
+            visibility: amount_arg(visibility, "visibility")?,
+            airlight: sampler_airlight(airlight)?,
+            calibration,
+            focal,
+            baseline,
+            sky,
+            distance,
+            linear,
+            guided: guided_string(guided)?,
+            beta_profile: profile,
+        };
+        let plan = spec.plan(seed).map_err(py_err)?;
+        plan.validate().map_err(py_err)?;
+        Ok(FogSampler { plan, spec })
+    }
+
+    /// The fog drawn for `sample_id`: β (1/m), visibility (m), airlight (r, g, b) and the salt
+    /// of a noise profile's field.
+    fn params<'py>(&self, py: Python<'py>, sample_id: &str) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.plan.draw(sample_id);
+        let out = PyDict::new(py);
+        out.set_item("beta", d.params.beta)?;
+        out.set_item("visibility", visibility_from_beta(d.params.beta))?;
+        // The f32 airlight as its shortest decimal (0.99, not 0.9900000095…), as the manifest
+        // writes it.
+        let a = d
+            .params
+            .airlight
+            .map(|v| format!("{v}").parse::<f64>().unwrap_or(v as f64));
+        out.set_item("airlight", (a[0], a[1], a[2]))?;
+        out.set_item("salt", d.salt)?;
+        Ok(out)
+    }
+
+    /// The focal length and baseline the sampler imposes on every sample (a preset's), if any.
+    #[getter]
+    fn fixed_calibration(&self) -> Option<(f64, f64)> {
+        self.plan.calib
+    }
+
+    /// Fogs one sample's pair with its drawn fog; `calibration` is the sample's own (a dict
+    /// with focal and baseline), needed unless the sampler fixes one.
+    #[pyo3(signature = (sample_id, left, right, disp_left, disp_right=None, calibration=None, *, return_transmission=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn __call__<'py>(
+        &self,
+        py: Python<'py>,
+        sample_id: &str,
+        left: &Bound<'py, PyAny>,
+        right: &Bound<'py, PyAny>,
+        disp_left: &Bound<'py, PyAny>,
+        disp_right: Option<&Bound<'py, PyAny>>,
+        calibration: Option<&Bound<'py, PyAny>>,
+        return_transmission: bool,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let own = match calibration {
+            Some(c) if !c.is_none() => Some(calibration_arg(c)?),
+            _ => None,
+        };
+        let pair = read_pair(left, right, disp_left, disp_right)?;
+        let out = fog_without_gil(py, &pair, |l, r, dl, dr| {
+            self.plan.fog(sample_id, l, r, dl, dr, own.clone())
+        })?;
+        pair_out(py, out, return_transmission)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "FogSampler({}, seed={})",
+            serde_json::to_string(&self.spec).unwrap_or_default(),
+            self.plan.seed
+        )
+    }
+}

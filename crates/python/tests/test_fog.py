@@ -1,0 +1,132 @@
+"""fogbench.fog against the CLI (byte-identical pixels) and against the model written out by
+hand."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+import fogbench
+from conftest import SAMPLES, cli, pngio
+
+
+def kitti():
+    ds = fogbench.datasets.open(os.path.join(SAMPLES, "kitti2015"))
+    return ds[0]
+
+
+def cli_fog(tmp_path, s, *flags):
+    ol, orr = tmp_path / "l.png", tmp_path / "r.png"
+    args = ["fog", "--left", s["paths"]["left"], "--right", s["paths"]["right"],
+            "--disp-left", s["paths"]["disp_left"], "--out-left", ol, "--out-right", orr]
+    if s["paths"]["disp_right"]:
+        args += ["--disp-right", s["paths"]["disp_right"]]
+    cli(*args, *flags)
+    return pngio.read_png(str(ol)), pngio.read_png(str(orr))
+
+
+def as_hwc(a):
+    return a if a.ndim == 3 else a[:, :, None]
+
+
+@pytest.mark.parametrize(
+    "layout,options,flags",
+    [
+        ("kitti2015", dict(visibility=40.0), ["--visibility", "40"]),
+        ("kitti2015", dict(beta=0.03, airlight=(0.9, 0.85, 0.8), sky="clamp:0.1", linear=True),
+         ["--beta", "0.03", "--airlight", "0.9,0.85,0.8", "--sky", "clamp:0.1", "--linear"]),
+        ("kitti2015", dict(beta=0.05, guided=(8, 1e-3), distance="ray"),
+         ["--beta", "0.05", "--guided", "8,1e-3", "--distance", "ray"]),
+        ("kitti2015", dict(beta=0.04, profile="noise:scale=20,amp=0.5", seed=9),
+         ["--beta", "0.04", "--beta-profile", "noise:scale=20,amp=0.5", "--seed", "9"]),
+        ("sceneflow", dict(beta=0.1, airlight=0.8), ["--beta", "0.1", "--airlight", "0.8"]),
+        ("middlebury2014", dict(visibility=600.0, sky="nearest"),
+         ["--visibility", "600", "--sky", "nearest"]),
+    ],
+)
+def test_fog_is_byte_identical_to_the_cli(tmp_path, layout, options, flags):
+    s = fogbench.datasets.open(os.path.join(SAMPLES, layout))[0]
+    c = s["calibration"]
+    calib = ["--focal", repr(c["focal"]), "--baseline", repr(c["baseline"]),
+             "--doffs", repr(c["doffs"])]
+    want_l, want_r = cli_fog(tmp_path, s, *calib, *flags)
+    got_l, got_r = fogbench.fog(
+        s["left"], s["right"], s["disp_left"], s["disp_right"],
+        focal=c["focal"], baseline=c["baseline"], doffs=c["doffs"], **options)
+    assert got_l.dtype == np.uint8 and got_l.shape == s["left"].shape
+    np.testing.assert_array_equal(as_hwc(got_l), as_hwc(want_l))
+    np.testing.assert_array_equal(as_hwc(got_r), as_hwc(want_r))
+    # Fog changed the pixels (the comparison is not between two untouched copies).
+    assert (got_l != s["left"]).mean() > 0.5
+
+
+def test_fog_follows_the_model_by_hand():
+    h, w = 4, 6
+    j = np.full((h, w, 3), 0.25, np.float32)
+    d = np.full((h, w), 8.0, np.float32)
+    d[0, 0] = np.nan  # invalid: infinitely far under sky="infinite"
+    f, b, beta, a = 400.0, 0.5, 0.08, 0.9
+    fl, fr, tl, tr = fogbench.fog(j, j, d, d, focal=f, baseline=b, beta=beta, airlight=a,
+                                  return_transmission=True)
+    t = math.exp(-beta * f * b / 8.0)
+    assert fl.dtype == np.float32
+    assert abs(tl[1, 1] - t) < 1e-6 and tr[2, 3] == pytest.approx(t, abs=1e-6)
+    assert fl[1, 1, 0] == pytest.approx(0.25 * t + a * (1 - t), abs=1e-6)
+    assert tl[0, 0] == 0.0 and fl[0, 0, 2] == pytest.approx(a, abs=1e-6)
+
+
+def test_sixteen_bit_and_grey_pairs_keep_their_kind():
+    rng = np.random.default_rng(3)
+    j16 = rng.integers(0, 65536, (5, 7), dtype=np.uint16)
+    d = np.full((5, 7), 4.0, np.float32)
+    out, _ = fogbench.fog(j16, j16, d, focal=100.0, baseline=0.1, beta=0.2)
+    assert out.dtype == np.uint16 and out.shape == (5, 7)
+    t = math.exp(-0.2 * 100.0 * 0.1 / 4.0)
+    want = np.round((j16 / 65535.0 * t + (1 - t)) * 65535.0)
+    assert np.abs(out.astype(np.float64) - want).max() <= 1.0
+
+
+def test_strided_arrays_give_the_contiguous_result():
+    s = kitti()
+    c = s["calibration"]
+    left, right = s["left"][:, ::-1][:, ::-1], s["right"][::1, :, :]
+    wide = np.zeros((375, 1242 * 2), np.float32)
+    wide[:, ::2] = s["disp_left"]
+    strided_disp = wide[:, ::2]
+    assert not strided_disp.flags["C_CONTIGUOUS"]
+    a = fogbench.fog(left, right, strided_disp, focal=c["focal"], baseline=c["baseline"], beta=0.02)
+    b = fogbench.fog(np.ascontiguousarray(left), s["right"], s["disp_left"], focal=c["focal"],
+                     baseline=c["baseline"], beta=0.02)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_bad_inputs_raise_clear_errors():
+    s = kitti()
+    c = dict(focal=721.0, baseline=0.54)
+    with pytest.raises(TypeError, match="uint8, uint16 or float32"):
+        fogbench.fog(s["left"].astype(np.int32), s["right"], s["disp_left"], beta=0.1, **c)
+    with pytest.raises(ValueError, match="right is 1242x10 but the left image is 1242x375"):
+        fogbench.fog(s["left"], s["right"][:10], s["disp_left"], beta=0.1, **c)
+    with pytest.raises(ValueError, match="disp_left is"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"][:, :5], beta=0.1, **c)
+    with pytest.raises(ValueError, match="focal length must be positive, got NaN"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, focal=float("nan"),
+                     baseline=0.54)
+    with pytest.raises(ValueError, match="say how dense the fog is"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"], **c)
+    with pytest.raises(ValueError, match="not both"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, visibility=20, **c)
+    with pytest.raises(ValueError, match="sky"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, sky="sometimes", **c)
+    with pytest.raises(ValueError, match="camera_height"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, profile="height:scale=50", **c)
+    with pytest.raises(ValueError, match="finite"):
+        bad = s["left"].astype(np.float32) / 255
+        bad[0, 0, 0] = np.nan
+        fogbench.fog(bad, bad, s["disp_left"], beta=0.1, **c)
+    with pytest.raises(ValueError, match="shape"):
+        fogbench.fog(np.zeros((4, 4, 2), np.uint8), np.zeros((4, 4, 2), np.uint8),
+                     np.ones((4, 4), np.float32), beta=0.1, **c)
+    with pytest.raises(ValueError, match="airlight"):
+        fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, airlight=1.5, **c)
