@@ -6,8 +6,9 @@
 //! readers convert them (`v / 255`, `v / 65535`), which is what makes `fogbench.fog` agree
 //! byte for byte with `fogbench fog` on the same pixels.
 
+use numpy::ndarray::ArrayViewD;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use std::borrow::Cow;
@@ -30,12 +31,29 @@ pub enum Held<'py> {
     F32(PyReadonlyArrayDyn<'py, f32>),
 }
 
-/// The pixels of a [`Held`] array: borrowed when contiguous, gathered through the strides
-/// otherwise. Plain slices, so conversion can run with the GIL released.
+/// Array elements borrowed from numpy: a slice when contiguous, a strided view otherwise.
+/// Both can be read with the GIL released (they are `Send`); a Python thread writing the
+/// same array meanwhile races with the read, as it would with any numpy C extension.
+pub enum Src<'a, T> {
+    Slice(&'a [T]),
+    Strided(ArrayViewD<'a, T>),
+}
+
+impl<T: Copy> Src<'_, T> {
+    /// The elements in logical (C) order: borrowed when contiguous, gathered otherwise.
+    fn values(&self) -> Cow<'_, [T]> {
+        match self {
+            Src::Slice(s) => Cow::Borrowed(s),
+            Src::Strided(v) => Cow::Owned(v.iter().copied().collect()),
+        }
+    }
+}
+
+/// The pixels of a [`Held`] array.
 pub enum Pixels<'a> {
-    U8(Cow<'a, [u8]>),
-    U16(Cow<'a, [u16]>),
-    F32(Cow<'a, [f32]>),
+    U8(Src<'a, u8>),
+    U16(Src<'a, u16>),
+    F32(Src<'a, f32>),
 }
 
 /// An image array's pixels and layout.
@@ -49,9 +67,18 @@ pub struct ImageView<'a> {
 }
 
 fn cow<'a, T: numpy::Element + Copy>(a: &'a PyReadonlyArrayDyn<'_, T>) -> Cow<'a, [T]> {
+    match src(a) {
+        Src::Slice(s) => Cow::Borrowed(s),
+        Src::Strided(v) => Cow::Owned(v.iter().copied().collect()),
+    }
+}
+
+/// The elements as a slice only when C-contiguous: numpy's `as_slice` also accepts a
+/// Fortran-ordered array, whose memory order is not the row-major order read here.
+fn src<'a, T: numpy::Element + Copy>(a: &'a PyReadonlyArrayDyn<'_, T>) -> Src<'a, T> {
     match a.as_slice() {
-        Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+        Ok(s) if a.is_c_contiguous() => Src::Slice(s),
+        _ => Src::Strided(a.as_array()),
     }
 }
 
@@ -64,20 +91,20 @@ fn convert<T: numpy::Element + Copy>(
     a: &PyReadonlyArrayDyn<'_, T>,
     f: impl Fn(T) -> f32,
 ) -> Vec<f32> {
-    match a.as_slice() {
-        Ok(s) => s.iter().map(|&v| f(v)).collect(),
-        Err(_) => a.as_array().iter().map(|&v| f(v)).collect(),
+    match src(a) {
+        Src::Slice(s) => s.iter().map(|&v| f(v)).collect(),
+        Src::Strided(v) => v.iter().map(|&v| f(v)).collect(),
     }
 }
 
-/// H, W, C of an image array (C = 1, 3 or 4; alpha is dropped as the file readers drop it).
+/// H, W, C of an image array (C = 1 to 4; alpha is dropped as the file readers drop it).
 fn image_shape(shape: &[usize], what: &str) -> PyResult<(usize, usize, usize, bool)> {
     let (h, w, c, flat) = match *shape {
         [h, w] => (h, w, 1, true),
-        [h, w, c @ (1 | 3 | 4)] => (h, w, c, false),
+        [h, w, c @ 1..=4] => (h, w, c, false),
         _ => {
             return Err(PyValueError::new_err(format!(
-                "{what}: an image is H×W or H×W×C with C = 1, 3 or 4, got shape {shape:?}"
+                "{what}: an image is H×W or H×W×C with C = 1 to 4, got shape {shape:?}"
             )));
         }
     };
@@ -89,15 +116,18 @@ fn image_shape(shape: &[usize], what: &str) -> PyResult<(usize, usize, usize, bo
     Ok((h, w, c, flat))
 }
 
+/// Grey + alpha becomes grey, RGBA becomes RGB.
 fn drop_alpha(data: Vec<f32>, c: usize) -> (Vec<f32>, usize) {
-    if c != 4 {
-        return (data, c);
+    let keep = match c {
+        2 => 1,
+        4 => 3,
+        _ => return (data, c),
+    };
+    let mut out = Vec::with_capacity(data.len() / c * keep);
+    for p in data.chunks_exact(c) {
+        out.extend_from_slice(&p[..keep]);
     }
-    let mut out = Vec::with_capacity(data.len() / 4 * 3);
-    for p in data.chunks_exact(4) {
-        out.extend_from_slice(&p[..3]);
-    }
-    (out, 3)
+    (out, keep)
 }
 
 /// Values per parallel task in conversions.
@@ -113,16 +143,23 @@ impl<'a> ImageView<'a> {
     }
 
     /// The float image, converted exactly as the file readers convert (in parallel); alpha is
-    /// dropped as they drop it.
-    pub fn image(&self) -> Image {
-        // Collected in parallel straight into the new buffer (no zero-filling first).
+    /// dropped as they drop it. Meant to run with the GIL released.
+    pub fn image(&self, what: &str) -> PyResult<Image> {
         let data: Vec<f32> = match &self.pixels {
             Pixels::U8(p) => {
                 let lut: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
-                par_map(p, |v| lut[v as usize])
+                par_map(&p.values(), |v| lut[v as usize])
             }
-            Pixels::U16(p) => par_map(p, |v| v as f32 / 65535.0),
-            Pixels::F32(p) => p.to_vec(),
+            Pixels::U16(p) => par_map(&p.values(), |v| v as f32 / 65535.0),
+            Pixels::F32(p) => {
+                let v = p.values().into_owned();
+                if let Some(bad) = v.iter().find(|v| !v.is_finite()) {
+                    return Err(PyValueError::new_err(format!(
+                        "{what}: float32 pixels must be finite (found {bad})"
+                    )));
+                }
+                v
+            }
         };
         let (data, c) = drop_alpha(data, self.channels);
         let mut image = Image::from_vec(self.width, self.height, c, data);
@@ -131,7 +168,7 @@ impl<'a> ImageView<'a> {
         } else {
             BitDepth::Eight
         };
-        image
+        Ok(image)
     }
 }
 
@@ -165,22 +202,22 @@ impl<'py> Held<'py> {
         }
     }
 
-    /// The pixels and layout, checked (shape, finite float pixels).
+    /// The pixels and layout, with the shape checked and the memory the conversion needs
+    /// (a broadcast array can claim gigabytes it does not hold). Reads no pixel.
     pub fn view(&self, what: &str) -> PyResult<ImageView<'_>> {
         let (shape, pixels) = match self {
-            Held::U8(a) => (a.shape().to_vec(), Pixels::U8(cow(a))),
-            Held::U16(a) => (a.shape().to_vec(), Pixels::U16(cow(a))),
-            Held::F32(a) => {
-                let p = cow(a);
-                if let Some(bad) = p.iter().find(|v| !v.is_finite()) {
-                    return Err(PyValueError::new_err(format!(
-                        "{what}: float32 pixels must be finite (found {bad})"
-                    )));
-                }
-                (a.shape().to_vec(), Pixels::F32(p))
-            }
+            Held::U8(a) => (a.shape().to_vec(), Pixels::U8(src(a))),
+            Held::U16(a) => (a.shape().to_vec(), Pixels::U16(src(a))),
+            Held::F32(a) => (a.shape().to_vec(), Pixels::F32(src(a))),
         };
         let (h, w, c, flat) = image_shape(&shape, what)?;
+        // A float copy, the fogged float image and its quantised copy, per view.
+        let bytes = (h as u64)
+            .saturating_mul(w as u64)
+            .saturating_mul(c as u64)
+            .saturating_mul(12);
+        stereo_io::memory::ensure_fits(bytes, what)
+            .map_err(|e| PyMemoryError::new_err(e.to_string()))?;
         Ok(ImageView {
             pixels,
             width: w,
@@ -308,7 +345,7 @@ pub fn mask(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(usize, usize, Vec<b
             }
         };
     }
-    let (shape, data) = try_int!(u8, i32, i64, u16);
+    let (shape, data) = try_int!(u8, i8, u16, i16, u32, i32, u64, i64);
     match *shape {
         [h, w] if h > 0 && w > 0 => Ok((h, w, data)),
         _ => Err(PyValueError::new_err(format!(

@@ -126,6 +126,13 @@ fn sample_dict<'py>(py: Python<'py>, s: &Sample, l: Loaded) -> PyResult<Bound<'p
 #[pyclass(frozen, name = "Dataset", module = "fogbench.datasets", sequence)]
 pub struct PyDataset {
     ds: Dataset,
+    /// How it was opened (root, layout, split, pass), for pickling.
+    args: (
+        std::path::PathBuf,
+        Option<String>,
+        Option<String>,
+        Option<String>,
+    ),
 }
 
 #[pymethods]
@@ -190,6 +197,24 @@ impl PyDataset {
         json_to_py(py, &v)
     }
 
+    /// Pickles as how it was opened (DataLoader workers reopen it).
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (
+            std::path::PathBuf,
+            Option<String>,
+            Option<String>,
+            Option<String>,
+        ),
+    )> {
+        let reopen = py.import("fogbench._fogbench")?.getattr("_open_dataset")?;
+        Ok((reopen, self.args.clone()))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Dataset(root={:?}, layout={:?}, samples={})",
@@ -215,6 +240,12 @@ pub fn open_dataset(
     split: Option<String>,
     pass_: Option<String>,
 ) -> PyResult<PyDataset> {
+    let args = (
+        root.clone(),
+        layout.map(str::to_string),
+        split.clone(),
+        pass_.clone(),
+    );
     let kind = layout
         .map(LayoutKind::parse)
         .transpose()
@@ -238,5 +269,18 @@ pub fn open_dataset(
             Ok(ds)
         })
         .map_err(py_err)?;
-    Ok(PyDataset { ds })
+    Ok(PyDataset { ds, args })
+}
+
+/// `open` with every argument positional, for unpickling.
+#[pyfunction]
+#[pyo3(signature = (root, layout, split, pass_))]
+pub fn _open_dataset(
+    py: Python<'_>,
+    root: std::path::PathBuf,
+    layout: Option<&str>,
+    split: Option<String>,
+    pass_: Option<String>,
+) -> PyResult<PyDataset> {
+    open_dataset(py, root, layout, split, pass_)
 }

@@ -75,24 +75,24 @@ fn fog_without_gil(
     let (l, r) = (pair.held[0].view("left")?, pair.held[1].view("right")?);
     let (pixel, flat) = (l.pixel(), l.flat);
     let (dl, dr) = (&pair.disp_left, pair.disp_right.as_ref());
-    let out = py
-        .detach(|| -> fogsynth::Result<OutPair> {
-            let (li, ri) = rayon::join(|| l.image(), || r.image());
-            let f = fog(&li, &ri, dl, dr)?;
-            let size = (f.left.width, f.left.height);
-            let (left, right) = rayon::join(
-                || arrays::quantise(f.left, pixel),
-                || arrays::quantise(f.right, pixel),
-            );
-            Ok(OutPair {
+    py.detach(|| -> PyResult<(OutPair, bool)> {
+        let (li, ri) = rayon::join(|| l.image("left"), || r.image("right"));
+        let f = fog(&li?, &ri?, dl, dr).map_err(py_err)?;
+        let size = (f.left.width, f.left.height);
+        let (left, right) = rayon::join(
+            || arrays::quantise(f.left, pixel),
+            || arrays::quantise(f.right, pixel),
+        );
+        Ok((
+            OutPair {
                 left,
                 right,
                 t: (f.t_left, f.t_right),
                 size,
-            })
-        })
-        .map_err(py_err)?;
-    Ok((out, flat))
+            },
+            flat,
+        ))
+    })
 }
 
 /// The fogged pair as numpy (in the input's sample type), with the transmissions if asked.
@@ -137,13 +137,16 @@ fn guided_string(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
 
 /// An airlight argument: a grey value or an (r, g, b) triple.
 fn airlight_arg(obj: &Bound<'_, PyAny>) -> PyResult<[f32; 3]> {
+    // The decimal a Python float prints, parsed to f32 as the CLI parses `--airlight` (going
+    // through f64 could round twice).
+    let f32_of = |v: f64| format!("{v}").parse::<f32>().unwrap_or(v as f32);
     if let Ok(v) = obj.extract::<f64>() {
-        return Ok([v as f32; 3]);
+        return Ok([f32_of(v); 3]);
     }
     let c: (f64, f64, f64) = obj.extract().map_err(|_| {
         PyTypeError::new_err("airlight takes a grey value or an (r, g, b) triple in [0, 1]")
     })?;
-    Ok([c.0 as f32, c.1 as f32, c.2 as f32])
+    Ok([f32_of(c.0), f32_of(c.1), f32_of(c.2)])
 }
 
 fn parse<T: std::str::FromStr<Err = String>>(what: &str, s: &str) -> PyResult<T> {
@@ -155,8 +158,9 @@ fn parse<T: std::str::FromStr<Err = String>>(what: &str, s: &str) -> PyResult<T>
 ///
 /// The same result, byte for byte, as `fogbench fog` on the same pixels.
 ///
-/// left, right: H×W×3 or H×W arrays of uint8, uint16 or float32 (in [0, 1]); the fogged pair
-///     comes back in the same type and shape.
+/// left, right: H×W, H×W×1, H×W×3 arrays of uint8, uint16 or float32 (in [0, 1]); the
+///     fogged pair comes back in the same type and shape. H×W×2 and H×W×4 (with alpha) are
+///     fogged as grey and RGB, alpha dropped as the file readers drop it.
 /// disp_left: H×W float disparity of the left view (NaN, inf or ≤ 0 is invalid: see sky).
 /// disp_right: the right view's; without it the left map is forward-warped.
 /// focal, baseline, doffs: depth Z = focal·baseline / (d + doffs).
@@ -206,10 +210,10 @@ pub fn fog<'py>(
             return Err(PyValueError::new_err("give beta or visibility, not both"));
         }
         (Some(b), None) => b,
-        (None, Some(v)) if v > 0.0 && v.is_finite() => beta_from_visibility(v),
+        (None, Some(v)) if v > 0.0 => beta_from_visibility(v),
         (None, Some(v)) => {
             return Err(PyValueError::new_err(format!(
-                "visibility must be positive and finite, got {v}"
+                "visibility must be positive, got {v}"
             )));
         }
         (None, None) => {
@@ -390,6 +394,13 @@ impl FogSampler {
         profile: Option<String>,
         seed: u64,
     ) -> PyResult<Self> {
+        if let Some(file) = preset.as_deref().and_then(|p| p.strip_prefix("fitted:"))
+            && !std::path::Path::new(file).exists()
+        {
+            return Err(pyo3::exceptions::PyFileNotFoundError::new_err(format!(
+                "fitted fog {file}: no such file (a fogbench fit-fog fitted.csv)"
+            )));
+        }
         let spec = FogSpec {
             preset,
             beta: amount_arg(beta, "beta")?,
@@ -459,6 +470,17 @@ impl FogSampler {
         pair_out(py, out, return_transmission)
     }
 
+    /// Pickles as its configuration (DataLoader workers started by spawn or forkserver get
+    /// the same sampler).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, u64))> {
+        let rebuild = py
+            .import("fogbench._fogbench")?
+            .getattr("_sampler_from_json")?;
+        let json =
+            serde_json::to_string(&self.spec).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok((rebuild, (json, self.plan.seed)))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "FogSampler({}, seed={})",
@@ -466,4 +488,13 @@ impl FogSampler {
             self.plan.seed
         )
     }
+}
+
+/// A sampler from its pickled configuration.
+#[pyfunction]
+pub fn _sampler_from_json(json: &str, seed: u64) -> PyResult<FogSampler> {
+    let spec: FogSpec =
+        serde_json::from_str(json).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let plan = spec.plan(seed).map_err(py_err)?;
+    Ok(FogSampler { plan, spec })
 }

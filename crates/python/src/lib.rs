@@ -29,11 +29,13 @@ fn _fogbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(fog::fog, m)?)?;
     m.add_class::<fog::FogSampler>()?;
+    m.add_function(wrap_pyfunction!(fog::_sampler_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(metrics::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(metrics::protocols, m)?)?;
     m.add_class::<metrics::Accumulator>()?;
     m.add_function(wrap_pyfunction!(datasets::open_dataset, m)?)?;
     m.add_class::<datasets::PyDataset>()?;
+    m.add_function(wrap_pyfunction!(datasets::_open_dataset, m)?)?;
     m.add_function(wrap_pyfunction!(models::load, m)?)?;
     m.add_function(wrap_pyfunction!(models::names, m)?)?;
     m.add_class::<models::PyModel>()?;

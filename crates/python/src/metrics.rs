@@ -42,6 +42,12 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
 }
 
 fn protocol_arg(name: &str) -> PyResult<Protocol> {
+    // The CLI picks RAFT-Stereo's validator from the dataset's layout; arrays have none.
+    if name == "raft-stereo" {
+        return Err(PyValueError::new_err(
+            "raft-stereo: name the validator (raft-stereo:kitti, :things, :middlebury or :eth3d)",
+        ));
+    }
     Protocol::parse(name, None).map_err(py_err)
 }
 
@@ -81,6 +87,7 @@ fn sample<'py>(
     mut x: Extras<'py>,
     pred_is_depth: bool,
     id: Option<String>,
+    default_id: &str,
 ) -> PyResult<EvalSample> {
     let mut id = id;
     let gt = if let Ok(d) = gt.cast::<PyDict>() {
@@ -103,9 +110,10 @@ fn sample<'py>(
     let mut gt = arrays::disparity(&gt, "gt")?;
     let pred = arrays::disparity(pred, "pred")?;
     let size = (gt.width, gt.height);
+    let id = id.unwrap_or_else(|| default_id.into());
     if (pred.width, pred.height) != size {
         return Err(PyValueError::new_err(format!(
-            "pred is {}x{} but gt is {}x{}",
+            "{id}: pred is {}x{} but gt is {}x{}",
             pred.width, pred.height, size.0, size.1
         )));
     }
@@ -116,7 +124,7 @@ fn sample<'py>(
             .filter(|v| **v <= 0.0)
             .for_each(|v| *v = f32::NAN);
     }
-    let mut e = EvalSample::new(id.unwrap_or_else(|| "sample".into()), pred, gt);
+    let mut e = EvalSample::new(id, pred, gt);
     e.pred_is_depth = pred_is_depth;
     let mask = |v: Option<Bound<'py, PyAny>>, what: &str| -> PyResult<Option<Vec<bool>>> {
         some(v)
@@ -196,7 +204,7 @@ pub fn evaluate<'py>(
         calibration,
         depth_gt,
     };
-    let s = sample(&p, pred, gt, extras, pred_is_depth, id)?;
+    let s = sample(&p, pred, gt, extras, pred_is_depth, id, "sample")?;
     let report = py
         .detach(|| {
             let mut acc = metrics::Accumulator::new(p);
@@ -264,12 +272,14 @@ impl Accumulator {
             gt,
             extras,
             pred_is_depth,
-            id.or(Some(format!("{n}"))),
+            id,
+            &format!("frame {n}"),
         )?;
         let scored = py.detach(|| p.score(&s)).map_err(py_err)?;
         let out = PyDict::new(py);
+        // As `evaluate` and `result` give them: a metric over nothing is None, not NaN.
         for (k, v) in &scored.metrics {
-            out.set_item(k, *v)?;
+            out.set_item(k, v.is_finite().then_some(*v))?;
         }
         self.lock()?.push(scored);
         Ok(out)

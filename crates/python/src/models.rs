@@ -58,22 +58,49 @@ impl PyModel {
             Some(h) => Some([h[0].view("clean left")?, h[1].view("clean right")?]),
             None => None,
         };
+        // The clean pair the size of the foggy one, every view with the left one's channels
+        // (the right view's size is checked with the library's own message, below).
+        let left_v = &views[0];
+        let others = [("right", &views[1])].into_iter().chain(
+            clean_views
+                .iter()
+                .flat_map(|[a, b]| [("clean left", a), ("clean right", b)]),
+        );
+        for (what, v) in others {
+            let size_differs =
+                what != "right" && (v.width, v.height) != (left_v.width, left_v.height);
+            if size_differs || v.channels != left_v.channels {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "{what} is {}x{} with {} channel(s) but left is {}x{} with {}",
+                    v.width, v.height, v.channels, left_v.width, left_v.height, left_v.channels
+                )));
+            }
+        }
         let model = &self.model;
-        let d = py
-            .detach(|| {
-                let (l, r) = rayon::join(|| views[0].image(), || views[1].image());
-                let clean = clean_views
-                    .as_ref()
-                    .map(|[a, b]| rayon::join(|| a.image(), || b.image()));
-                let mut input = StereoInput::new(&l, &r);
-                input.max_disp = max_disp;
-                input.id = id.as_deref();
-                input.clean = clean.as_ref().map(|(a, b)| (a, b));
-                input.check_sizes()?;
-                model.predict(&input)
-            })
-            .map_err(py_err)?;
+        let d = py.detach(|| {
+            let (l, r) = rayon::join(|| views[0].image("left"), || views[1].image("right"));
+            let (l, r) = (l?, r?);
+            let clean = match &clean_views {
+                Some([a, b]) => {
+                    let (a, b) = rayon::join(|| a.image("clean left"), || b.image("clean right"));
+                    Some((a?, b?))
+                }
+                None => None,
+            };
+            let mut input = StereoInput::new(&l, &r);
+            input.max_disp = max_disp;
+            input.id = id.as_deref();
+            input.clean = clean.as_ref().map(|(a, b)| (a, b));
+            input.check_sizes().map_err(py_err)?;
+            model.predict(&input).map_err(py_err)
+        })?;
         arrays::map_out(py, d.width, d.height, d.data)
+    }
+
+    /// Pickles as its spec (DataLoader workers load the model again).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let load = py.import("fogbench._fogbench")?.getattr("load")?;
+        Ok((load, (self.spec.clone(),)))
     }
 
     fn __repr__(&self) -> String {

@@ -15,6 +15,30 @@ sys.path.insert(0, os.path.join(REPO, "tests", "reference"))
 import pngio  # noqa: E402  (independent PNG and PFM reader/writer)
 
 
+def write_png(path, img):
+    """8- or 16-bit PNG of 1 to 4 channels (grey, grey+alpha, RGB, RGBA), no filtering: inputs
+    of every kind for the CLI, written without fogbench."""
+    import struct
+    import zlib
+    import numpy as np
+
+    img = np.ascontiguousarray(img)
+    h, w = img.shape[:2]
+    c = 1 if img.ndim == 2 else img.shape[2]
+    depth = 16 if img.dtype == np.uint16 else 8
+    ctype = {1: 0, 2: 4, 3: 2, 4: 6}[c]
+    data = img.astype(">u2") if depth == 16 else img.astype(np.uint8)
+    raw = b"".join(b"\x00" + data[y].tobytes() for y in range(h))
+
+    def chunk(kind, body):
+        out = struct.pack(">I", len(body)) + kind + body
+        return out + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF)
+
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, ctype, 0, 0, 0))
+    png += chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+    open(path, "wb").write(png)
+
+
 def binary():
     b = os.environ.get("FOGBENCH_BIN") or os.path.join(REPO, "target", "release", "fogbench")
     if not os.path.exists(b):

@@ -89,16 +89,50 @@ def test_sixteen_bit_and_grey_pairs_keep_their_kind():
 def test_strided_arrays_give_the_contiguous_result():
     s = kitti()
     c = s["calibration"]
-    left, right = s["left"][:, ::-1][:, ::-1], s["right"][::1, :, :]
-    wide = np.zeros((375, 1242 * 2), np.float32)
-    wide[:, ::2] = s["disp_left"]
-    strided_disp = wide[:, ::2]
-    assert not strided_disp.flags["C_CONTIGUOUS"]
-    a = fogbench.fog(left, right, strided_disp, focal=c["focal"], baseline=c["baseline"], beta=0.02)
-    b = fogbench.fog(np.ascontiguousarray(left), s["right"], s["disp_left"], focal=c["focal"],
+    left = np.asfortranarray(s["left"])
+    wide = np.zeros((375, 1242 * 2, 3), np.uint8)
+    wide[:, ::2] = s["right"]
+    right = wide[:, ::2]
+    wide_d = np.zeros((375, 1242 * 2), np.float32)
+    wide_d[:, ::2] = s["disp_left"]
+    disp = wide_d[:, ::2]
+    for a in (left, right, disp):
+        assert not a.flags["C_CONTIGUOUS"]
+    a = fogbench.fog(left, right, disp, focal=c["focal"], baseline=c["baseline"], beta=0.02)
+    b = fogbench.fog(s["left"], s["right"], s["disp_left"], focal=c["focal"],
                      baseline=c["baseline"], beta=0.02)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
+
+
+@pytest.mark.parametrize("kind", ["uint16-rgb", "uint16-grey", "grey", "rgba", "grey-alpha"])
+def test_every_pixel_kind_matches_the_cli(tmp_path, kind):
+    from conftest import write_png
+    s = kitti()
+    rng = np.random.default_rng(5)
+    h, w = 60, 90
+    base = {
+        "uint16-rgb": rng.integers(0, 65536, (h, w, 3), dtype=np.uint16),
+        "uint16-grey": rng.integers(0, 65536, (h, w), dtype=np.uint16),
+        "grey": rng.integers(0, 256, (h, w), dtype=np.uint8),
+        "rgba": rng.integers(0, 256, (h, w, 4), dtype=np.uint8),
+        "grey-alpha": rng.integers(0, 256, (h, w, 2), dtype=np.uint8),
+    }[kind]
+    disp = (s["disp_left"][:h, 400:400 + w]).copy()
+    disp[np.isnan(disp)] = 20.0
+    write_png(tmp_path / "l.png", base)
+    write_png(tmp_path / "r.png", base[:, ::-1])
+    pngio.write_pfm(str(tmp_path / "d.pfm"), disp)
+    cli("fog", "--left", tmp_path / "l.png", "--right", tmp_path / "r.png", "--disp-left",
+        tmp_path / "d.pfm", "--focal", "721.5", "--baseline", "0.54", "--beta", "0.03",
+        "--airlight", "0.85", "--out-left", tmp_path / "ol.png", "--out-right", tmp_path / "or.png")
+    want = pngio.read_png(str(tmp_path / "ol.png"))
+    got, _ = fogbench.fog(base, base[:, ::-1], disp, focal=721.5, baseline=0.54, beta=0.03,
+                          airlight=0.85)
+    assert got.dtype == base.dtype
+    np.testing.assert_array_equal(got.reshape(want.shape), want)
+    assert got.shape[2:] == (() if kind in ("uint16-grey", "grey") else
+                             (1,) if kind == "grey-alpha" else (3,))
 
 
 def test_bad_inputs_raise_clear_errors():
@@ -126,7 +160,7 @@ def test_bad_inputs_raise_clear_errors():
         bad[0, 0, 0] = np.nan
         fogbench.fog(bad, bad, s["disp_left"], beta=0.1, **c)
     with pytest.raises(ValueError, match="shape"):
-        fogbench.fog(np.zeros((4, 4, 2), np.uint8), np.zeros((4, 4, 2), np.uint8),
+        fogbench.fog(np.zeros((4, 4, 5), np.uint8), np.zeros((4, 4, 5), np.uint8),
                      np.ones((4, 4), np.float32), beta=0.1, **c)
     with pytest.raises(ValueError, match="airlight"):
         fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, airlight=1.5, **c)

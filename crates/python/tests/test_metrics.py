@@ -109,7 +109,7 @@ def test_pixelaccurate_depth_submission(tmp_path):
                     "make-pixelaccurate", str(root), str(preds)], check=True,
                    capture_output=True)
     ds = fogbench.datasets.open(str(root), layout="pixelaccurate")
-    for protocol in ("pixelaccurate", "pixelaccurate-binned"):
+    for protocol in ("pixelaccurate", "pixelaccurate-binned", "pixelaccurate-binned-anchor"):
         want = cli_json("eval", "--root", root, "--pred", preds, "--protocol", protocol,
                         "--json", "-")
         acc = fogbench.metrics.Accumulator(protocol)
@@ -136,7 +136,7 @@ def test_metric_errors():
     gt = np.ones((4, 5), np.float32)
     with pytest.raises(ValueError, match="unknown protocol"):
         fogbench.metrics.evaluate(gt, gt, protocol="kitti2099")
-    with pytest.raises(ValueError, match="pred is 5x3 but gt is 5x4"):
+    with pytest.raises(ValueError, match="sample: pred is 5x3 but gt is 5x4"):
         fogbench.metrics.evaluate(gt[:3], gt)
     with pytest.raises(TypeError, match="float32 or float64"):
         fogbench.metrics.evaluate(gt.astype(np.int16), gt)
@@ -146,3 +146,11 @@ def test_metric_errors():
         fogbench.metrics.evaluate(gt, gt, protocol="middlebury", noc_mask=np.ones((2, 2), bool))
     with pytest.raises(ValueError, match="no samples"):
         fogbench.metrics.Accumulator("sceneflow").result()
+    with pytest.raises(ValueError, match="name the validator"):
+        fogbench.metrics.evaluate(gt, gt, protocol="raft-stereo")
+    acc = fogbench.metrics.Accumulator("sceneflow")
+    with pytest.raises(ValueError, match="000123: pred is 5x3"):
+        acc.add(gt[:3], gt, id="000123")
+    with pytest.raises(ValueError, match="frame 0: pred is 5x3"):
+        acc.add(gt[:3], gt)
+    assert acc.add(gt, gt)["epe"] == 0.0 and len(acc) == 1

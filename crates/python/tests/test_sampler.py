@@ -66,7 +66,7 @@ def test_sampler_errors():
         fogbench.FogSampler(beta=0.1, visibility=20)
     with pytest.raises(ValueError, match="needs preset, beta or visibility"):
         fogbench.FogSampler()
-    with pytest.raises(ValueError, match="fitted fog /nonexistent/fitted.csv"):
+    with pytest.raises(FileNotFoundError, match="fitted fog /nonexistent/fitted.csv"):
         fogbench.FogSampler("fitted:/nonexistent/fitted.csv")
     s = fogbench.FogSampler(beta=0.1)
     img = np.zeros((8, 8, 3), np.uint8)
@@ -74,3 +74,15 @@ def test_sampler_errors():
         s("a", img, img, np.ones((8, 8), np.float32))
     with pytest.raises(ValueError, match="calibration needs"):
         s("a", img, img, np.ones((8, 8), np.float32), None, {"focal": 100.0})
+
+
+def test_sampler_dataset_and_model_pickle(flyingshapes):
+    """DataLoader workers started by spawn receive them pickled."""
+    import pickle
+    sampler = fogbench.FogSampler(visibility=(20.0, 80.0), airlight=(0.8, 0.9, 1.0), seed=4)
+    again = pickle.loads(pickle.dumps(sampler))
+    assert [again.params(str(i)) for i in range(5)] == [sampler.params(str(i)) for i in range(5)]
+    ds = pickle.loads(pickle.dumps(fogbench.datasets.open(flyingshapes, split="first:2")))
+    assert len(ds) == 2 and ds.ids == fogbench.datasets.open(flyingshapes).ids[:2]
+    m = pickle.loads(pickle.dumps(fogbench.models.load("sgm:disp=16")))
+    assert m.name == fogbench.models.load("sgm:disp=16").name

@@ -6,7 +6,7 @@ same results as the ``fogbench`` command line.
 >>> foggy_left, foggy_right = fogbench.fog(left, right, disp_left, focal=721.5, baseline=0.54,
 ...                                        visibility=40)
 >>> sampler = fogbench.FogSampler("dssmd-kitti", seed=7)        # as ``fogbench synth --seed 7``
->>> fogbench.metrics.evaluate(pred, gt, protocol="kitti2015")["d1_all"]
+>>> fogbench.metrics.evaluate(pred, gt, protocol="kitti2015")["d1"]
 
 Submodules: :mod:`fogbench.metrics`, :mod:`fogbench.datasets`, :mod:`fogbench.models`,
 :mod:`fogbench.io`. Every call releases the GIL while it works (a ``DataLoader``'s worker
