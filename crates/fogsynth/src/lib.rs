@@ -24,7 +24,7 @@ pub mod transmission;
 pub mod warp;
 
 pub use error::{FogError, Result};
-pub use pair::{FoggedPair, PairInput, RightDisparity, fog_pair};
+pub use pair::{FoggedPair, FoggedPair8, PairInput, RightDisparity, fog_pair, fog_pair_u8};
 pub use params::{BetaProfile, Distance, FogOptions, FogParams, SkyPolicy};
 pub use plan::{FogPlan, preset};
 pub use spec::FogSpec;

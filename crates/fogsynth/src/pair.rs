@@ -2,8 +2,8 @@
 //! the same airlight.
 
 use crate::error::{FogError, Result};
-use crate::params::{BetaProfile, FogOptions, FogParams, SkyPolicy};
-use crate::render::{apply_fog, fog_view_homogeneous};
+use crate::params::{FogOptions, FogParams};
+use crate::render::{apply_fog, fog_view_homogeneous, fog_view_homogeneous_u8};
 use crate::transmission::{ViewGeometry, depth_map, transmission};
 use crate::warp::warp_left_to_right;
 use stereo_io::{Calibration, DisparityMap, Image};
@@ -76,11 +76,7 @@ pub fn fog_view(
     opts: &FogOptions,
     salt: u64,
 ) -> (Image, Vec<f32>) {
-    let simple = opts.profile == BetaProfile::Homogeneous
-        && opts.guided.is_none()
-        && !opts.linear
-        && opts.sky != SkyPolicy::Nearest;
-    if simple {
+    if opts.one_pass() {
         return fog_view_homogeneous(
             clean,
             disp,
@@ -95,6 +91,34 @@ pub fn fog_view(
     (apply_fog(clean, &t, params.airlight, opts.linear), t)
 }
 
+/// Checks the pair's sizes and gives the right view's disparity (the given one, or the left
+/// one forward-warped).
+fn right_disparity<'a>(
+    size: (usize, usize),
+    right_size: (usize, usize),
+    dl: &'a DisparityMap,
+    dr: Option<&'a DisparityMap>,
+) -> Result<(std::borrow::Cow<'a, DisparityMap>, RightDisparity)> {
+    if right_size != size {
+        return Err(size_err("the right image", size, right_size));
+    }
+    if (dl.width, dl.height) != size {
+        return Err(size_err("the left disparity", size, (dl.width, dl.height)));
+    }
+    Ok(match dr {
+        Some(d) => {
+            if (d.width, d.height) != size {
+                return Err(size_err("the right disparity", size, (d.width, d.height)));
+            }
+            (std::borrow::Cow::Borrowed(d), RightDisparity::Given)
+        }
+        None => (
+            std::borrow::Cow::Owned(warp_left_to_right(dl)),
+            RightDisparity::Warped,
+        ),
+    })
+}
+
 /// Fogs both views. `salt` seeds the heterogeneous fog field (shared by both views).
 pub fn fog_pair(
     input: &PairInput,
@@ -106,31 +130,14 @@ pub fn fog_pair(
     input.calib.validate()?;
     let (l, r) = (input.left, input.right);
     let size = (l.width, l.height);
-    if (r.width, r.height) != size {
-        return Err(size_err("the right image", size, (r.width, r.height)));
-    }
+    let (dr, right_source) =
+        right_disparity(size, (r.width, r.height), input.disp_left, input.disp_right)?;
     let dl = input.disp_left;
-    if (dl.width, dl.height) != size {
-        return Err(size_err("the left disparity", size, (dl.width, dl.height)));
-    }
-    let warped;
-    let (dr, right_source) = match input.disp_right {
-        Some(d) => {
-            if (d.width, d.height) != size {
-                return Err(size_err("the right disparity", size, (d.width, d.height)));
-            }
-            (d, RightDisparity::Given)
-        }
-        None => {
-            warped = warp_left_to_right(dl);
-            (&warped, RightDisparity::Warped)
-        }
-    };
     let gl = ViewGeometry::left(input.calib, size.0, size.1);
     let gr = ViewGeometry::right(input.calib, size.0, size.1);
     let ((left, t_left), (right, t_right)) = rayon::join(
         || fog_view(l, dl, &gl, params, opts, salt),
-        || fog_view(r, dr, &gr, params, opts, salt),
+        || fog_view(r, &dr, &gr, params, opts, salt),
     );
     Ok(FoggedPair {
         left,
@@ -139,4 +146,70 @@ pub fn fog_pair(
         t_right,
         right_source,
     })
+}
+
+/// An 8-bit pair fogged.
+pub struct FoggedPair8 {
+    pub left: Vec<u8>,
+    pub right: Vec<u8>,
+    pub t_left: Vec<f32>,
+    pub t_right: Vec<f32>,
+    pub right_source: RightDisparity,
+}
+
+/// 8-bit views (interleaved rows, `channels` 1 or 3, the disparity maps' size) fogged straight
+/// to 8-bit: the bytes [`fog_pair`] and the PNG writers' `quantize8` give, without the float
+/// images, when the one-pass kernel serves `opts` ([`FogOptions::one_pass`]); `None` when it
+/// does not (the caller takes the float path).
+#[allow(clippy::too_many_arguments)]
+pub fn fog_pair_u8(
+    left: &[u8],
+    right: &[u8],
+    channels: usize,
+    disp_left: &DisparityMap,
+    disp_right: Option<&DisparityMap>,
+    calib: &Calibration,
+    params: &FogParams,
+    opts: &FogOptions,
+) -> Result<Option<FoggedPair8>> {
+    if !opts.one_pass() {
+        return Ok(None);
+    }
+    params.validate()?;
+    calib.validate()?;
+    let size = (disp_left.width, disp_left.height);
+    let n = size.0 * size.1 * channels;
+    if !(channels == 1 || channels == 3) || left.len() != n || right.len() != n {
+        return Err(FogError::InvalidParameter(format!(
+            "8-bit views of {} and {} values for a {}x{} disparity map with {channels} channel(s)",
+            left.len(),
+            right.len(),
+            size.0,
+            size.1
+        )));
+    }
+    let (dr, right_source) = right_disparity(size, size, disp_left, disp_right)?;
+    let gl = ViewGeometry::left(calib, size.0, size.1);
+    let gr = ViewGeometry::right(calib, size.0, size.1);
+    let view = |src: &[u8], d: &DisparityMap, g: &ViewGeometry| {
+        fog_view_homogeneous_u8(
+            src,
+            channels,
+            d,
+            g,
+            params.beta,
+            params.airlight,
+            opts.sky,
+            opts.distance,
+        )
+    };
+    let ((left, t_left), (right, t_right)) =
+        rayon::join(|| view(left, disp_left, &gl), || view(right, &dr, &gr));
+    Ok(Some(FoggedPair8 {
+        left,
+        right,
+        t_left,
+        t_right,
+        right_source,
+    }))
 }

@@ -245,6 +245,18 @@ pub struct FogOptions {
     pub profile: BetaProfile,
 }
 
+impl FogOptions {
+    /// Whether the one-pass kernel serves these options (homogeneous fog, no guided filter,
+    /// sRGB blend, a sky that needs no neighbours): the first author's protocol and its
+    /// ray-distance variant.
+    pub fn one_pass(&self) -> bool {
+        self.profile == BetaProfile::Homogeneous
+            && self.guided.is_none()
+            && !self.linear
+            && self.sky != SkyPolicy::Nearest
+    }
+}
+
 impl Default for FogOptions {
     fn default() -> Self {
         FogOptions {

@@ -92,84 +92,158 @@ pub fn fog_view_homogeneous(
     sky: SkyPolicy,
     distance: Distance,
 ) -> (Image, Vec<f32>) {
-    let (w, c) = (img.width, img.channels);
-    let fb = (geo.focal * geo.baseline) as f32;
-    let doffs = geo.doffs as f32;
-    let beta = beta as f32;
-    let a = airlight_for(img, a);
-    // exp(−0·∞) must be 1, not NaN: with no fog every pixel is its own.
-    if beta == 0.0 {
-        return (img.clone(), vec![1.0; img.len_pixels()]);
-    }
-    // Depth of an invalid pixel under the sky policy (None: infinite, T = 0).
-    let z_invalid = match sky {
-        SkyPolicy::Clamp(d) => Some(fb / (d + doffs)),
-        _ => None,
+    let kernel = OnePass {
+        disp,
+        geo,
+        beta,
+        a: airlight_for(img, a),
+        sky,
+        distance,
+        channels: img.channels,
     };
-    let mut out = Image {
-        data: vec![0f32; img.data.len()],
-        ..img.clone_meta()
+    let (data, t) = kernel.run(&img.data, |v| v, |v| v);
+    (
+        Image {
+            data,
+            ..img.clone_meta()
+        },
+        t,
+    )
+}
+
+/// [`fog_view_homogeneous`] on 8-bit pixels (interleaved, `channels` 1 or 3), read as the file
+/// readers read them (`v / 255`) and written as the PNG writers write them (`quantize8`): the
+/// same arithmetic per pixel, so the same bytes as fogging the float image and quantising it,
+/// without the two float images in between (for callers holding 8-bit buffers: Python).
+#[allow(clippy::too_many_arguments)]
+pub fn fog_view_homogeneous_u8(
+    src: &[u8],
+    channels: usize,
+    disp: &DisparityMap,
+    geo: &ViewGeometry,
+    beta: f64,
+    a: [f32; 3],
+    sky: SkyPolicy,
+    distance: Distance,
+) -> (Vec<u8>, Vec<f32>) {
+    assert_eq!(src.len(), disp.width * disp.height * channels);
+    let grey = [LUMA[0] * a[0] + LUMA[1] * a[1] + LUMA[2] * a[2]; 3];
+    let kernel = OnePass {
+        disp,
+        geo,
+        beta,
+        a: if channels == 1 { grey } else { a },
+        sky,
+        distance,
+        channels,
     };
-    let mut t = vec![0f32; img.len_pixels()];
-    out.data
-        .par_chunks_mut(w * c)
-        .zip(t.par_chunks_mut(w))
-        .enumerate()
-        .for_each(|(y, (dst, trow))| {
-            let drow = disp.row(y);
-            let src = &img.data[y * w * c..(y + 1) * w * c];
-            // Pass 1: transmission of the row.
-            match distance {
-                Distance::Planar => {
-                    for (tv, &d) in trow.iter_mut().zip(drow) {
-                        let z = if d.is_finite() && d > 0.0 {
-                            Some(fb / (d + doffs))
-                        } else {
-                            z_invalid
-                        };
-                        *tv = match z {
-                            None => 0.0,
-                            Some(z) => (-beta * z).exp(),
-                        };
-                    }
-                }
-                Distance::Ray => {
-                    let dy = (y as f64 - geo.cy) / geo.focal;
-                    for (x, (tv, &d)) in trow.iter_mut().zip(drow).enumerate() {
-                        let z = if d.is_finite() && d > 0.0 {
-                            Some(fb / (d + doffs))
-                        } else {
-                            z_invalid
-                        };
-                        *tv = match z {
-                            None => 0.0,
-                            Some(z) => {
-                                let dx = (x as f64 - geo.cx) / geo.focal;
-                                (-beta * z * (1.0 + dx * dx + dy * dy).sqrt() as f32).exp()
+    // `v as f32 / 255.0` is how the readers build their table: the same float, and a division
+    // vectorises where a table lookup does not.
+    kernel.run(src, |v| v as f32 / 255.0, stereo_io::image::quantize8)
+}
+
+/// One view's one-pass fog, generic over how clean pixels are read and fogged ones written.
+struct OnePass<'a> {
+    disp: &'a DisparityMap,
+    geo: &'a ViewGeometry,
+    beta: f64,
+    /// Per channel, already reduced to luma for grey images.
+    a: [f32; 3],
+    sky: SkyPolicy,
+    distance: Distance,
+    channels: usize,
+}
+
+impl OnePass<'_> {
+    fn run<S: Copy + Sync, O: Copy + Default + Send>(
+        &self,
+        src: &[S],
+        read: impl Fn(S) -> f32 + Sync,
+        write: impl Fn(f32) -> O + Sync,
+    ) -> (Vec<O>, Vec<f32>) {
+        let (w, c, geo, a) = (self.disp.width, self.channels, self.geo, self.a);
+        let fb = (geo.focal * geo.baseline) as f32;
+        let doffs = geo.doffs as f32;
+        let beta = self.beta as f32;
+        // exp(−0·∞) must be 1, not NaN: with no fog every pixel is its own.
+        if beta == 0.0 {
+            let same = src.iter().map(|&v| write(read(v))).collect();
+            return (same, vec![1.0; self.disp.data.len()]);
+        }
+        // Depth of an invalid pixel under the sky policy (None: infinite, T = 0).
+        let z_invalid = match self.sky {
+            SkyPolicy::Clamp(d) => Some(fb / (d + doffs)),
+            _ => None,
+        };
+        let mut out = vec![O::default(); src.len()];
+        let mut t = vec![0f32; self.disp.data.len()];
+        out.par_chunks_mut(w * c)
+            .zip(t.par_chunks_mut(w))
+            .enumerate()
+            // Per task: T spread over the row's channels, and the airlight row.
+            .for_each_init(
+                || (Vec::new(), Vec::new()),
+                |(tc, arow): &mut (Vec<f32>, Vec<f32>), (y, (dst, trow))| {
+                    let drow = self.disp.row(y);
+                    let src = &src[y * w * c..(y + 1) * w * c];
+                    // Pass 1: transmission of the row.
+                    match self.distance {
+                        Distance::Planar => {
+                            for (tv, &d) in trow.iter_mut().zip(drow) {
+                                let z = if d.is_finite() && d > 0.0 {
+                                    Some(fb / (d + doffs))
+                                } else {
+                                    z_invalid
+                                };
+                                *tv = match z {
+                                    None => 0.0,
+                                    Some(z) => (-beta * z).exp(),
+                                };
                             }
-                        };
+                        }
+                        Distance::Ray => {
+                            let dy = (y as f64 - geo.cy) / geo.focal;
+                            for (x, (tv, &d)) in trow.iter_mut().zip(drow).enumerate() {
+                                let z = if d.is_finite() && d > 0.0 {
+                                    Some(fb / (d + doffs))
+                                } else {
+                                    z_invalid
+                                };
+                                *tv = match z {
+                                    None => 0.0,
+                                    Some(z) => {
+                                        let dx = (x as f64 - geo.cx) / geo.focal;
+                                        (-beta * z * (1.0 + dx * dx + dy * dy).sqrt() as f32).exp()
+                                    }
+                                };
+                            }
+                        }
                     }
-                }
-            }
-            // Pass 2: blend, specialised by channel count so it vectorises.
-            if c == 3 {
-                for ((o, s), &tv) in dst
-                    .chunks_exact_mut(3)
-                    .zip(src.chunks_exact(3))
-                    .zip(trow.iter())
-                {
-                    let u = 1.0 - tv;
-                    o[0] = s[0] * tv + a[0] * u;
-                    o[1] = s[1] * tv + a[1] * u;
-                    o[2] = s[2] * tv + a[2] * u;
-                }
-            } else {
-                for ((o, s), &tv) in dst.iter_mut().zip(src).zip(trow.iter()) {
-                    *o = s * tv + a[0] * (1.0 - tv);
-                }
-            }
-        });
-    (out, t)
+                    // Pass 2: blend as one flat loop over the row's values (it vectorises; a
+                    // loop over 3-channel pixels does not), with T and A laid out per value.
+                    // The arithmetic per value is J·T + A·(1 − T) as before.
+                    let (t_of, a_of): (&[f32], &[f32]) = if c == 1 {
+                        if arow.len() != w {
+                            *arow = vec![a[0]; w];
+                        }
+                        (trow, arow)
+                    } else {
+                        tc.resize(w * 3, 0.0);
+                        for (dst, &v) in tc.chunks_exact_mut(3).zip(trow.iter()) {
+                            dst.fill(v);
+                        }
+                        if arow.len() != w * 3 {
+                            *arow = (0..w).flat_map(|_| a).collect();
+                        }
+                        (tc, arow)
+                    };
+                    for (((o, &s), &tv), &av) in dst.iter_mut().zip(src).zip(t_of).zip(a_of) {
+                        *o = write(read(s) * tv + av * (1.0 - tv));
+                    }
+                },
+            );
+        (out, t)
+    }
 }
 
 #[cfg(test)]

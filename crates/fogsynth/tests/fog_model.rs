@@ -380,3 +380,86 @@ fn fused_default_path_equals_the_general_path() {
         }
     }
 }
+
+/// The 8-bit path gives the bytes of the float path quantised as the PNG writers quantise,
+/// for grey and RGB, both skies it serves, both distances, a warped and a given right view; it
+/// declines the options it does not serve.
+#[test]
+fn eight_bit_pairs_match_the_float_path() {
+    use fogsynth::params::SkyPolicy;
+    let (w, h) = (37, 11);
+    let mut state = 0x9e37_79b9_u32;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state
+    };
+    let calib = Calibration::new(300.0, 0.4, 1.5, "test");
+    for c in [1usize, 3] {
+        let bytes: Vec<u8> = (0..w * h * c).map(|_| next() as u8).collect();
+        let right: Vec<u8> = (0..w * h * c).map(|_| next() as u8).collect();
+        let disp = DisparityMap::from_vec(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| {
+                    if i % 7 == 0 {
+                        f32::NAN
+                    } else {
+                        (next() % 4000) as f32 / 100.0
+                    }
+                })
+                .collect(),
+        );
+        let float =
+            |b: &[u8]| Image::from_vec(w, h, c, b.iter().map(|&v| v as f32 / 255.0).collect());
+        let (fl, fr) = (float(&bytes), float(&right));
+        for (sky, distance, given) in [
+            (SkyPolicy::Infinite, Distance::Planar, false),
+            (SkyPolicy::Clamp(0.1), Distance::Ray, true),
+        ] {
+            let opts = FogOptions {
+                sky,
+                distance,
+                ..FogOptions::default()
+            };
+            let p = FogParams {
+                beta: 0.07,
+                airlight: [0.9, 0.8, 0.7],
+            };
+            let dr = given.then_some(&disp);
+            let want = fog_pair(
+                &PairInput {
+                    left: &fl,
+                    right: &fr,
+                    disp_left: &disp,
+                    disp_right: dr,
+                    calib: &calib,
+                },
+                &p,
+                &opts,
+                0,
+            )
+            .unwrap();
+            let got = fogsynth::fog_pair_u8(&bytes, &right, c, &disp, dr, &calib, &p, &opts)
+                .unwrap()
+                .expect("the one-pass options");
+            let q = |i: &Image| i.data.iter().map(|&v| quantize8(v)).collect::<Vec<u8>>();
+            assert_eq!(got.left, q(&want.left), "{c} channel(s), {sky:?}");
+            assert_eq!(got.right, q(&want.right), "{c} channel(s), {sky:?}");
+            assert_eq!(got.t_left, want.t_left);
+            assert_eq!(got.right_source, want.right_source);
+        }
+        let guided = FogOptions {
+            guided: Some((2, 1e-3)),
+            ..FogOptions::default()
+        };
+        let p = FogParams {
+            beta: 0.07,
+            airlight: [1.0; 3],
+        };
+        let declined = fogsynth::fog_pair_u8(&bytes, &right, c, &disp, None, &calib, &p, &guided);
+        assert!(declined.unwrap().is_none());
+    }
+}

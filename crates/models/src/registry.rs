@@ -17,11 +17,29 @@ pub enum ModelsError {
     #[error("model {model}: {reason}")]
     Build { model: String, reason: String },
     /// The model's files could not be loaded (the source says why: a missing file, a bad header).
-    #[error("model {model}: {source}")]
+    #[error("model {model}")]
     Load {
         model: String,
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+}
+
+impl ModelsError {
+    /// The message with its causes (`model X: FILE: cannot open: …`), for callers that keep
+    /// errors as text; each cause once, as many already quote their source.
+    pub fn with_causes(&self) -> String {
+        let mut msg = self.to_string();
+        let mut source = std::error::Error::source(self);
+        while let Some(s) = source {
+            let text = s.to_string();
+            if !msg.contains(&text) {
+                msg.push_str(": ");
+                msg.push_str(&text);
+            }
+            source = s.source();
+        }
+        msg
+    }
 }
 
 fn load_err(spec: &ModelSpec, e: impl std::error::Error + Send + Sync + 'static) -> ModelsError {

@@ -134,6 +134,14 @@ fn drop_alpha(data: Vec<f32>, c: usize) -> (Vec<f32>, usize) {
 const CHUNK: usize = 1 << 16;
 
 impl<'a> ImageView<'a> {
+    /// The pixels as one contiguous 8-bit grey or RGB slice, when they are that.
+    pub fn bytes(&self) -> Option<&[u8]> {
+        match &self.pixels {
+            Pixels::U8(Src::Slice(s)) if self.channels == 1 || self.channels == 3 => Some(s),
+            _ => None,
+        }
+    }
+
     pub fn pixel(&self) -> PixelType {
         match self.pixels {
             Pixels::U8(_) => PixelType::U8,

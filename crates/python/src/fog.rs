@@ -8,11 +8,11 @@ use fogsynth::params::{
     visibility_from_beta,
 };
 use fogsynth::spec::{Airlight, Amount};
-use fogsynth::{FogPlan, FogSpec, FoggedPair, PairInput};
+use fogsynth::{FogPlan, FogSpec, PairInput};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use stereo_io::{Calibration, DisparityMap, Image};
+use stereo_io::{Calibration, DisparityMap};
 
 /// A pair borrowed from numpy: images as views (converted without the GIL), disparities read.
 struct InPair<'py> {
@@ -64,21 +64,48 @@ struct OutPair {
     size: (usize, usize),
 }
 
-/// Converts the pair, fogs it with `fog` and quantises the result, all without the GIL.
-fn fog_without_gil(
-    py: Python<'_>,
-    pair: &InPair<'_>,
-    fog: impl Fn(&Image, &Image, &DisparityMap, Option<&DisparityMap>) -> fogsynth::Result<FoggedPair>
-    + Send
-    + Sync,
-) -> PyResult<(OutPair, bool)> {
+/// The fog to apply: what `fog_pair` takes besides the pair.
+struct Fog<'a> {
+    calib: &'a Calibration,
+    params: FogParams,
+    opts: &'a FogOptions,
+    salt: u64,
+}
+
+/// Converts the pair, fogs it and quantises the result, all without the GIL. Contiguous 8-bit
+/// grey or RGB pairs under the one-pass options go straight from bytes to bytes
+/// (`fogsynth::fog_pair_u8`, the same bytes); everything else through float images.
+fn fog_without_gil(py: Python<'_>, pair: &InPair<'_>, fog: &Fog<'_>) -> PyResult<(OutPair, bool)> {
     let (l, r) = (pair.held[0].view("left")?, pair.held[1].view("right")?);
     let (pixel, flat) = (l.pixel(), l.flat);
     let (dl, dr) = (&pair.disp_left, pair.disp_right.as_ref());
+    let size = (dl.width, dl.height);
     py.detach(|| -> PyResult<(OutPair, bool)> {
+        if let (Some(ls), Some(rs)) = (l.bytes(), r.bytes())
+            && let Some(f) =
+                fogsynth::fog_pair_u8(ls, rs, l.channels, dl, dr, fog.calib, &fog.params, fog.opts)
+                    .map_err(py_err)?
+        {
+            let dims = [size.1, size.0, l.channels];
+            return Ok((
+                OutPair {
+                    left: (OutPixels::U8(f.left), dims),
+                    right: (OutPixels::U8(f.right), dims),
+                    t: (f.t_left, f.t_right),
+                    size,
+                },
+                flat,
+            ));
+        }
         let (li, ri) = rayon::join(|| l.image("left"), || r.image("right"));
-        let f = fog(&li?, &ri?, dl, dr).map_err(py_err)?;
-        let size = (f.left.width, f.left.height);
+        let input = PairInput {
+            left: &li?,
+            right: &ri?,
+            disp_left: dl,
+            disp_right: dr,
+            calib: fog.calib,
+        };
+        let f = fogsynth::fog_pair(&input, &fog.params, fog.opts, fog.salt).map_err(py_err)?;
         let (left, right) = rayon::join(
             || arrays::quantise(f.left, pixel),
             || arrays::quantise(f.right, pixel),
@@ -259,20 +286,16 @@ pub fn fog<'py>(
         ));
     }
     let pair = read_pair(left, right, disp_left, disp_right)?;
-    let out = fog_without_gil(py, &pair, |l, r, dl, dr| {
-        fogsynth::fog_pair(
-            &PairInput {
-                left: l,
-                right: r,
-                disp_left: dl,
-                disp_right: dr,
-                calib: &calib,
-            },
-            &params,
-            &opts,
-            seed,
-        )
-    })?;
+    let out = fog_without_gil(
+        py,
+        &pair,
+        &Fog {
+            calib: &calib,
+            params,
+            opts: &opts,
+            salt: seed,
+        },
+    )?;
     pair_out(py, out, return_transmission)
 }
 
@@ -464,9 +487,19 @@ impl FogSampler {
             _ => None,
         };
         let pair = read_pair(left, right, disp_left, disp_right)?;
-        let out = fog_without_gil(py, &pair, |l, r, dl, dr| {
-            self.plan.fog(sample_id, l, r, dl, dr, own.clone())
-        })?;
+        // What `FogPlan::fog` does, in the two steps the 8-bit path needs.
+        let calib = self.plan.calibration_for(own).map_err(py_err)?;
+        let d = self.plan.draw(sample_id);
+        let out = fog_without_gil(
+            py,
+            &pair,
+            &Fog {
+                calib: &calib,
+                params: d.params,
+                opts: &self.plan.opts,
+                salt: d.salt,
+            },
+        )?;
         pair_out(py, out, return_transmission)
     }
 

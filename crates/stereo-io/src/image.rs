@@ -125,8 +125,9 @@ pub fn quantize16(v: f32) -> u16 {
 /// rounding error in that range (Sterbenz), so comparing it with ½ is comparing x's fraction.
 #[inline]
 fn round_half_up(x: f32) -> u32 {
-    let i = x as u32; // NaN casts to 0
-    if x - i as f32 >= 0.5 { i + 1 } else { i }
+    // Through i32: SSE2 converts f32 to i32 in one instruction but has no unsigned form.
+    let i = x as i32; // NaN casts to 0
+    (if x - i as f32 >= 0.5 { i + 1 } else { i }) as u32
 }
 
 /// Reads a PNG, JPEG or WebP file (format from its content).

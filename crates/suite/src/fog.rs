@@ -57,7 +57,7 @@ fn depth_source(
         "background" => (DensifyMethod::Background, "background".to_string()),
         m => {
             let spec = m.strip_prefix("model:").unwrap_or(m);
-            model = models::build_str(spec).map_err(|e| fail(e.to_string()))?;
+            model = models::build_str(spec).map_err(|e| fail(e.with_causes()))?;
             let id = models::identity(spec, Some(model.as_ref()));
             (DensifyMethod::Model(model.as_ref()), id)
         }

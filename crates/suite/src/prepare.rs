@@ -259,7 +259,7 @@ pub fn models(
                 None => (m.spec.clone(), None),
             };
             let spec = spec.replace("{base}", &base.to_string_lossy());
-            let matcher = models::build_str(&spec).map_err(|e| e.to_string());
+            let matcher = models::build_str(&spec).map_err(|e| e.with_causes());
             let identity = models::identity(&spec, matcher.as_ref().ok().map(|m| m.as_ref()));
             out.push(BenchModel {
                 label,
