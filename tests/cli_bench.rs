@@ -230,8 +230,8 @@ fn demo_writes_the_report_with_every_model_and_dataset() {
     for m in [
         "SGM",
         "DCP+SGM",
-        "CFDNet tiny (student)",
-        "CFDNet tiny (teacher*)",
+        "CFDNet small (student)",
+        "CFDNet small (teacher*)",
     ] {
         // One row in each of the five dataset tables and in the sweep's two (EPE, P1).
         assert_eq!(md.matches(&format!("| {m} |")).count(), 7, "{m}:\n{md}");

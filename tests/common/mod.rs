@@ -83,3 +83,19 @@ pub fn run_reference(script: &str, args: &[&Path]) -> Option<String> {
     );
     Some(String::from_utf8_lossy(&out.stdout).into_owned())
 }
+
+/// `fogbench generate flyingshapes` into `out`: `count` scenes of `size` (`WxH`) from `seed`.
+pub fn generate_flyingshapes(out: &Path, count: usize, size: &str, seed: u64) {
+    ok(&[
+        "generate",
+        "flyingshapes",
+        "--out",
+        out.to_str().expect("a UTF-8 path"),
+        "--count",
+        &count.to_string(),
+        "--size",
+        size,
+        "--seed",
+        &seed.to_string(),
+    ]);
+}
