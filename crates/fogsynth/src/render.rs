@@ -31,11 +31,7 @@ pub fn linear_to_srgb(c: f32) -> f32 {
 pub fn apply_fog(img: &Image, t: &[f32], a: [f32; 3], linear: bool) -> Image {
     let (w, c) = (img.width, img.channels);
     assert_eq!(t.len(), img.len_pixels());
-    let a: Vec<f32> = if c == 1 {
-        vec![LUMA[0] * a[0] + LUMA[1] * a[1] + LUMA[2] * a[2]]
-    } else {
-        a.to_vec()
-    };
+    let a: Vec<f32> = airlight_for(c, a)[..c].to_vec();
     let a_lin: Vec<f32> = if linear {
         a.iter().map(|&v| srgb_to_linear(v)).collect()
     } else {
@@ -71,8 +67,9 @@ pub fn apply_fog(img: &Image, t: &[f32], a: [f32; 3], linear: bool) -> Image {
     out
 }
 
-fn airlight_for(img: &Image, a: [f32; 3]) -> [f32; 3] {
-    if img.channels == 1 {
+/// The airlight per channel: grey images take the BT.601 luma of `a`.
+fn airlight_for(channels: usize, a: [f32; 3]) -> [f32; 3] {
+    if channels == 1 {
         [LUMA[0] * a[0] + LUMA[1] * a[1] + LUMA[2] * a[2]; 3]
     } else {
         a
@@ -96,7 +93,7 @@ pub fn fog_view_homogeneous(
         disp,
         geo,
         beta,
-        a: airlight_for(img, a),
+        a: airlight_for(img.channels, a),
         sky,
         distance,
         channels: img.channels,
@@ -127,12 +124,11 @@ pub fn fog_view_homogeneous_u8(
     distance: Distance,
 ) -> (Vec<u8>, Vec<f32>) {
     assert_eq!(src.len(), disp.width * disp.height * channels);
-    let grey = [LUMA[0] * a[0] + LUMA[1] * a[1] + LUMA[2] * a[2]; 3];
     let kernel = OnePass {
         disp,
         geo,
         beta,
-        a: if channels == 1 { grey } else { a },
+        a: airlight_for(channels, a),
         sky,
         distance,
         channels,

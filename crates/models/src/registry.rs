@@ -28,17 +28,7 @@ impl ModelsError {
     /// The message with its causes (`model X: FILE: cannot open: …`), for callers that keep
     /// errors as text; each cause once, as many already quote their source.
     pub fn with_causes(&self) -> String {
-        let mut msg = self.to_string();
-        let mut source = std::error::Error::source(self);
-        while let Some(s) = source {
-            let text = s.to_string();
-            if !msg.contains(&text) {
-                msg.push_str(": ");
-                msg.push_str(&text);
-            }
-            source = s.source();
-        }
-        msg
+        stereo_io::error::with_causes(self)
     }
 }
 

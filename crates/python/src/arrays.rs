@@ -134,6 +134,18 @@ fn drop_alpha(data: Vec<f32>, c: usize) -> (Vec<f32>, usize) {
 const CHUNK: usize = 1 << 16;
 
 impl<'a> ImageView<'a> {
+    /// Fails with `MemoryError` unless the machine has the memory this view's conversion needs
+    /// (a float copy, the fogged float image and its quantised copy): a broadcast array can
+    /// claim gigabytes it does not hold. Once per image, before any pixel is read.
+    pub fn ensure_fits(&self, what: &str) -> PyResult<()> {
+        let bytes = (self.height as u64)
+            .saturating_mul(self.width as u64)
+            .saturating_mul(self.channels as u64)
+            .saturating_mul(12);
+        stereo_io::memory::ensure_fits(bytes, what)
+            .map_err(|e| PyMemoryError::new_err(e.to_string()))
+    }
+
     /// The pixels as one contiguous 8-bit grey or RGB slice, when they are that.
     pub fn bytes(&self) -> Option<&[u8]> {
         match &self.pixels {
@@ -210,8 +222,7 @@ impl<'py> Held<'py> {
         }
     }
 
-    /// The pixels and layout, with the shape checked and the memory the conversion needs
-    /// (a broadcast array can claim gigabytes it does not hold). Reads no pixel.
+    /// The pixels and layout, with the shape checked. Reads no pixel.
     pub fn view(&self, what: &str) -> PyResult<ImageView<'_>> {
         let (shape, pixels) = match self {
             Held::U8(a) => (a.shape().to_vec(), Pixels::U8(src(a))),
@@ -219,13 +230,6 @@ impl<'py> Held<'py> {
             Held::F32(a) => (a.shape().to_vec(), Pixels::F32(src(a))),
         };
         let (h, w, c, flat) = image_shape(&shape, what)?;
-        // A float copy, the fogged float image and its quantised copy, per view.
-        let bytes = (h as u64)
-            .saturating_mul(w as u64)
-            .saturating_mul(c as u64)
-            .saturating_mul(12);
-        stereo_io::memory::ensure_fits(bytes, what)
-            .map_err(|e| PyMemoryError::new_err(e.to_string()))?;
         Ok(ImageView {
             pixels,
             width: w,

@@ -8,16 +8,7 @@ use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
 /// The exception for a library error, chosen from the first I/O error among its sources; the
 /// message is the chain of causes (each once: many errors already quote their source).
 pub fn to_py(e: &(dyn std::error::Error + 'static)) -> PyErr {
-    let mut msg = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let text = s.to_string();
-        if !msg.contains(&text) {
-            msg.push_str(": ");
-            msg.push_str(&text);
-        }
-        source = s.source();
-    }
+    let msg = stereo_io::error::with_causes(e);
     let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
     while let Some(err) = cur {
         if let Some(io) = err.downcast_ref::<std::io::Error>() {

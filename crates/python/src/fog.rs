@@ -29,6 +29,8 @@ fn read_pair<'py>(
 ) -> PyResult<InPair<'py>> {
     let held = [Held::new(left, "left")?, Held::new(right, "right")?];
     let (l, r) = (held[0].view("left")?, held[1].view("right")?);
+    l.ensure_fits("left")?;
+    r.ensure_fits("right")?;
     let size = (l.width, l.height);
     arrays::same_size("right", (r.width, r.height), size)?;
     if l.pixel() != r.pixel() || l.channels != r.channels {

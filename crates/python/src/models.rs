@@ -60,6 +60,9 @@ impl PyModel {
         };
         // The clean pair the size of the foggy one, every view with the left one's channels
         // (the right view's size is checked with the library's own message, below).
+        for v in views.iter().chain(clean_views.iter().flatten()) {
+            v.ensure_fits("an input view")?;
+        }
         let left_v = &views[0];
         let others = [("right", &views[1])].into_iter().chain(
             clean_views

@@ -57,6 +57,22 @@ pub enum IoError {
 
 pub type Result<T, E = IoError> = std::result::Result<T, E>;
 
+/// An error's message followed by its causes (`a: b: c`), each once: many errors already quote
+/// their source in their own message. For callers that keep errors as text.
+pub fn with_causes(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut msg = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let text = s.to_string();
+        if !msg.contains(&text) {
+            msg.push_str(": ");
+            msg.push_str(&text);
+        }
+        source = s.source();
+    }
+    msg
+}
+
 impl IoError {
     pub(crate) fn open(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         IoError::Open {
