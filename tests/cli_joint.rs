@@ -1,7 +1,7 @@
-//! Joint dehaze-and-match networks end to end: `train` with `network = "sdnet"` / `"ssmdnet"`
-//! (validation, best weights, curves), `predict --model sdnet:W` with `--aux` writing the
-//! transmission and airlight estimates, and the errors of models that make none or of weights
-//! of another network.
+//! Joint dehaze-and-match networks end to end: `train` with `network = "sdnet"` / `"ssmdnet"` /
+//! `"foggystereo"` (validation, best weights, curves), `predict --model sdnet:W` with `--aux`
+//! writing the transmission and airlight estimates, and the errors of models that make none or
+//! of weights of another network.
 
 mod common;
 use common::*;
@@ -222,4 +222,87 @@ fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
         e.contains("--aux must not be inside the dataset root"),
         "{e}"
     );
+}
+
+#[test]
+fn foggystereo_trains_and_its_transmission_follows_from_its_disparity() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("fs.toml");
+    let text = CFG
+        .replace("network = \"sdnet\"", "network = \"foggystereo\"")
+        .replace("sdnet-tiny", "foggystereo-tiny")
+        .replace("steps = 4", "steps = 2");
+    std::fs::write(&cfg, text).unwrap();
+    let out = dir.path().join("fst");
+    let text = stdout(&ok(&["train", "--config", s(&cfg), "--out", s(&out)]));
+    assert!(text.contains("trained foggystereo (2 steps"), "{text}");
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    assert!(
+        log.starts_with("step,lr,total,disp,render,render_grey,air,epe,val_epe_clean"),
+        "{log}"
+    );
+    let fs = dir.path().join("scenes");
+    ok(&[
+        "generate",
+        "flyingshapes",
+        "--out",
+        s(&fs),
+        "--count",
+        "1",
+        "--size",
+        "90x50",
+        "--seed",
+        "9",
+    ]);
+    let (l, r) = (
+        fs.join("RGB_cleanpass/left/000000.png"),
+        fs.join("RGB_cleanpass/right/000000.png"),
+    );
+    let (d, aux) = (dir.path().join("d.pfm"), dir.path().join("aux"));
+    let model = format!("foggystereo:{}", s(&out.join("model.cfd")));
+    ok(&[
+        "predict",
+        "--model",
+        &model,
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&d),
+        "--aux",
+        s(&aux),
+    ]);
+    let disp = stereo_io::read_disparity(&d, None).unwrap();
+    let t = stereo_io::read_disparity(&aux.join("000000.pfm"), None).unwrap();
+    assert_eq!(
+        (disp.width, disp.height, t.width, t.height),
+        (90, 50, 90, 50)
+    );
+    // t = exp(−β·f·b / max(d, 1)) with one β·f·b for the image: every unclamped pixel gives it.
+    let betas: Vec<f32> = disp
+        .data
+        .iter()
+        .zip(&t.data)
+        .filter(|(_, t)| **t > 0.01 && **t < 0.99)
+        .map(|(d, t)| -t.ln() * d.max(1.0))
+        .collect();
+    assert!(!betas.is_empty());
+    let (lo, hi) = betas
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+    assert!(hi - lo < 1e-3 * hi.max(1.0), "one extinction: {lo}…{hi}");
+    assert!(aux.join("000000.json").is_file());
+    let e = fails(&[
+        "predict",
+        "--model",
+        &format!("sdnet:{}", s(&out.join("model.cfd"))),
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&d),
+    ]);
+    assert!(e.contains("holds foggystereo, not sdnet"), "{e}");
 }

@@ -79,18 +79,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     ])
                     .env("OMP_NUM_THREADS", threads.to_string())
                     .output()?;
-                anyhow::ensure!(
-                    out.status.success(),
-                    "ffa_pytorch.py failed: {}",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-                let text = String::from_utf8_lossy(&out.stdout);
-                let line = text
-                    .lines()
-                    .rev()
-                    .find(|l| l.starts_with('{'))
-                    .unwrap_or("{}");
-                let t: bench::net_speed::NetTiming = serde_json::from_str(line)?;
+                let t: bench::net_speed::NetTiming =
+                    bench::net_speed::parse_json_line("ffa_pytorch.py", &out)?;
                 Some(t.median_s)
             }
             _ => None,

@@ -27,7 +27,9 @@ pub struct Args {
     /// sceneflow, dssmd, dssmd-kitti, kitti2015, kitti2015-matlab, kitti2012, middlebury, eth3d,
     /// raft-stereo[:kitti|things|middlebury|eth3d], pixelaccurate[-binned[-anchor]], depth, all
     /// (default: the dataset's, else all); `dehaze`: PSNR and SSIM of dehazed left views
-    /// `PRED/<id>.png` against ROOT's clean ones.
+    /// `PRED/<id>.png` against ROOT's clean ones; `fog`: the fog estimates `predict --aux PRED`
+    /// wrote (transmission MAE/RMSE, airlight error) against the fog `synth
+    /// --write-transmission` rendered into ROOT.
     #[arg(long)]
     pub protocol: Option<String>,
     /// Focal length (px) for depth metrics, with --baseline.
@@ -126,6 +128,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     check_outputs(&a)?;
     if a.protocol.as_deref() == Some("dehaze") {
         return super::eval_quality::run(&a);
+    }
+    if a.protocol.as_deref() == Some("fog") {
+        return super::eval_fog::run(&a);
     }
     let calib = match (a.focal, a.baseline) {
         (Some(f), Some(b)) => {

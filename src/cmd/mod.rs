@@ -4,6 +4,7 @@ mod bench;
 mod bench_cfdnet;
 mod bench_dehaze;
 mod bench_eval;
+mod bench_joint;
 mod bench_net;
 mod bench_sgm;
 mod bench_synth;
@@ -13,6 +14,7 @@ mod dataset;
 mod dehaze;
 mod densify;
 mod eval;
+mod eval_fog;
 mod eval_quality;
 mod fit_fog;
 mod fog;
@@ -104,6 +106,9 @@ pub enum Command {
     /// CFDNet / RAFT-Stereo presets: inference and a training step with random weights, peak
     /// memory, next to the official PyTorch code with --pytorch.
     BenchCfdnet(bench_cfdnet::Args),
+    /// SDNet, SSMDNet and FoggyStereo presets: inference and a training step with random
+    /// weights, beside CFDNet's small and tiny presets.
+    BenchJoint(bench_joint::Args),
     /// SGM and block matching against OpenCV StereoSGBM on the samples, clean and fogged.
     BenchSgm(bench_sgm::Args),
 }
@@ -189,6 +194,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::BenchNet(a) => bench_net::run(a),
         Command::BenchDehaze(a) => bench_dehaze::run(a),
         Command::BenchCfdnet(a) => bench_cfdnet::run(a),
+        Command::BenchJoint(a) => bench_joint::run(a),
     }
 }
 

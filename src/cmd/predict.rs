@@ -39,7 +39,7 @@ pub struct Args {
     #[arg(long)]
     pub overwrite: bool,
     /// Also write the model's fog estimates into this folder: the left view's transmission as
-    /// `<id>.pfm` and the airlight as `<id>.json` (models that estimate them: sdnet:W). One
+    /// `<id>.pfm` and the airlight as `<id>.json` (models that estimate them: sdnet:W, ssmdnet:W, foggystereo:W). One
     /// pair is named after its left image.
     #[arg(long)]
     pub aux: Option<PathBuf>,
@@ -47,7 +47,8 @@ pub struct Args {
 
 /// Where `--aux DIR` puts the transmission and airlight of sample `id` (relative to DIR).
 fn aux_names(id: &str) -> [String; 2] {
-    [format!("{id}.pfm"), format!("{id}.json")]
+    stereo_io::fog_estimate::paths(std::path::Path::new(""), id)
+        .map(|p| p.to_string_lossy().into_owned())
 }
 
 /// Writes a model's fog estimates of sample `id` into `dir` (atomically); returns the files
@@ -59,7 +60,7 @@ fn write_aux(
     fog: Option<matcher::FogEstimate>,
 ) -> anyhow::Result<Vec<(String, String)>> {
     let fog = fog.with_context(|| {
-        format!("--aux: {model} estimates no transmission or airlight (sdnet:W does)")
+        format!("--aux: {model} estimates no transmission or airlight (sdnet:W, ssmdnet:W and foggystereo:W do)")
     })?;
     let [t_rel, a_rel] = aux_names(id);
     if let Some(parent) = dir.join(&t_rel).parent() {
@@ -72,9 +73,8 @@ fn write_aux(
         written.push((t_rel, provenance::sha256_hex(&bytes)));
     }
     if let Some(a) = fog.airlight {
-        let json = format!("{{\"airlight\": [{}, {}, {}]}}\n", a[0], a[1], a[2]);
-        stereo_io::atomic::write_bytes_atomic(&dir.join(&a_rel), json.as_bytes())?;
-        written.push((a_rel, provenance::sha256_hex(json.as_bytes())));
+        let bytes = stereo_io::fog_estimate::write_airlight(&dir.join(&a_rel), a)?;
+        written.push((a_rel, provenance::sha256_hex(&bytes)));
     }
     Ok(written)
 }

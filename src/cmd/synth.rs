@@ -67,6 +67,10 @@ pub struct Args {
     /// Report a bad sample and go on (exit status 3 if any failed) instead of stopping.
     #[arg(long)]
     pub keep_going: bool,
+    /// Also write each view's transmission: OUT/transmission/{left,right}/<id>.pfm (float32),
+    /// the truth `eval --protocol fog` scores a network's estimates against.
+    #[arg(long)]
+    pub write_transmission: bool,
     #[command(flatten)]
     pub opts: FogOptArgs,
 }
@@ -170,6 +174,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         disparity: a.disparity.clone(),
         keep_going: a.keep_going,
         params_list: list.as_ref(),
+        write_transmission: a.write_transmission,
     };
     let n = match a.shard {
         Some((i, k)) => (0..ds.samples.len()).filter(|j| j % k == i - 1).count(),

@@ -15,6 +15,24 @@ pub enum Mode {
     TrainStep,
 }
 
+/// A tensor of `shape` drawn uniformly from 0…1 on `dev` (seeded by the caller).
+pub(crate) fn uniform(shape: [usize; 4], dev: &Device) -> Tensor<4> {
+    Tensor::<4>::random(shape, burn::tensor::Distribution::Uniform(0.0, 1.0), dev)
+}
+
+/// Seconds of each of `reps` runs of `f` after one warm-up run.
+pub(crate) fn timed_reps(reps: usize, mut f: impl FnMut() -> Result<()>) -> Result<Vec<f64>> {
+    let mut times = Vec::new();
+    for i in 0..=reps.max(1) {
+        let t = std::time::Instant::now();
+        f()?;
+        if i > 0 {
+            times.push(t.elapsed().as_secs_f64());
+        }
+    }
+    Ok(times)
+}
+
 /// Median of `reps` runs after one warm-up, for `cfg` on `[batch, 3, h, w]`.
 pub fn time(
     cfg: &DehazeConfig,
@@ -26,46 +44,33 @@ pub fn time(
     cfg.validate().map_err(BenchError::Other)?;
     let dev = Device::flex();
     dev.seed(0);
-    let x = |d: &Device| {
-        Tensor::<4>::random(
-            [batch, 3, h, w],
-            burn::tensor::Distribution::Uniform(0.0, 1.0),
-            d,
-        )
-    };
-    let mut times = Vec::new();
-    match mode {
+    let times = match mode {
         Mode::Inference => {
             let net = DehazeNet::new(cfg, &dev);
-            let input = x(&dev);
-            for i in 0..=reps.max(1) {
-                let t = std::time::Instant::now();
+            let input = uniform([batch, 3, h, w], &dev);
+            timed_reps(reps, || {
                 let _: Vec<f32> = net
                     .forward(input.clone())
                     .into_data()
                     .try_to_vec()
                     .map_err(|e| BenchError::Other(format!("{e:?}")))?;
-                if i > 0 {
-                    times.push(t.elapsed().as_secs_f64());
-                }
-            }
+                Ok(())
+            })?
         }
         Mode::TrainStep => {
             let ad = dev.clone().autodiff();
             let mut net = DehazeNet::new(cfg, &dev).fork(&ad).train();
             let mut optim = AdamWConfig::new().init();
-            let (input, target) = (x(&ad), x(&ad));
-            for i in 0..=reps.max(1) {
-                let t = std::time::Instant::now();
+            let shape = [batch, 3, h, w];
+            let (input, target) = (uniform(shape, &ad), uniform(shape, &ad));
+            timed_reps(reps, || {
                 let loss = (net.forward(input.clone()) - target.clone()).abs().mean();
                 let _: f32 = loss.clone().into_scalar();
                 let grads = GradientsParams::from_grads(loss.backward(), &net);
-                net = optim.step(1e-4, net, grads);
-                if i > 0 {
-                    times.push(t.elapsed().as_secs_f64());
-                }
-            }
+                net = optim.step(1e-4, net.clone(), grads);
+                Ok(())
+            })?
         }
-    }
+    };
     Ok(NetTiming::from_times(times, [h, w]))
 }

@@ -8,6 +8,7 @@ pub mod cfdnet_speed;
 pub mod dehaze_speed;
 pub mod error;
 pub mod eval_speed;
+pub mod joint_speed;
 pub mod model_speed;
 pub mod net_speed;
 pub mod perf;

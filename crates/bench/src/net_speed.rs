@@ -78,7 +78,12 @@ pub fn time_in_process(
     ))
 }
 
-fn parse_json_line(what: &str, out: &std::process::Output) -> Result<NetTiming> {
+/// The last JSON line a finished process printed, as `T`; its failure with the tail of its
+/// standard error otherwise. `what` names the process in errors.
+pub fn parse_json_line<T: serde::de::DeserializeOwned>(
+    what: &str,
+    out: &std::process::Output,
+) -> Result<T> {
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
         let tail: Vec<&str> = err.lines().rev().take(3).collect();
@@ -146,13 +151,13 @@ mod tests {
             .args(["-c", "echo warning; echo '{\"median_s\":1.5,\"times_s\":[1.5],\"peak_rss_mb\":10,\"padded\":[384,1248]}'"])
             .output()
             .unwrap();
-        let t = parse_json_line("x", &out).unwrap();
+        let t: NetTiming = parse_json_line("x", &out).unwrap();
         assert_eq!((t.median_s, t.padded), (1.5, [384, 1248]));
         let bad = Command::new("sh")
             .args(["-c", "echo boom >&2; exit 2"])
             .output()
             .unwrap();
-        let e = parse_json_line("x", &bad).unwrap_err().to_string();
+        let e = parse_json_line::<NetTiming>("x", &bad).unwrap_err().to_string();
         assert!(e.contains("boom") && e.contains("x failed"), "{e}");
     }
 }

@@ -119,6 +119,7 @@ pub fn folder_throughput(ds: &Dataset, threads: usize, reps: usize) -> Result<f6
             disparity: DisparitySource::GroundTruth,
             keep_going: false,
             params_list: None,
+            write_transmission: false,
         };
         let (t, r) = time(|| pool.install(|| run_synth(&job, &|_| {})));
         r?;

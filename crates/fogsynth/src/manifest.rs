@@ -48,6 +48,11 @@ impl Row {
     pub fn out_right(&self) -> &str {
         &self.fields[2]
     }
+    /// The airlight the sample was fogged with (R, G, B); None if a field does not parse.
+    pub fn airlight(&self) -> Option<[f32; 3]> {
+        let f = |i: usize| self.fields.get(i)?.parse::<f32>().ok();
+        Some([f(5)?, f(6)?, f(7)?])
+    }
     /// Everything but the hashes: what decides the outputs.
     pub fn settings(&self) -> &[String] {
         &self.fields[..14]

@@ -34,6 +34,18 @@ pub struct SynthJob<'a> {
     pub disparity: DisparitySource,
     pub keep_going: bool,
     pub params_list: Option<&'a ParamsList>,
+    /// Also write each view's transmission ([`transmission_path`]).
+    pub write_transmission: bool,
+}
+
+/// Where `synth --write-transmission` puts the transmission of sample `id`'s left or right
+/// view: `OUT/transmission/{left,right}/<id>.pfm` (float32, the view's size), by id as
+/// `predict --aux` writes the estimates.
+pub fn transmission_path(out: &Path, id: &str, left: bool) -> PathBuf {
+    let side = if left { "left" } else { "right" };
+    out.join("transmission")
+        .join(side)
+        .join(format!("{id}.pfm"))
 }
 
 #[derive(Debug, Default)]
@@ -254,6 +266,17 @@ impl SynthJob<'_> {
             p.salt,
         )
         .map_err(|e| sample_err(s, e))?;
+        // Transmission of earlier fog goes before the new images land, so that none can
+        // outlive the images it belongs to.
+        let t_paths = [true, false].map(|left| transmission_path(self.out, &s.id, left));
+        for t in &t_paths {
+            if t.is_file() {
+                std::fs::remove_file(t).map_err(|e| stereo_io::IoError::Write {
+                    path: t.clone(),
+                    source: e,
+                })?;
+            }
+        }
         let write = |img: &stereo_io::Image, path: &Path, input: &Path| -> Result<String> {
             stereo_io::ensure_not_input(path, &[input])?;
             let fmt = ImageFormat::from_path(path)?;
@@ -266,6 +289,13 @@ impl SynthJob<'_> {
             || write(&fogged.right, &p.out_right, &s.right),
         );
         let sha = [sl?, sr?];
+        if self.write_transmission {
+            let (w, h) = (fogged.left.width, fogged.left.height);
+            for (path, t) in t_paths.iter().zip([fogged.t_left, fogged.t_right]) {
+                let map = stereo_io::DisparityMap::from_vec(w, h, t);
+                stereo_io::write_disparity(path, &map, Some(stereo_io::DispFormat::Pfm))?;
+            }
+        }
         Ok(self.row(s, p, fogged.right_source, (&sha[0], &sha[1]), inputs))
     }
 
@@ -284,7 +314,13 @@ impl SynthJob<'_> {
                 .map(|b| sha256_hex(&b) == sha)
                 .unwrap_or(false)
         };
-        matches(&p.out_left, old.sha_left()) && matches(&p.out_right, old.sha_right())
+        let transmission = !self.write_transmission
+            || [true, false]
+                .iter()
+                .all(|&l| transmission_path(self.out, &s.id, l).is_file());
+        transmission
+            && matches(&p.out_left, old.sha_left())
+            && matches(&p.out_right, old.sha_right())
     }
 }
 

@@ -94,18 +94,15 @@ pub fn head(cin: usize, bias: f32, device: &Device) -> Conv {
     c
 }
 
-/// PyTorch's `F.interpolate(x, scale_factor=2, mode="bilinear", align_corners=False)` along one
-/// axis (2 = H, 3 = W), from shifted copies: every backend differentiates it.
-fn upsample_axis(x: Tensor<4>, dim: usize) -> Tensor<4> {
-    let n = x.dims()[dim];
-    let [b, c, h, w] = x.dims();
-    let shape = if dim == 2 {
-        [b, c, 2 * h, w]
-    } else {
-        [b, c, h, 2 * w]
-    };
+/// PyTorch's `F.interpolate(x, scale_factor=2, align_corners=False)` (bilinear, trilinear) along
+/// axis `dim` of a rank-`N` tensor (`N1` = N + 1), from shifted copies (edges clamped): every
+/// backend differentiates it.
+pub fn upsample_axis<const N: usize, const N1: usize>(x: Tensor<N>, dim: usize) -> Tensor<N> {
+    let mut shape = x.dims();
+    let n = shape[dim];
+    shape[dim] = 2 * n;
     if n == 1 {
-        return Tensor::stack::<5>(vec![x.clone(), x], dim + 1).reshape(shape);
+        return Tensor::stack::<N1>(vec![x.clone(), x], dim + 1).reshape(shape);
     }
     let prev = Tensor::cat(
         vec![x.clone().narrow(dim, 0, 1), x.clone().narrow(dim, 0, n - 1)],
@@ -120,12 +117,12 @@ fn upsample_axis(x: Tensor<4>, dim: usize) -> Tensor<4> {
     );
     let even = prev * 0.25 + x.clone() * 0.75;
     let odd = x * 0.75 + next * 0.25;
-    Tensor::stack::<5>(vec![even, odd], dim + 1).reshape(shape)
+    Tensor::stack::<N1>(vec![even, odd], dim + 1).reshape(shape)
 }
 
 /// `[B, C, H, W] → [B, C, 2H, 2W]`, bilinear (half-pixel centres, edges clamped).
 pub fn upsample2(x: Tensor<4>) -> Tensor<4> {
-    upsample_axis(upsample_axis(x, 2), 3)
+    upsample_axis::<4, 5>(upsample_axis::<4, 5>(x, 2), 3)
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ pub const FORMAT: u32 = 1;
 const FAMILY: Family = Family {
     magic: b"FOGBENCH-JOINT\n\n",
     format: FORMAT,
-    not_ours: "not a fogbench joint-network weight file (trained by `fogbench train` with network = \"sdnet\" or \"ssmdnet\")",
+    not_ours: "not a fogbench joint-network weight file (trained by `fogbench train` with network = \"sdnet\", \"ssmdnet\" or \"foggystereo\")",
 };
 
 pub type Meta = TrainedMeta<JointConfig>;

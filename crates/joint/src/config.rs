@@ -1,5 +1,6 @@
 //! The joint networks' configurations and presets: `sdnet` and `ssmdnet` (the widths of the
-//! first author's DSSMD re-implementations) and their `-tiny` versions (for CPUs and tests).
+//! first author's DSSMD re-implementations), `foggystereo` (widths of our choosing: its code is
+//! unpublished) and their `-tiny` versions (for CPUs and tests).
 
 use netcore::norm::NormKind;
 use serde::{Deserialize, Serialize};
@@ -23,19 +24,70 @@ pub struct SdNetConfig {
     pub airlight: [usize; 4],
 }
 
+/// How FoggyStereo renders the defogged image of a disparity candidate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Render {
+    /// `ln|I − L∞| + β·Z` (= `ln|J − L∞|` at the true depth): bounded, the losses' form.
+    Log,
+    /// `(I − L∞·(1 − T)) / T` with `T = e^(−β·Z)`: the image itself, which grows as `e^(β·Z)`
+    /// (keep `max_optical_depth` near 3 with it).
+    Linear,
+}
+
+/// FoggyStereo's shape. Its paper gives the boxes (a warped-feature cost volume, a scattering
+/// head, a fog volume of per-candidate renders, both aggregated in 3-D, fused by their variance
+/// along disparity) but not the backbone or any width: every field here is our choice
+/// (docs/joint.md lists them).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoggyStereoConfig {
+    /// Widths of the feature trunk's residual blocks at 1/2 and 1/4.
+    pub features: [usize; 2],
+    /// Channels of each view's 1/4 features in the cost volume (it concatenates the two).
+    pub unary: usize,
+    /// Channels of the cost and fog volumes (their hourglasses run at twice this below 1/4).
+    pub volume: usize,
+    /// Widths of the scattering head's six convolutions (strides 2, 1, 2, 1, 2, 1).
+    pub scattering: [usize; 6],
+    /// Largest disparity: `max_disp / 4` candidates at 1/4 (192 → 48), a multiple of 32 so the
+    /// hourglass can halve them three times.
+    pub max_disp: usize,
+    pub render: Render,
+    /// Optical depths `β·Z` above this are clamped (candidates near zero disparity are at
+    /// infinite depth).
+    pub max_optical_depth: f32,
+    /// `β·f·b` (pixels: `β·Z = β·f·b / d`) is this times a softplus, so that its typical values
+    /// (the first author's SceneFlow fog: 2…32 px) are reached from a unit-scale activation.
+    pub beta_scale: f32,
+    /// Normalisation of the trunk, the scattering head and the 3-D convolutions.
+    pub norm: NormKind,
+}
+
 /// Which joint network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "network", rename_all = "kebab-case")]
 pub enum JointConfig {
     Sdnet(SdNetConfig),
     Ssmdnet(SdNetConfig),
+    Foggystereo(FoggyStereoConfig),
 }
 
 /// The names [`JointConfig::preset`] knows.
-pub const PRESETS: [&str; 4] = ["sdnet", "sdnet-tiny", "ssmdnet", "ssmdnet-tiny"];
+pub const PRESETS: [&str; 6] = [
+    "sdnet",
+    "sdnet-tiny",
+    "ssmdnet",
+    "ssmdnet-tiny",
+    "foggystereo",
+    "foggystereo-tiny",
+];
 
 /// Inputs are padded to a multiple of this (six stride-2 stages in both networks).
 pub const SDNET_MULTIPLE: usize = 64;
+
+/// FoggyStereo's: 1/4 features, then three halvings in the hourglass.
+pub const FOGGYSTEREO_MULTIPLE: usize = 32;
 
 impl JointConfig {
     pub fn preset(name: &str) -> Option<Self> {
@@ -53,20 +105,34 @@ impl JointConfig {
             airlight: [32, 24, 16, 8],
             ..code.clone()
         };
+        // PSMNet-like widths (FoggyStereo compares itself with PSMNet); tiny: a quarter.
+        let foggy = FoggyStereoConfig {
+            features: [32, 64],
+            unary: 32,
+            volume: 32,
+            scattering: [32, 32, 64, 64, 128, 128],
+            max_disp: 192,
+            render: Render::Log,
+            max_optical_depth: 5.0,
+            beta_scale: 10.0,
+            norm: NormKind::Batch,
+        };
+        let foggy_tiny = FoggyStereoConfig {
+            features: [16, 32],
+            unary: 8,
+            volume: 8,
+            scattering: [8, 8, 16, 16, 32, 32],
+            ..foggy.clone()
+        };
         Some(match name {
             "sdnet" => JointConfig::Sdnet(code),
             "sdnet-tiny" => JointConfig::Sdnet(tiny),
             "ssmdnet" => JointConfig::Ssmdnet(code),
             "ssmdnet-tiny" => JointConfig::Ssmdnet(tiny),
+            "foggystereo" => JointConfig::Foggystereo(foggy),
+            "foggystereo-tiny" => JointConfig::Foggystereo(foggy_tiny),
             _ => return None,
         })
-    }
-
-    /// The shape either network is built from.
-    pub fn shape(&self) -> &SdNetConfig {
-        match self {
-            JointConfig::Sdnet(c) | JointConfig::Ssmdnet(c) => c,
-        }
     }
 
     /// The `network` name of training configs and registry specs.
@@ -74,17 +140,33 @@ impl JointConfig {
         match self {
             JointConfig::Sdnet(_) => "sdnet",
             JointConfig::Ssmdnet(_) => "ssmdnet",
+            JointConfig::Foggystereo(_) => "foggystereo",
         }
     }
 
     /// The multiple every input side is padded to.
     pub fn multiple(&self) -> usize {
-        SDNET_MULTIPLE
+        match self {
+            JointConfig::Foggystereo(_) => FOGGYSTEREO_MULTIPLE,
+            _ => SDNET_MULTIPLE,
+        }
+    }
+
+    /// The largest disparity the network can output.
+    pub fn max_disp(&self) -> usize {
+        match self {
+            JointConfig::Sdnet(c) | JointConfig::Ssmdnet(c) => c.max_disp,
+            JointConfig::Foggystereo(c) => c.max_disp,
+        }
     }
 
     /// Bounds that keep a hostile file from asking for an absurd network.
     pub fn validate(&self) -> Result<(), String> {
-        let (c, n) = (self.shape(), self.name());
+        let n = self.name();
+        let c = match self {
+            JointConfig::Sdnet(c) | JointConfig::Ssmdnet(c) => c,
+            JointConfig::Foggystereo(c) => return validate_foggystereo(c),
+        };
         if let Some(w) = c.widths.iter().find(|w| !(2..=2048).contains(*w)) {
             return Err(format!("{n} widths: {w} is outside 2…2048"));
         }
@@ -121,6 +203,50 @@ impl JointConfig {
     }
 }
 
+fn validate_foggystereo(c: &FoggyStereoConfig) -> Result<(), String> {
+    let n = "foggystereo";
+    let widths = c
+        .features
+        .iter()
+        .chain(&c.scattering)
+        .chain([&c.unary, &c.volume]);
+    if let Some(w) = widths.into_iter().find(|w| !(1..=1024).contains(*w)) {
+        return Err(format!("{n} widths: {w} is outside 1…1024"));
+    }
+    if c.scattering[5] < 2 {
+        return Err(format!(
+            "{n} scattering[5] = {}: at least 2 (each branch has half of it)",
+            c.scattering[5]
+        ));
+    }
+    if !(32..=1024).contains(&c.max_disp) || !c.max_disp.is_multiple_of(32) {
+        return Err(format!(
+            "{n} max_disp = {}: a multiple of 32 from 32 to 1024",
+            c.max_disp
+        ));
+    }
+    if !(c.max_optical_depth > 0.0 && c.max_optical_depth <= 20.0) {
+        return Err(format!(
+            "{n} max_optical_depth = {}: in (0, 20]",
+            c.max_optical_depth
+        ));
+    }
+    if !(c.beta_scale > 0.0 && c.beta_scale <= 1000.0) {
+        return Err(format!("{n} beta_scale = {}: in (0, 1000]", c.beta_scale));
+    }
+    if c.norm == NormKind::Group
+        && [c.features[0], c.features[1], c.volume, 2 * c.volume]
+            .iter()
+            .chain(&c.scattering)
+            .any(|w| w % 8 != 0)
+    {
+        return Err(format!(
+            "{n} norm = group needs widths that are multiples of 8"
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,7 +260,9 @@ mod tests {
             assert!(j.contains(&format!("\"network\":\"{}\"", c.name())), "{j}");
             assert_eq!(serde_json::from_str::<JointConfig>(&j).unwrap(), c);
         }
-        let mut c = JointConfig::preset("sdnet").unwrap().shape().clone();
+        let JointConfig::Sdnet(mut c) = JointConfig::preset("sdnet").unwrap() else {
+            unreachable!()
+        };
         c.max_disp = 100;
         assert!(
             JointConfig::Sdnet(c)
@@ -142,5 +270,15 @@ mod tests {
                 .unwrap_err()
                 .contains("multiple of 8")
         );
+        let JointConfig::Foggystereo(mut f) = JointConfig::preset("foggystereo").unwrap() else {
+            unreachable!()
+        };
+        f.max_disp = 200;
+        let e = JointConfig::Foggystereo(f.clone()).validate().unwrap_err();
+        assert!(e.contains("multiple of 32"), "{e}");
+        f.max_disp = 192;
+        f.volume = 5000;
+        let e = JointConfig::Foggystereo(f).validate().unwrap_err();
+        assert!(e.contains("5000"), "{e}");
     }
 }

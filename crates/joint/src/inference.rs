@@ -112,6 +112,10 @@ impl Matcher for JointMatcher {
         self.predict_with_fog(input).map(|(d, _)| d)
     }
 
+    fn estimates_fog(&self) -> bool {
+        true
+    }
+
     fn predict_with_fog(
         &self,
         input: &StereoInput,

@@ -1,6 +1,7 @@
 //! Every joint network behind one module, and what they estimate.
 
 use crate::config::JointConfig;
+use crate::foggystereo::FoggyStereo;
 use crate::sdnet::SdNet;
 use crate::ssmdnet::SsmdNet;
 use burn::prelude::*;
@@ -8,7 +9,8 @@ use burn::prelude::*;
 /// What a joint network estimates for a pair.
 #[derive(Clone, Debug)]
 pub struct JointOutput {
-    /// `[B, 1, H/s, W/s]` for s in [`SCALES`], in pixels of their scale.
+    /// Coarse to fine, the last `[B, 1, H, W]`, in pixels of their scale: SDNet's and SSMDNet's
+    /// at the scales of [`SCALES`], FoggyStereo's at full resolution only.
     pub disparities: Vec<Tensor<4>>,
     /// `[B, 1, H, W]` in (0, 1).
     pub transmission: Tensor<4>,
@@ -16,7 +18,7 @@ pub struct JointOutput {
     pub airlight: Tensor<2>,
 }
 
-/// The scales of [`JointOutput::disparities`], coarse to fine.
+/// The scales of SDNet's and SSMDNet's [`JointOutput::disparities`], coarse to fine.
 pub const SCALES: [usize; 4] = [8, 4, 2, 1];
 
 // Built once and moved rarely; boxing would hide the variants from burn's Module derive.
@@ -25,6 +27,7 @@ pub const SCALES: [usize; 4] = [8, 4, 2, 1];
 pub enum JointNet {
     Sdnet(SdNet),
     Ssmdnet(SsmdNet),
+    Foggystereo(FoggyStereo),
 }
 
 impl JointNet {
@@ -33,6 +36,7 @@ impl JointNet {
         netcore::record::canonical_ids(match cfg {
             JointConfig::Sdnet(c) => JointNet::Sdnet(SdNet::new(c, device)),
             JointConfig::Ssmdnet(c) => JointNet::Ssmdnet(SsmdNet::new(c, device)),
+            JointConfig::Foggystereo(c) => JointNet::Foggystereo(FoggyStereo::new(c, device)),
         })
     }
 
@@ -41,6 +45,7 @@ impl JointNet {
         match self {
             JointNet::Sdnet(n) => n.forward(left, right),
             JointNet::Ssmdnet(n) => n.forward(left, right),
+            JointNet::Foggystereo(n) => n.joint(n.forward(left, right)),
         }
     }
 }
@@ -53,7 +58,10 @@ mod tests {
     #[test]
     fn outputs_have_the_documented_shapes_and_ranges() {
         let dev = Device::flex();
-        for p in PRESETS.iter().filter(|p| p.ends_with("-tiny")) {
+        for p in PRESETS
+            .iter()
+            .filter(|p| p.ends_with("-tiny") && !p.starts_with("foggystereo"))
+        {
             let net = JointNet::new(&JointConfig::preset(p).unwrap(), &dev);
             let x: Tensor<4> = Tensor::random(
                 [2, 3, 64, 128],
@@ -83,5 +91,29 @@ mod tests {
                 .unwrap();
             assert!(d.iter().all(|v| *v >= 0.0), "{p}");
         }
+    }
+
+    #[test]
+    fn foggystereo_gives_full_resolution_disparity_transmission_and_airlight() {
+        let dev = Device::flex();
+        let net = JointNet::new(&JointConfig::preset("foggystereo-tiny").unwrap(), &dev);
+        let x: Tensor<4> = Tensor::random(
+            [2, 3, 64, 96],
+            burn::tensor::Distribution::Uniform(0.0, 1.0),
+            &dev,
+        );
+        let o = net.forward(x.clone(), x);
+        let dims: Vec<[usize; 4]> = o.disparities.iter().map(|d| d.dims()).collect();
+        assert_eq!(dims, vec![[2, 1, 64, 96]]);
+        assert_eq!(o.transmission.dims(), [2, 1, 64, 96]);
+        assert_eq!(o.airlight.dims(), [2, 1]);
+        let d: Vec<f32> = o.disparities[0].clone().into_data().try_to_vec().unwrap();
+        // Soft argmin over 48 candidates of 4 px: within 0…188 px.
+        assert!(d.iter().all(|v| (0.0..=188.0).contains(v)), "{:?}", &d[..4]);
+        let t: Vec<f32> = o.transmission.into_data().try_to_vec().unwrap();
+        assert!(t.iter().all(|v| *v > 0.0 && *v <= 1.0));
+        let a: Vec<f32> = o.airlight.into_data().try_to_vec().unwrap();
+        // The head starts near 0.8.
+        assert!(a.iter().all(|v| (0.6..0.95).contains(v)), "{a:?}");
     }
 }

@@ -3,15 +3,18 @@
 //! re-hazing term) as targets; validation by EPE and bad-3 on the held-out clean and foggy
 //! pairs.
 //!
-//! Keys besides `crates/train`'s: `network = "sdnet" | "ssmdnet"`, `[model]` (`preset` and any field of
-//! [`SdNetConfig`](crate::SdNetConfig)), `[loss]` ([`LossConfig`]). The transmission and
-//! airlight targets exist only for fog rendered on the fly, so a `[fog]` table is required.
+//! Keys besides `crates/train`'s: `network = "sdnet" | "ssmdnet" | "foggystereo"`, `[model]`
+//! (`preset` and any field of [`SdNetConfig`](crate::SdNetConfig) or
+//! [`FoggyStereoConfig`](crate::FoggyStereoConfig)), `[loss]` ([`LossConfig`], or FoggyStereo's
+//! [`FoggyLossConfig`]). The transmission and airlight targets (and FoggyStereo's clean view)
+//! exist only for fog rendered on the fly, so a `[fog]` table is required.
 //! Colour jitter is applied after the fog and bends `I = J·t + A·(1 − t)`: the shipped configs
 //! leave it off.
 
 use crate::checkpoint::{self, Meta};
 use crate::config::{JointConfig, PRESETS};
 use crate::error::JointError;
+use crate::foggystereo::loss::{FoggyLossConfig, FoggyTargets};
 use crate::inference::JointMatcher;
 use crate::loss::{LossConfig, Targets, loss};
 use crate::model::JointNet;
@@ -19,6 +22,7 @@ use burn::optim::ModuleOptimizer;
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use train::config::override_fields;
 use train::data::HostBatch;
 use train::{
     Resumed, Run, RunConfig, Scores, Start, StepLog, Summary, Task, Terms, TrainError, ValSet,
@@ -31,12 +35,41 @@ use train::{
 pub struct JointKeys {
     #[serde(default)]
     pub model: toml::Table,
+    /// [`LossConfig`] or [`FoggyLossConfig`], by the network.
     #[serde(default)]
-    pub loss: LossConfig,
+    pub loss: toml::Table,
+}
+
+/// The loss of one network's training.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Losses {
+    /// SDNet's and SSMDNet's.
+    Sdnet(LossConfig),
+    Foggystereo(FoggyLossConfig),
+}
+
+impl Losses {
+    /// The `[loss]` table for `network`; unknown keys are errors.
+    pub fn parse(network: &JointConfig, table: toml::Table) -> Result<Self, String> {
+        let e = |e: toml::de::Error| format!("loss: {e}");
+        Ok(match network {
+            JointConfig::Foggystereo(_) => Losses::Foggystereo(table.try_into().map_err(e)?),
+            _ => Losses::Sdnet(table.try_into().map_err(e)?),
+        })
+    }
+
+    /// Ground truth at or above this is not supervised.
+    pub fn max_disp(&self) -> f32 {
+        match self {
+            Losses::Sdnet(c) => c.max_disp,
+            Losses::Foggystereo(c) => c.max_disp,
+        }
+    }
 }
 
 /// The network a `network` key and `[model]` table describe.
 pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig, JointError> {
+    let conf = JointError::Config;
     let (preset, rest) = train::config::model_preset(network, model).map_err(JointError::Config)?;
     let base = JointConfig::preset(&preset).ok_or_else(|| {
         JointError::Config(format!(
@@ -49,20 +82,90 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig,
             "model.preset = {preset:?} is not a {network}"
         )));
     }
-    let shape = train::config::override_fields(base.shape(), rest).map_err(JointError::Config)?;
-    let cfg = match base {
-        JointConfig::Sdnet(_) => JointConfig::Sdnet(shape),
-        JointConfig::Ssmdnet(_) => JointConfig::Ssmdnet(shape),
+    let cfg = match &base {
+        JointConfig::Sdnet(c) => JointConfig::Sdnet(override_fields(c, rest).map_err(conf)?),
+        JointConfig::Ssmdnet(c) => JointConfig::Ssmdnet(override_fields(c, rest).map_err(conf)?),
+        JointConfig::Foggystereo(c) => {
+            JointConfig::Foggystereo(override_fields(c, rest).map_err(conf)?)
+        }
     };
     cfg.validate().map_err(JointError::Config)?;
     Ok(cfg)
+}
+
+/// A training batch of a joint network: the foggy pair and everything the losses compare with.
+#[derive(Clone, Debug)]
+pub struct JointBatch {
+    /// `[B, 3, H, W]` foggy views and the clean left view, 0…1.
+    pub left: Tensor<4>,
+    pub right: Tensor<4>,
+    pub clean: Tensor<4>,
+    /// `[B, 1, H, W]` left disparity (pixels) and its 0/1 supervision mask.
+    pub disp: Tensor<4>,
+    pub valid: Tensor<4>,
+    /// `[B, 1, H, W]` left transmission and `[B, 3]` airlight of the rendered fog.
+    pub transmission: Tensor<4>,
+    pub airlight: Tensor<2>,
+}
+
+/// The loss of `model` on `batch` (its total, the named terms as the log's columns, and the
+/// full-resolution disparity); an error when `losses` is of another network.
+pub type BatchLoss = (Tensor<1>, Vec<(&'static str, Option<f32>)>, Tensor<4>);
+
+pub fn batch_loss(model: &JointNet, losses: &Losses, b: JointBatch) -> Result<BatchLoss, String> {
+    let scalar = |t: &Tensor<1>| Some(t.clone().into_scalar());
+    match (losses, model) {
+        (Losses::Foggystereo(cfg), JointNet::Foggystereo(net)) => {
+            let out = net.forward(b.left.clone(), b.right);
+            let targets = FoggyTargets {
+                disp: b.disp,
+                valid: b.valid,
+                clean: b.clean,
+                foggy: b.left,
+                airlight: b.airlight,
+            };
+            let l = crate::foggystereo::loss::loss(&out, &targets, cfg, net.max_optical_depth);
+            let values = vec![
+                ("disp", scalar(&l.disparity)),
+                ("render", scalar(&l.render)),
+                ("render_grey", scalar(&l.render_grey)),
+                ("air", scalar(&l.airlight)),
+            ];
+            Ok((l.total, values, out.disparity))
+        }
+        (Losses::Sdnet(cfg), JointNet::Sdnet(_) | JointNet::Ssmdnet(_)) => {
+            let out = model.forward(b.left.clone(), b.right);
+            let targets = Targets {
+                disp: b.disp,
+                valid: b.valid,
+                transmission: b.transmission,
+                airlight: b.airlight,
+                clean: b.clean,
+                foggy: b.left,
+            };
+            let l = loss(&out, &targets, cfg);
+            let values = vec![
+                ("disp", scalar(&l.disparity)),
+                ("trans", scalar(&l.transmission)),
+                ("air", scalar(&l.airlight)),
+                ("rehaze", scalar(&l.rehaze)),
+            ];
+            let last = out
+                .disparities
+                .last()
+                .cloned()
+                .ok_or("the network gave no disparity")?;
+            Ok((l.total, values, last))
+        }
+        _ => Err("the [loss] table is of another network".into()),
+    }
 }
 
 /// A prepared joint-network training run.
 pub struct Trainer {
     pub run: Run,
     pub network: JointConfig,
-    pub loss: LossConfig,
+    pub loss: Losses,
 }
 
 impl Trainer {
@@ -79,11 +182,8 @@ impl Trainer {
         let name = run.cfg.network.clone().unwrap_or_default();
         let network = network_choice(&name, &keys.model).map_err(|e| in_file(e.to_string()))?;
         check_run(&run.cfg, &network).map_err(in_file)?;
-        Ok(Trainer {
-            run,
-            network,
-            loss: keys.loss,
-        })
+        let loss = Losses::parse(&network, keys.loss).map_err(in_file)?;
+        Ok(Trainer { run, network, loss })
     }
 
     pub fn run(
@@ -127,7 +227,7 @@ fn check_run(cfg: &RunConfig, network: &JointConfig) -> Result<(), String> {
 
 struct JointTask {
     meta: Meta,
-    loss: LossConfig,
+    loss: Losses,
 }
 
 fn net_error(e: JointError) -> TrainError {
@@ -138,7 +238,10 @@ impl Task for JointTask {
     type Model = JointNet;
 
     fn columns(&self) -> Vec<&'static str> {
-        vec!["disp", "trans", "air", "rehaze", "epe"]
+        match self.loss {
+            Losses::Sdnet(_) => vec!["disp", "trans", "air", "rehaze", "epe"],
+            Losses::Foggystereo(_) => vec!["disp", "render", "render_grey", "air", "epe"],
+        }
     }
     fn val_columns(&self) -> Vec<&'static str> {
         Scores::COLUMNS.to_vec()
@@ -150,7 +253,7 @@ impl Task for JointTask {
         true
     }
     fn gt_limit(&self) -> Option<f32> {
-        Some(self.loss.max_disp)
+        Some(self.loss.max_disp())
     }
     fn init(&self, init: Option<&Path>, device: &Device) -> Result<JointNet, TrainError> {
         match init {
@@ -185,33 +288,23 @@ impl Task for JointTask {
             ))
         })?;
         let (disp, valid) = hb.disparity(dev);
-        let foggy = hb.images(&hb.fog_left, dev) / 255.0;
-        let out = model.forward(foggy.clone(), hb.images(&hb.fog_right, dev) / 255.0);
-        let targets = Targets {
+        let batch = JointBatch {
+            left: hb.images(&hb.fog_left, dev) / 255.0,
+            right: hb.images(&hb.fog_right, dev) / 255.0,
+            clean: hb.images(&hb.clean_left, dev) / 255.0,
             disp,
             valid,
             transmission,
             airlight,
-            clean: hb.images(&hb.clean_left, dev) / 255.0,
-            foggy,
         };
-        let l = loss(&out, &targets, &self.loss);
-        let scalar = |t: &Tensor<1>| t.clone().into_scalar();
-        let last = out.disparities.last().cloned();
-        Ok(Terms {
-            values: vec![
-                ("disp", Some(scalar(&l.disparity))),
-                ("trans", Some(scalar(&l.transmission))),
-                ("air", Some(scalar(&l.airlight))),
-                ("rehaze", Some(scalar(&l.rehaze))),
-                ("epe", last.map(|d| hb.epe(d.detach()))),
-            ],
-            total: l.total,
-        })
+        let (total, mut values, last) = batch_loss(model, &self.loss, batch)
+            .map_err(|e| TrainError::Config(format!("{}: {e}", self.meta.network.name())))?;
+        values.push(("epe", Some(hb.epe(last.detach()))));
+        Ok(Terms { values, total })
     }
     fn validate(&self, model: JointNet, set: &ValSet, dev: &Device) -> Result<Values, TrainError> {
         let m = JointMatcher::from_network(model, self.meta.network.clone(), dev);
-        let s = train::stereo_scores(set, Some(self.loss.max_disp), |l, r, _| {
+        let s = train::stereo_scores(set, Some(self.loss.max_disp()), |l, r, _| {
             m.estimate(l, r).map(|e| e.disparity)
         })
         .map_err(net_error)?;

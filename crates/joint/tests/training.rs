@@ -1,6 +1,6 @@
-//! SDNet and SSMDNet on the shared loop at a small size: a single FlyingShapes pair is
-//! overfitted below 1 px while the transmission error falls, and configs they cannot train on
-//! are refused with the file named.
+//! SDNet, SSMDNet and FoggyStereo on the shared loop at a small size: a single FlyingShapes pair
+//! is overfitted below 1 px while the fog estimate's error (transmission, or FoggyStereo's render
+//! term) falls, and configs they cannot train on are refused with the file named.
 
 use joint::train::Trainer;
 use std::path::Path;
@@ -35,8 +35,8 @@ visibility = 40.0
 "#;
 
 /// One 64×128 scene under fixed fog: the full-resolution EPE of the last 10 steps falls below
-/// 1 px, and the transmission error to a fraction of its start.
-fn overfit(network: &str) {
+/// 1 px, and the fog term `fog` (a column of the log) below `ratio` of its start.
+fn overfit(network: &str, fog: &str, ratio: f32) {
     let dir = tempfile::tempdir().unwrap();
     let text = ONE_PAIR.replace("sdnet", network);
     let cfg = write(dir.path(), "o.toml", &text);
@@ -44,7 +44,7 @@ fn overfit(network: &str) {
     let (mut epes, mut trans) = (vec![], vec![]);
     t.run(Start::Fresh, None, &mut |l| {
         epes.push(l.get("epe").unwrap());
-        trans.push(l.get("trans").unwrap());
+        trans.push(l.get(fog).unwrap());
     })
     .unwrap();
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
@@ -53,14 +53,14 @@ fn overfit(network: &str) {
         mean(&trans[trans.len() - 10..]),
     );
     println!(
-        "{network}: EPE first {:.2}, last 10 {epe_tail:.3}; transmission L1 first {:.3}, last 10 {t_tail:.4}",
+        "{network}: EPE first {:.2}, last 10 {epe_tail:.3}; {fog} L1 first {:.3}, last 10 {t_tail:.4}",
         epes[0], trans[0]
     );
     assert!(epes[0] > 2.0, "the untrained network should be far off");
     assert!(epe_tail < 1.0, "EPE of the last 10 steps {epe_tail}");
     assert!(
-        t_tail < 0.3 * trans[0],
-        "transmission L1 {} → {t_tail}",
+        t_tail < ratio * trans[0],
+        "{fog} L1 {} → {t_tail}",
         trans[0]
     );
 }
@@ -95,10 +95,34 @@ fn configs_it_cannot_train_on_are_refused_naming_the_file() {
 
 #[test]
 fn sdnet_overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
-    overfit("sdnet");
+    overfit("sdnet", "trans", 0.3);
 }
 
 #[test]
 fn ssmdnet_overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
-    overfit("ssmdnet");
+    overfit("ssmdnet", "trans", 0.3);
+}
+
+#[test]
+fn foggystereo_overfits_one_foggy_flyingshapes_pair_below_one_pixel() {
+    // Its render term keeps the 8-bit rounding of I near L∞, amplified by the log.
+    overfit("foggystereo", "render", 0.5);
+}
+
+#[test]
+fn a_loss_of_another_network_is_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = ONE_PAIR.replace("sdnet", "foggystereo") + "[loss]\nrehaze = 1.0\n";
+    let cfg = write(dir.path(), "l.toml", &text);
+    let e = Trainer::new(&cfg, &dir.path().join("o"), &[])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("l.toml") && e.contains("rehaze"), "{e}");
+    // FoggyStereo's halvings need multiples of 32, not SDNet's 64.
+    let text = ONE_PAIR
+        .replace("sdnet", "foggystereo")
+        .replace("crop = [64, 128]", "crop = [32, 96]");
+    let cfg = write(dir.path(), "c.toml", &text);
+    assert!(Trainer::new(&cfg, &dir.path().join("o"), &[]).is_ok());
 }

@@ -86,6 +86,11 @@ pub trait Matcher: Send + Sync {
         inputs.iter().map(|i| self.predict(i)).collect()
     }
 
+    /// Whether [`Matcher::predict_with_fog`] returns fog estimates (the joint networks).
+    fn estimates_fog(&self) -> bool {
+        false
+    }
+
     /// The disparity with the fog estimates of models that make them (the joint networks'
     /// transmission and airlight); other models return none.
     fn predict_with_fog(

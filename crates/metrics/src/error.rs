@@ -31,6 +31,15 @@ pub enum MetricsError {
         "sample {id}: more than one prediction ({paths}); remove all but one, or name the file"
     )]
     AmbiguousPrediction { id: String, paths: String },
+    /// A fog estimate whose map is not the size of the fog it is scored against.
+    #[error("{what}: the estimate is {ew}x{eh} but the truth is {tw}x{th}")]
+    EstimateSize {
+        what: String,
+        ew: usize,
+        eh: usize,
+        tw: usize,
+        th: usize,
+    },
     #[error("nothing to evaluate: {0}")]
     Empty(String),
 }

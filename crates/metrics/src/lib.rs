@@ -6,13 +6,15 @@
 //! predictions, the thresholds and the aggregation (pooled over pixels, averaged per image, or
 //! per distance bin). Samples are scored independently (in parallel) into small accumulators and
 //! then aggregated, so a 200-frame folder never sits in memory. The crate also draws the KITTI
-//! devkit's disparity and error colour maps, and scores dehazed images against clean ones (PSNR,
-//! SSIM as scikit-image computes them).
+//! devkit's disparity and error colour maps, scores dehazed images against clean ones (PSNR,
+//! SSIM as scikit-image computes them) and fog estimates against the rendered fog
+//! (transmission MAE and RMSE, airlight error).
 //!
 //! It does not run models or fog; it reads predictions and ground truth and scores them.
 
 pub mod depth;
 pub mod error;
+pub mod fog;
 pub mod load;
 pub mod pixel;
 pub mod protocols;

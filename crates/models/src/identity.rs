@@ -30,7 +30,7 @@ pub fn identity(spec: &str, built: Option<&dyn Matcher>) -> String {
 }
 
 /// The networks, the models that run on a burn device.
-const NETWORKS: [&str; 4] = ["cfdnet", "raft-stereo", "sdnet", "ssmdnet"];
+const NETWORKS: [&str; 5] = ["cfdnet", "raft-stereo", "sdnet", "ssmdnet", "foggystereo"];
 
 /// `spec` with its network run on burn device `device` (`cpu`, `wgpu`, `cuda`, …): a
 /// `device=` parameter set or replaced; `None` when the model is not a network (SGM, `cmd:`, …

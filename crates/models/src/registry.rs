@@ -40,13 +40,14 @@ fn load_err(spec: &ModelSpec, e: impl std::error::Error + Send + Sync + 'static)
 }
 
 /// Every name the registry knows, for errors and `fogbench models`.
-pub const MODEL_NAMES: [&str; 11] = [
+pub const MODEL_NAMES: [&str; 12] = [
     "sgm",
     "bm",
     "cfdnet:WEIGHTS",
     "raft-stereo:PATH",
     "sdnet:WEIGHTS",
     "ssmdnet:WEIGHTS",
+    "foggystereo:WEIGHTS",
     "dcp+MODEL",
     "ffa:WEIGHTS+MODEL",
     "aod:WEIGHTS+MODEL",
@@ -58,7 +59,7 @@ pub const MODEL_NAMES: [&str; 11] = [
 pub fn describe() -> Vec<(&'static str, &'static str)> {
     vec![
         (
-            "sgm[:paths=8,disp=192,window=7x7,cost=census|adcensus,p1=6,p2=40,adaptive=0,uniq=5,lr=1,speckle=100,speckle_range=2,median=1,subpixel=1]",
+            "sgm[:paths=8|4|5|3,disp=192,window=7x7,cost=census|adcensus,p1=6,p2=40,adaptive=0,uniq=5,lr=1,speckle=100,speckle_range=2,median=1,subpixel=1]",
             "semi-global matching (Hirschmüller 2008) on census costs",
         ),
         (
@@ -80,6 +81,10 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         (
             "ssmdnet:WEIGHTS[,device=cpu]",
             "SSMDNet (Song et al. 2020, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight",
+        ),
+        (
+            "foggystereo:WEIGHTS[,device=cpu]",
+            "FoggyStereo (Yao & Yu 2022, re-implemented from its supplement) trained by `fogbench train`: cost and fog volumes, disparity, extinction and airlight",
         ),
         (
             "dcp+MODEL",
@@ -142,8 +147,11 @@ fn sgm(spec: &ModelSpec) -> Result<Sgm, ModelsError> {
     ])?;
     let d = SgmParams::default();
     let paths: usize = spec.get("paths", d.paths)?;
-    if paths != 8 && paths != 4 {
-        return Err(bad(spec, "paths must be 8 or 4"));
+    if ![8, 4, 5, 3].contains(&paths) {
+        return Err(bad(
+            spec,
+            "paths must be 8 or 4 (two sweeps), or 5 or 3 (one pass, a few MB)",
+        ));
     }
     let window = match spec.params.get("window") {
         None => d.census,
@@ -239,7 +247,7 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     Ok(Box::new(m))
 }
 
-/// `sdnet:W`, `ssmdnet:W`: a joint dehaze-and-match network.
+/// `sdnet:W`, `ssmdnet:W`, `foggystereo:W`: a joint dehaze-and-match network.
 fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     spec.check_keys(&["device"])?;
     let path = spec
@@ -346,7 +354,7 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     match spec.name.as_str() {
         "sgm" => Ok(Box::new(sgm(spec)?)),
         "cfdnet" | "raft-stereo" => network(spec),
-        "sdnet" | "ssmdnet" => joint_network(spec),
+        "sdnet" | "ssmdnet" | "foggystereo" => joint_network(spec),
         "bm" => Ok(Box::new(bm(spec)?)),
         "preds" => Ok(Box::new(Predictions {
             dir: PathBuf::from(spec.arg.clone().unwrap_or_default()),

@@ -1,12 +1,19 @@
 //! Which crate trains a config: its `network` key (`cfdnet` when absent, `aod-net`, `ffa-net`,
-//! `sdnet`, `ssmdnet`).
+//! `sdnet`, `ssmdnet`, `foggystereo`).
 
 use std::path::Path;
 
 pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
 /// The networks `fogbench train` knows.
-pub const TRAINABLE: [&str; 5] = ["cfdnet", "aod-net", "ffa-net", "sdnet", "ssmdnet"];
+pub const TRAINABLE: [&str; 6] = [
+    "cfdnet",
+    "aod-net",
+    "ffa-net",
+    "sdnet",
+    "ssmdnet",
+    "foggystereo",
+];
 
 /// A prepared run of the network `config` names; errors name the file.
 pub fn trainer(
@@ -18,7 +25,9 @@ pub fn trainer(
     Ok(match text.table.get("network").and_then(|v| v.as_str()) {
         None | Some("cfdnet") => Box::new(cfdnet::train::Trainer::new(config, out, sets)?),
         Some("aod-net" | "ffa-net") => Box::new(dehaze::train::Trainer::new(config, out, sets)?),
-        Some("sdnet" | "ssmdnet") => Box::new(joint::train::Trainer::new(config, out, sets)?),
+        Some("sdnet" | "ssmdnet" | "foggystereo") => {
+            Box::new(joint::train::Trainer::new(config, out, sets)?)
+        }
         Some(other) => {
             return Err(format!(
                 "{}: network = {other:?} (known: {})",

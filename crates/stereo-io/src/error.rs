@@ -27,6 +27,8 @@ pub enum IoError {
     Disparity { path: PathBuf, reason: String },
     #[error("{path}: unknown file format (extension {ext:?}); name one explicitly")]
     UnknownFormat { path: PathBuf, ext: String },
+    #[error("{path}: bad fog estimate: {reason}")]
+    FogEstimate { path: PathBuf, reason: String },
     #[error("{path}: bad calibration: {reason}")]
     Calibration { path: PathBuf, reason: String },
     #[error("{what}: size mismatch: {a_name} is {a_w}x{a_h} but {b_name} is {b_w}x{b_h}")]

@@ -18,6 +18,7 @@ pub mod csv;
 pub mod descriptor;
 pub mod disparity;
 pub mod error;
+pub mod fog_estimate;
 pub mod formats;
 pub mod image;
 pub mod info;

@@ -73,11 +73,14 @@ fn depth_source(
     Ok((DisparitySource::Dense(dir), key))
 }
 
+/// Renders every (dataset, foggy condition) into the cache, with each view's transmission when
+/// `transmission` (the truth fog estimates are scored against).
 pub fn fog_all(
     cfg: &BenchConfig,
     datasets: &[BenchDataset],
     conditions: &[Condition],
     cache: &Path,
+    transmission: bool,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<BTreeMap<(String, String), Fogged>> {
     let mut out = BTreeMap::new();
@@ -131,6 +134,7 @@ pub fn fog_all(
                 disparity: source,
                 keep_going: true,
                 params_list: None,
+                write_transmission: transmission,
             };
             let report =
                 run_synth(&job, &|_| progress(&c.name)).map_err(|e| fail(e.to_string()))?;

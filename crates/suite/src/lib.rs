@@ -8,7 +8,8 @@
 //! input bytes), scores with the dataset's devkit protocol through metrics, and writes tables in
 //! the paper's shapes (markdown, LaTeX, CSV; seed groups as mean ± std), a per-sample CSV,
 //! robustness curves (synthetic sweeps and real visibility), qualitative
-//! grids, the dehazing quality (PSNR, SSIM) of models with a dehazing stage, and a report with
+//! grids, the dehazing quality (PSNR, SSIM) of models with a dehazing stage, the fog-estimate
+//! errors (transmission, airlight) of models that estimate the fog, and a report with
 //! provenance. A failing model or sample is a table cell marked failed
 //! with its reason, not an aborted run.
 //!
@@ -17,6 +18,7 @@
 pub mod config;
 pub mod error;
 pub mod fog;
+pub mod fog_scores;
 pub mod grid;
 pub mod output;
 pub mod plot;

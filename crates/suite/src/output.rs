@@ -61,6 +61,14 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
         table_csv::per_sample_csv(r).as_bytes(),
         &mut files,
     )?;
+    if !r.fog_estimates.is_empty() {
+        put(
+            out,
+            "fog_estimates.csv",
+            fog_estimates_csv(r).as_bytes(),
+            &mut files,
+        )?;
+    }
     let robust = plot::robustness(r, cfg.figures.robustness_metric.as_deref());
     if let Some(png) = &robust {
         put(out, "robustness.png", png, &mut files)?;
@@ -160,6 +168,7 @@ fn report(
     s.push_str(body.trim_start());
     s.push('\n');
     s.push_str(&dehazing_md(r));
+    s.push_str(&fog_estimates_md(r));
     if robust {
         s.push_str("## Robustness\n\n![robustness](robustness.png)\n\n");
     }
@@ -244,26 +253,24 @@ fn report(
     s
 }
 
-/// `## Dehazing quality`: a row per model with a dehazing stage, PSNR / SSIM per dataset and
-/// foggy condition (empty when no model dehazes).
-pub fn dehazing_md(r: &Results) -> String {
-    use crate::quality::Quality;
-    if r.quality.is_empty() {
+/// A table with a row per model and a column per (dataset, condition) of `cells`, each cell
+/// formatted by `cell` (empty when there are no cells).
+fn cell_table<T>(
+    r: &Results,
+    cells: &std::collections::BTreeMap<(usize, usize, usize), T>,
+    heading: &str,
+    cell: impl Fn(&T) -> String,
+) -> String {
+    if cells.is_empty() {
         return String::new();
     }
-    let cols: Vec<(usize, usize)> = {
-        let mut c: Vec<(usize, usize)> = r.quality.keys().map(|k| (k.0, k.1)).collect();
-        c.sort();
-        c.dedup();
-        c
-    };
-    let mut rows: Vec<usize> = r.quality.keys().map(|k| k.2).collect();
+    let mut cols: Vec<(usize, usize)> = cells.keys().map(|k| (k.0, k.1)).collect();
+    cols.sort();
+    cols.dedup();
+    let mut rows: Vec<usize> = cells.keys().map(|k| k.2).collect();
     rows.sort();
     rows.dedup();
-    let mut s = String::from(
-        "## Dehazing quality\n\nPSNR (dB) / SSIM of the dehazed left views against the clean ones \
-         (scikit-image's definitions), means over the samples.\n\n| Method |",
-    );
+    let mut s = format!("{heading}\n\n| Method |");
     for (di, ci) in &cols {
         let _ = write!(s, " {} {} |", r.datasets[*di].name, r.conditions[*ci].name);
     }
@@ -273,15 +280,77 @@ pub fn dehazing_md(r: &Results) -> String {
     for mi in rows {
         let _ = write!(s, "| {} |", r.models[mi].label);
         for (di, ci) in &cols {
-            let cell = match r.quality.get(&(*di, *ci, mi)) {
-                Some(Quality::Scored { psnr, ssim, .. }) => format!(" {psnr:.2} / {ssim:.3} |"),
-                Some(Quality::Failed(e)) => format!(" failed: {} |", e.replace('|', "/")),
-                None => " |".to_string(),
-            };
-            s.push_str(&cell);
+            let text = cells.get(&(*di, *ci, mi)).map(&cell).unwrap_or_default();
+            let _ = write!(s, " {} |", text.replace('|', "/"));
         }
         s.push('\n');
     }
     s.push('\n');
     s
+}
+
+/// `## Dehazing quality`: a row per model with a dehazing stage, PSNR / SSIM per dataset and
+/// foggy condition (empty when no model dehazes).
+pub fn dehazing_md(r: &Results) -> String {
+    use crate::quality::Quality;
+    cell_table(
+        r,
+        &r.quality,
+        "## Dehazing quality\n\nPSNR (dB) / SSIM of the dehazed left views against the clean ones \
+         (scikit-image's definitions), means over the samples.",
+        |q| match q {
+            Quality::Scored { psnr, ssim, .. } => format!("{psnr:.2} / {ssim:.3}"),
+            Quality::Failed(e) => format!("failed: {e}"),
+        },
+    )
+}
+
+/// `fog_estimates.csv`: one row per (dataset, condition, model) of [`fog_estimates_md`].
+pub fn fog_estimates_csv(r: &Results) -> String {
+    use crate::fog_scores::FogScore;
+    let mut s = String::from(
+        "dataset,condition,model,samples,transmission_mae,transmission_rmse,airlight_error,error\n",
+    );
+    for ((di, ci, mi), f) in &r.fog_estimates {
+        let names = [
+            &r.datasets[*di].name,
+            &r.conditions[*ci].name,
+            &r.models[*mi].label,
+        ];
+        let mut fields: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        match f {
+            FogScore::Scored(m) => fields.extend([
+                m.samples.to_string(),
+                format!("{:.6}", m.transmission_mae),
+                format!("{:.6}", m.transmission_rmse),
+                format!("{:.6}", m.airlight),
+                String::new(),
+            ]),
+            FogScore::Failed(e) => {
+                fields.extend(["", "", "", ""].map(String::from));
+                fields.push(e.clone());
+            }
+        }
+        s.push_str(&stereo_io::csv::line(&fields));
+    }
+    s
+}
+
+/// `## Fog estimates`: a row per model that estimates the fog, transmission MAE / RMSE and
+/// airlight error per dataset and foggy condition (empty when no model estimates it).
+pub fn fog_estimates_md(r: &Results) -> String {
+    use crate::fog_scores::FogScore;
+    cell_table(
+        r,
+        &r.fog_estimates,
+        "## Fog estimates\n\nThe left view's transmission (MAE / RMSE) and the airlight (mean \
+         absolute error over R, G, B) against the rendered fog, per-image means; lower is better.",
+        |f| match f {
+            FogScore::Scored(m) => format!(
+                "{:.3} / {:.3} · A {:.3}",
+                m.transmission_mae, m.transmission_rmse, m.airlight
+            ),
+            FogScore::Failed(e) => format!("failed: {e}"),
+        },
+    )
 }

@@ -19,6 +19,8 @@ pub struct Predicted {
     /// Seconds the model took (None when read from the cache or failed).
     pub seconds: Option<f64>,
     pub cached: bool,
+    /// The model's fog estimates (transmission, airlight files), for models that make them.
+    pub fog: Option<[PathBuf; 2]>,
 }
 
 /// SHA-256 of the input images, each file read once per run: every model sees the same pairs.
@@ -70,6 +72,7 @@ pub fn predict_one(
         path: Err(reason),
         seconds: None,
         cached: false,
+        fog: None,
     };
     let m = match &model.matcher {
         Ok(m) => m,
@@ -88,15 +91,18 @@ pub fn predict_one(
         Ok(k) => k,
         Err(e) => return failed(e),
     };
-    let path = cache
-        .join("pred")
-        .join(&key[..2])
-        .join(format!("{key}.pfm"));
-    if model.cacheable && path.is_file() {
+    let dir = cache.join("pred").join(&key[..2]);
+    let path = dir.join(format!("{key}.pfm"));
+    let fog = m
+        .estimates_fog()
+        .then(|| stereo_io::fog_estimate::paths(&dir, &format!("{key}.fog")));
+    let have_fog = fog.as_ref().is_none_or(|f| f.iter().all(|p| p.is_file()));
+    if model.cacheable && path.is_file() && have_fog {
         return Predicted {
             path: Ok(path),
             seconds: None,
             cached: true,
+            fog,
         };
     }
     let run = || -> std::result::Result<f64, String> {
@@ -117,7 +123,11 @@ pub fn predict_one(
         input.max_disp = d.max_disp;
         input.clean = clean.as_ref().map(|(a, b)| (a, b));
         let t = std::time::Instant::now();
-        let disp = m.predict(&input).map_err(|e| e.to_string())?;
+        let (disp, estimate) = if fog.is_some() {
+            m.predict_with_fog(&input).map_err(|e| e.to_string())?
+        } else {
+            (m.predict(&input).map_err(|e| e.to_string())?, None)
+        };
         let secs = t.elapsed().as_secs_f64();
         if (disp.width, disp.height) != (l.width, l.height) {
             return Err(format!(
@@ -125,6 +135,14 @@ pub fn predict_one(
                 disp.width, disp.height, l.width, l.height
             ));
         }
+        if let Some([t_path, a_path]) = &fog {
+            let e = estimate.ok_or("the model returned no fog estimate")?;
+            let t = e.transmission.ok_or("the model returned no transmission")?;
+            let a = e.airlight.ok_or("the model returned no airlight")?;
+            write_disparity(t_path, &t, None).map_err(|e| e.to_string())?;
+            stereo_io::fog_estimate::write_airlight(a_path, a).map_err(|e| e.to_string())?;
+        }
+        // The disparity last: its presence marks the entry complete.
         write_disparity(&path, &disp, None).map_err(|e| e.to_string())?;
         Ok(secs)
     };
@@ -133,6 +151,7 @@ pub fn predict_one(
             path: Ok(path),
             seconds: Some(secs),
             cached: false,
+            fog,
         },
         Err(e) => failed(e),
     }

@@ -4,6 +4,7 @@
 use crate::config::BenchConfig;
 use crate::error::Result;
 use crate::fog::{Fogged, fog_all};
+use crate::fog_scores::{EstimateFiles, FogScore};
 use crate::predict::{FileHashes, predict_one};
 use crate::prepare::{self, BenchDataset, BenchModel, Condition};
 use crate::quality::{Quality, dehazing};
@@ -76,6 +77,8 @@ pub struct Results {
     pub data: Vec<BenchDataset>,
     /// Dehazing quality of the models with a dehazing stage, by (dataset, condition, model).
     pub quality: BTreeMap<(usize, usize, usize), Quality>,
+    /// Fog-estimate errors of the models that estimate the fog, by (dataset, condition, model).
+    pub fog_estimates: BTreeMap<(usize, usize, usize), FogScore>,
 }
 
 /// Headline metrics of a protocol, as the paper's tables show them.
@@ -130,7 +133,11 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     (hooks.total)(total);
 
     let t = std::time::Instant::now();
-    let fogged = fog_all(cfg, &datasets, &conditions, cache, &|c| {
+    // The rendered transmission is kept only for models whose estimates are scored against it.
+    let estimating = models
+        .iter()
+        .any(|m| m.matcher.as_ref().is_ok_and(|m| m.estimates_fog()));
+    let fogged = fog_all(cfg, &datasets, &conditions, cache, estimating, &|c| {
         (hooks.tick)(&format!("fog {c}"))
     })?;
     timings.push(("fog".to_string(), t.elapsed().as_secs_f64()));
@@ -138,6 +145,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     let t = std::time::Instant::now();
     let mut infos: Vec<ModelInfo> = models.iter().map(model_info).collect();
     let mut preds = BTreeMap::new();
+    let mut estimates: EstimateFiles = BTreeMap::new();
     let mut failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>> = BTreeMap::new();
     let hashes = FileHashes::default();
     for (mi, m) in models.iter().enumerate() {
@@ -156,6 +164,9 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
                     match p.path {
                         Ok(path) => {
                             preds.insert((di, ci, mi, s.id.clone()), path);
+                            if let Some(f) = p.fog {
+                                estimates.insert((di, ci, mi, s.id.clone()), f);
+                            }
                         }
                         Err(e) => failures
                             .entry((di, ci, mi))
@@ -229,6 +240,11 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     if !quality.is_empty() {
         timings.push(("dehazing quality".to_string(), t.elapsed().as_secs_f64()));
     }
+    let t = std::time::Instant::now();
+    let fog_estimates = crate::fog_scores::score(&estimates, &datasets, &conditions, &fogged);
+    if !fog_estimates.is_empty() {
+        timings.push(("fog estimates".to_string(), t.elapsed().as_secs_f64()));
+    }
 
     Ok(Results {
         title: cfg
@@ -247,6 +263,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
         timings,
         data: datasets,
         quality,
+        fog_estimates,
     })
 }
 

@@ -22,7 +22,7 @@ pub struct Penalties {
 
 impl Penalties {
     #[inline(always)]
-    fn p2_at(&self, a: u8, b: u8) -> u16 {
+    pub(super) fn p2_at(&self, a: u8, b: u8) -> u16 {
         if self.adaptive_p2 {
             let di = (a as i32 - b as i32).unsigned_abs() as u16;
             (self.p2 / (di + 1)).max(self.p1 + 1)
@@ -33,7 +33,7 @@ impl Penalties {
 }
 
 /// Sentinel outside the disparity range: adding P1 saturates, so it never wins a minimum.
-const FAR: u16 = u16::MAX;
+pub(super) const FAR: u16 = u16::MAX;
 
 /// Lanes per chunk: disparity counts are padded to a multiple of this (see `Sgm`).
 pub const LANES: usize = 16;
@@ -110,7 +110,7 @@ fn start_impl(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16
 /// functions on purpose: as function arguments the slices keep their no-alias guarantee, which
 /// is what lets the loops vectorise.
 #[allow(clippy::too_many_arguments)]
-trait Kernels: Copy + Send + Sync {
+pub(super) trait Kernels: Copy + Send + Sync {
     fn step(
         self,
         cost: &[u8],
@@ -126,7 +126,7 @@ trait Kernels: Copy + Send + Sync {
 }
 
 #[derive(Clone, Copy)]
-struct Plain;
+pub(super) struct Plain;
 
 impl Kernels for Plain {
     #[inline(never)]
@@ -152,7 +152,7 @@ impl Kernels for Plain {
 /// AVX2 kernels; only constructed after the CPU was found to support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
-struct Avx2(());
+pub(super) struct Avx2(pub(super) ());
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -202,7 +202,7 @@ impl Kernels for Avx2 {
 
 /// Where a path comes from, in the sweep's (possibly flipped) coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Path {
+pub(super) enum Path {
     /// From (x − 1, y).
     Horizontal,
     /// From (x + dx, y − 1), dx ∈ {−1, 0, 1}.
@@ -210,16 +210,16 @@ enum Path {
 }
 
 /// State of one path between rows.
-struct PathState {
-    path: Path,
-    prev: Vec<u16>,
-    cur: Vec<u16>,
-    prev_min: Vec<u16>,
-    cur_min: Vec<u16>,
+pub(super) struct PathState {
+    pub(super) path: Path,
+    pub(super) prev: Vec<u16>,
+    pub(super) cur: Vec<u16>,
+    pub(super) prev_min: Vec<u16>,
+    pub(super) cur_min: Vec<u16>,
 }
 
 impl PathState {
-    fn new(path: Path, w: usize, d: usize) -> Self {
+    pub(super) fn new(path: Path, w: usize, d: usize) -> Self {
         let len = if path == Path::Horizontal {
             2 * (d + 2)
         } else {

@@ -60,7 +60,7 @@ fn census_costs(cl: &[u64], cr: &[u64], x: usize, out: &mut [u8], hw: Popcount) 
     census_row(cl, cr, x, out)
 }
 
-fn has_popcnt() -> Popcount {
+pub(crate) fn has_popcnt() -> Popcount {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::is_x86_feature_detected as has;
@@ -95,6 +95,55 @@ pub fn cost_volume(
     vol
 }
 
+/// The costs of one image row, for a volume of `d` disparities of which the first `d_real` are
+/// real (the rest, and those reaching outside the right image, cost the maximum).
+#[derive(Clone, Copy)]
+pub(crate) struct RowCost {
+    kind: CostKind,
+    d: usize,
+    d_real: usize,
+    max: u8,
+    hw: Popcount,
+}
+
+impl RowCost {
+    pub(crate) fn new(kind: CostKind, window: (usize, usize), d: usize, d_real: usize) -> Self {
+        RowCost {
+            kind,
+            d,
+            d_real,
+            max: max_cost(kind, window),
+            hw: has_popcnt(),
+        }
+    }
+
+    /// Fills `out` (W·D bytes, every entry) from one row of census codes `cl`, `cr` and grey
+    /// values `gl`, `gr`.
+    pub(crate) fn fill(&self, cl: &[u64], cr: &[u64], gl: &[u8], gr: &[u8], out: &mut [u8]) {
+        let d = self.d;
+        for x in 0..cl.len() {
+            let out = &mut out[x * d..(x + 1) * d];
+            let reach = self.d_real.min(x + 1);
+            match self.kind {
+                CostKind::Census => census_costs(cl, cr, x, &mut out[..reach], self.hw),
+                CostKind::AdCensus {
+                    lambda_census,
+                    lambda_ad,
+                } => {
+                    let c = cl[x];
+                    for (k, o) in out[..reach].iter_mut().enumerate() {
+                        let hc = (c ^ cr[x - k]).count_ones() as f32;
+                        let ad = (gl[x] as f32 - gr[x - k] as f32).abs();
+                        let v = 2.0 - (-hc / lambda_census).exp() - (-ad / lambda_ad).exp();
+                        *o = (v * 32.0).round() as u8;
+                    }
+                }
+            }
+            out[reach..].iter_mut().for_each(|o| *o = self.max);
+        }
+    }
+}
+
 /// Fills `vol` (W·H·D bytes, every entry written) with the costs of disparities 0..d_real;
 /// disparities d_real..d (padding) and those reaching outside the right image cost the maximum.
 #[allow(clippy::too_many_arguments)]
@@ -112,30 +161,15 @@ pub fn cost_volume_into(
     assert_eq!(vol.len(), w * h * d);
     let cl = census(l, w, h, window.0, window.1);
     let cr = census(r, w, h, window.0, window.1);
-    let maxc = max_cost(kind, window);
-    let hw = has_popcnt();
-    vol.par_chunks_mut(w * d).enumerate().for_each(|(y, row)| {
-        let (cl, cr) = (&cl[y * w..(y + 1) * w], &cr[y * w..(y + 1) * w]);
-        let (gl, gr) = (&l[y * w..(y + 1) * w], &r[y * w..(y + 1) * w]);
-        for x in 0..w {
-            let out = &mut row[x * d..(x + 1) * d];
-            let reach = d_real.min(x + 1);
-            match kind {
-                CostKind::Census => census_costs(cl, cr, x, &mut out[..reach], hw),
-                CostKind::AdCensus {
-                    lambda_census,
-                    lambda_ad,
-                } => {
-                    let c = cl[x];
-                    for (k, o) in out[..reach].iter_mut().enumerate() {
-                        let hc = (c ^ cr[x - k]).count_ones() as f32;
-                        let ad = (gl[x] as f32 - gr[x - k] as f32).abs();
-                        let v = 2.0 - (-hc / lambda_census).exp() - (-ad / lambda_ad).exp();
-                        *o = (v * 32.0).round() as u8;
-                    }
-                }
-            }
-            out[reach..].iter_mut().for_each(|o| *o = maxc);
-        }
+    let row = RowCost::new(kind, window, d, d_real);
+    vol.par_chunks_mut(w * d).enumerate().for_each(|(y, out)| {
+        let span = y * w..(y + 1) * w;
+        row.fill(
+            &cl[span.clone()],
+            &cr[span.clone()],
+            &l[span.clone()],
+            &r[span],
+            out,
+        );
     });
 }

@@ -1,16 +1,20 @@
 //! Semi-global matching (Hirschmüller, TPAMI 2008) on census or AD-census costs.
 //!
-//! Cost volume (u8) → aggregation along 8 or 4 paths in two parallel sweeps (u16) →
-//! winner-takes-all with uniqueness ratio and parabola sub-pixel fit → left–right check →
-//! speckle filter → 3×3 median. Invalid pixels are NaN.
+//! `paths = 8` or `4`: cost volume (u8) → aggregation along 8 or 4 paths in two parallel sweeps
+//! (u16) → winner-takes-all with uniqueness ratio and parabola sub-pixel fit → left–right check
+//! → speckle filter → 3×3 median. Invalid pixels are NaN. Memory: the u8 cost volume (W·H·D
+//! bytes) and two u16 partial sums (2 × 2·W·H·D bytes), 5·W·H·D bytes in all: 447 MB for
+//! 1242×375×192 (a KITTI frame at 192 disparities). The buffers are kept by the calling thread
+//! and reused by its next call of the same or smaller size.
 //!
-//! Memory: the u8 cost volume (W·H·D bytes) and two u16 partial sums (2 × 2·W·H·D bytes),
-//! 5·W·H·D bytes in all: 447 MB for 1242×375×192 (a KITTI frame at 192 disparities). The
-//! buffers are kept by the calling thread and reused by its next call of the same or smaller size.
+//! `paths = 3` or `5`: the single pass of [`single_pass`] (both horizontal directions and the
+//! downward paths, row by row in stripes; the same selection and filters), a few MB whatever
+//! the size.
 
 pub mod aggregate;
 pub mod cost;
 pub mod select;
+pub mod single_pass;
 
 use crate::gray::gray_u8;
 use crate::postproc::{filter_speckles, median3};
@@ -25,7 +29,9 @@ use stereo_io::DisparityMap;
 pub struct SgmParams {
     /// Disparities searched: 0 … max_disp − 1.
     pub max_disp: usize,
-    /// 8 (all directions) or 4 (horizontal and vertical).
+    /// 8 (all directions) or 4 (horizontal and vertical), in two sweeps over a stored volume;
+    /// 3 (both horizontal directions and top-down) or 5 (and the two downward diagonals) in one
+    /// pass, row by row.
     pub paths: usize,
     pub census: (usize, usize),
     pub cost: CostKind,
@@ -83,6 +89,47 @@ impl Sgm {
         // maximum and selection never looks at it.
         let d_real = p.max_disp;
         let d = d_real.div_ceil(aggregate::LANES) * aggregate::LANES;
+        let pen = Penalties {
+            p1: p.p1,
+            p2: p.p2.max(p.p1 + 1),
+            adaptive_p2: p.adaptive_p2,
+        };
+        let sel = SelectParams {
+            uniqueness: p.uniqueness,
+            lr_max_diff: p.lr_max_diff,
+            subpixel: p.subpixel,
+            max_disp: d_real,
+        };
+        let mut disp = if p.paths == 3 || p.paths == 5 {
+            single_pass::single_pass_select(
+                l,
+                r,
+                (w, h),
+                (d, d_real),
+                p.cost,
+                p.census,
+                pen,
+                p.paths == 5,
+                sel,
+            )
+        } else {
+            self.two_sweeps(l, r, (w, h), (d, d_real), pen, sel)
+        };
+        filter_speckles(&mut disp, w, h, p.speckle_size, p.speckle_range);
+        if p.median { median3(&disp, w, h) } else { disp }
+    }
+
+    /// The 8- or 4-path aggregation over a stored cost volume.
+    fn two_sweeps(
+        &self,
+        l: &[u8],
+        r: &[u8],
+        (w, h): (usize, usize),
+        (d, d_real): (usize, usize),
+        pen: Penalties,
+        sel: SelectParams,
+    ) -> Vec<f32> {
+        let p = &self.params;
         // The cost volume is reused between calls on this thread (see `aggregate_select`).
         thread_local! {
             static COST: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
@@ -102,21 +149,9 @@ impl Sgm {
             p.census,
             &mut cost[..w * h * d],
         );
-        let pen = Penalties {
-            p1: p.p1,
-            p2: p.p2.max(p.p1 + 1),
-            adaptive_p2: p.adaptive_p2,
-        };
-        let sel = SelectParams {
-            uniqueness: p.uniqueness,
-            lr_max_diff: p.lr_max_diff,
-            subpixel: p.subpixel,
-            max_disp: d_real,
-        };
-        let mut disp = aggregate_select(&cost[..w * h * d], l, w, h, d, pen, p.paths == 4, sel);
+        let disp = aggregate_select(&cost[..w * h * d], l, w, h, d, pen, p.paths == 4, sel);
         COST.with(|c| *c.borrow_mut() = cost);
-        filter_speckles(&mut disp, w, h, p.speckle_size, p.speckle_range);
-        if p.median { median3(&disp, w, h) } else { disp }
+        disp
     }
 }
 

@@ -88,27 +88,23 @@ fn select_row_impl(row: &[u16], w: usize, d: usize, p: SelectParams, out: &mut [
         return;
     }
     // Right view: S(x, k) is a candidate of x_r = x − k. Scanning x upwards meets each x_r's
-    // candidates in increasing k, so a strict < keeps the smallest disparity on ties.
+    // candidates in increasing k, so a strict < keeps the smallest disparity on ties. The best
+    // costs are stored mirrored (x_r at w − 1 − x_r), so pixel x's candidates k = 0…n − 1 sit
+    // at w − 1 − x + k: a plain element-wise, branch-free (vectorised) loop over s.
     let mut best_cost = vec![u16::MAX; w];
     let mut best_d = vec![0u16; w];
-    let mut rev = vec![0u16; d];
     for x in 0..w {
         let n = p.max_disp.min(d).min(x + 1);
         let s = &row[x * d..x * d + n];
-        let base = x + 1 - n;
-        // bc[j] belongs to x_r = base + j, i.e. disparity k = n − 1 − j: reverse the costs first
-        // so that the update is a plain element-wise, branch-free (vectorised) loop.
-        let rev = &mut rev[..n];
-        for (r, &v) in rev.iter_mut().zip(s.iter().rev()) {
-            *r = v;
-        }
-        let (bc, bd) = (&mut best_cost[base..=x], &mut best_d[base..=x]);
-        for (j, ((c, dd), &v)) in bc.iter_mut().zip(bd.iter_mut()).zip(rev.iter()).enumerate() {
+        let m = w - 1 - x;
+        let (bc, bd) = (&mut best_cost[m..m + n], &mut best_d[m..m + n]);
+        for (k, ((c, dd), &v)) in bc.iter_mut().zip(bd.iter_mut()).zip(s).enumerate() {
             let better = v < *c;
             *c = if better { v } else { *c };
-            *dd = if better { (n - 1 - j) as u16 } else { *dd };
+            *dd = if better { k as u16 } else { *dd };
         }
     }
+    best_d.reverse();
     for (x, l) in out.iter_mut().enumerate().take(w) {
         if l.is_nan() {
             continue;

@@ -1,0 +1,228 @@
+//! FoggyStereo's three losses, as its supplement lists them: L1 on the disparity; L1 between the
+//! log render at the true disparity, `ln|I − L̂∞| + β̂·Z`, and the clean image's `ln|J − L̂∞|`,
+//! in RGB and in grey (which supervises the scattering head through the physics, with no fog
+//! ground truth); and L1 between the airlight and the mean intensity of the foggy pixels whose
+//! disparity is below 1.5 px (the farthest, where `I ≈ L∞`). The loss weights are unpublished:
+//! all 1 by default. Scenes without such far pixels give the airlight term nothing; the
+//! `airlight = "rendered"` option takes the rendered fog's airlight instead.
+
+use super::FoggyOutput;
+use super::fog_volume::{render, with_grey};
+use crate::config::Render;
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What the airlight estimate is compared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AirlightTarget {
+    /// The mean grey of the foggy pixels nearer than `far_disparity` to zero disparity (the
+    /// paper's).
+    FarPixels,
+    /// The airlight the fog was rendered with (a synthetic-data shortcut).
+    Rendered,
+}
+
+/// `[loss]` of a FoggyStereo training config.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoggyLossConfig {
+    #[serde(default = "one")]
+    pub disparity: f32,
+    /// The RGB render term.
+    #[serde(default = "one")]
+    pub render: f32,
+    /// The grey render term.
+    #[serde(default = "one")]
+    pub render_grey: f32,
+    #[serde(default = "one")]
+    pub airlight: f32,
+    #[serde(default = "far_pixels")]
+    pub airlight_target: AirlightTarget,
+    /// Pixels whose true disparity is below this are "far" (the paper: 1.5).
+    #[serde(default = "default_far")]
+    pub far_disparity: f32,
+    /// Ground truth at or above this is not supervised.
+    #[serde(default = "default_max_disp")]
+    pub max_disp: f32,
+}
+
+fn one() -> f32 {
+    1.0
+}
+fn far_pixels() -> AirlightTarget {
+    AirlightTarget::FarPixels
+}
+fn default_far() -> f32 {
+    1.5
+}
+fn default_max_disp() -> f32 {
+    192.0
+}
+
+impl Default for FoggyLossConfig {
+    fn default() -> Self {
+        FoggyLossConfig {
+            disparity: 1.0,
+            render: 1.0,
+            render_grey: 1.0,
+            airlight: 1.0,
+            airlight_target: AirlightTarget::FarPixels,
+            far_disparity: default_far(),
+            max_disp: default_max_disp(),
+        }
+    }
+}
+
+/// The ground truth of a batch.
+#[derive(Clone, Debug)]
+pub struct FoggyTargets {
+    /// `[B, 1, H, W]` left disparity (pixels) and its 0/1 supervision mask.
+    pub disp: Tensor<4>,
+    pub valid: Tensor<4>,
+    /// `[B, 3, H, W]` clean and foggy left views, 0…1.
+    pub clean: Tensor<4>,
+    pub foggy: Tensor<4>,
+    /// `[B, 3]` the airlight the fog was rendered with.
+    pub airlight: Tensor<2>,
+}
+
+/// The weighted terms and their sum.
+#[derive(Clone, Debug)]
+pub struct FoggyLoss {
+    pub total: Tensor<1>,
+    pub disparity: Tensor<1>,
+    pub render: Tensor<1>,
+    pub render_grey: Tensor<1>,
+    pub airlight: Tensor<1>,
+}
+
+/// The mean of `x` over the pixels (and channels) where `mask` `[B, 1, H, W]` is 1.
+fn masked_mean(x: Tensor<4>, mask: Tensor<4>) -> Tensor<1> {
+    let [b, c, h, w] = x.dims();
+    let m = mask.expand([b, c, h, w]);
+    (x * m.clone()).sum() / m.sum().clamp_min(1.0)
+}
+
+pub fn loss(
+    out: &FoggyOutput,
+    t: &FoggyTargets,
+    cfg: &FoggyLossConfig,
+    max_optical_depth: f32,
+) -> FoggyLoss {
+    let [b, _, h, w] = t.disp.dims();
+    let disparity = masked_mean(
+        (out.disparity.clone() - t.disp.clone()).abs(),
+        t.valid.clone(),
+    );
+
+    // The log renders at the true depth, against the clean image's.
+    let tau = (out.beta.clone().reshape([b, 1, 1, 1]).expand([b, 1, h, w])
+        / t.disp.clone().clamp_min(1.0))
+    .clamp_max(max_optical_depth);
+    let shape = [b, 4, h, w];
+    let a = out.airlight.clone().reshape([b, 1, 1, 1]).expand(shape);
+    let rendered = render(
+        with_grey(t.foggy.clone()),
+        a.clone(),
+        tau.expand(shape),
+        Render::Log,
+    );
+    let target = render(
+        with_grey(t.clean.clone()),
+        a,
+        Tensor::zeros(shape, &t.disp.device()),
+        Render::Log,
+    );
+    let err = (rendered - target).abs();
+    let render_rgb = masked_mean(err.clone().narrow(1, 0, 3), t.valid.clone());
+    let render_grey = masked_mean(err.narrow(1, 3, 1), t.valid.clone());
+
+    let airlight = match cfg.airlight_target {
+        AirlightTarget::Rendered => (out.airlight.clone() - t.airlight.clone().mean_dim(1))
+            .abs()
+            .mean(),
+        AirlightTarget::FarPixels => {
+            let far = t.valid.clone() * t.disp.clone().lower_elem(cfg.far_disparity).float();
+            let count = far.clone().sum_dim(3).sum_dim(2).reshape([b, 1]);
+            let grey = t.foggy.clone().mean_dim(1);
+            let mean =
+                (grey * far).sum_dim(3).sum_dim(2).reshape([b, 1]) / count.clone().clamp_min(1.0);
+            let has = count.greater_elem(0.0).float();
+            ((out.airlight.clone() - mean).abs() * has.clone()).sum() / has.sum().clamp_min(1.0)
+        }
+    };
+    let total = disparity.clone() * cfg.disparity
+        + render_rgb.clone() * cfg.render
+        + render_grey.clone() * cfg.render_grey
+        + airlight.clone() * cfg.airlight;
+    FoggyLoss {
+        total,
+        disparity,
+        render: render_rgb,
+        render_grey,
+        airlight,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scalar(t: Tensor<1>) -> f32 {
+        t.into_scalar()
+    }
+
+    #[test]
+    fn the_loss_of_hand_built_maps_is_the_hand_computed_sum() {
+        let dev = Device::flex();
+        // One 1×2 image: a near pixel (8 px) and a far one (1 px, the far-pixel set).
+        let img = |v: [f32; 2]| {
+            Tensor::<4>::from_data(TensorData::new([v, v, v].concat(), [1, 3, 1, 2]), &dev)
+        };
+        let row =
+            |v: [f32; 2]| Tensor::<4>::from_data(TensorData::new(v.to_vec(), [1, 1, 1, 2]), &dev);
+        // True fog: L∞ = 0.9, β·f·b = 8: T = e^(−1) at 8 px, e^(−8) → clamped τ 5 at 1 px.
+        let (a, j) = (0.9f32, [0.2f32, 0.5]);
+        let tau = [1.0f32, 5.0];
+        let fog = |k: usize| j[k] * (-tau[k]).exp() + a * (1.0 - (-tau[k]).exp());
+        let foggy = [fog(0), fog(1)];
+        let t = FoggyTargets {
+            disp: row([8.0, 1.0]),
+            valid: row([1.0, 1.0]),
+            clean: img(j),
+            foggy: img(foggy),
+            airlight: Tensor::full([1, 3], a, &dev),
+        };
+        let close = |x: f32, y: f32| assert!((x - y).abs() < 1e-4, "{x} vs {y}");
+        // The true fog and disparity: every term 0 but the airlight's (far pixel grey vs 0.9).
+        let exact = FoggyOutput {
+            disparity: row([8.0, 1.0]),
+            beta: Tensor::full([1, 1], 8.0, &dev),
+            airlight: Tensor::full([1, 1], a, &dev),
+        };
+        let l = loss(&exact, &t, &FoggyLossConfig::default(), 5.0);
+        close(scalar(l.disparity), 0.0);
+        close(scalar(l.render), 0.0);
+        close(scalar(l.render_grey), 0.0);
+        close(scalar(l.airlight), (a - foggy[1]).abs());
+        // β·f·b 4 instead of 8: τ is 0.5 (not 1) at 8 px and 4 (not 5) at 1 px, so each render
+        // is off by 0.5 and 1; disparity errors 1 and 0.5.
+        let off = FoggyOutput {
+            disparity: row([9.0, 0.5]),
+            beta: Tensor::full([1, 1], 4.0, &dev),
+            airlight: Tensor::full([1, 1], a, &dev),
+        };
+        let cfg = FoggyLossConfig {
+            airlight_target: AirlightTarget::Rendered,
+            render_grey: 2.0,
+            ..Default::default()
+        };
+        let l = loss(&off, &t, &cfg, 5.0);
+        close(scalar(l.disparity.clone()), 0.75);
+        close(scalar(l.render.clone()), 0.75);
+        close(scalar(l.render_grey.clone()), 0.75);
+        close(scalar(l.airlight.clone()), 0.0);
+        close(scalar(l.total), 0.75 + 0.75 + 2.0 * 0.75);
+    }
+}

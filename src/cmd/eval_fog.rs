@@ -1,0 +1,98 @@
+//! `fogbench eval --protocol fog --pred DIR --root FOGGED`: a model's fog estimates (`predict
+//! --aux DIR`) against the fog `synth --write-transmission` rendered into FOGGED: transmission
+//! MAE and RMSE of the left view and airlight error (`metrics::fog`), per sample and their
+//! per-image means.
+
+use super::eval::Args;
+use anyhow::Context;
+use fogsynth::manifest;
+use fogsynth::synth::transmission_path;
+use metrics::fog::{FogMeans, airlight_error, transmission_errors};
+use stereo_io::fog_estimate;
+
+pub fn run(a: &Args) -> anyhow::Result<()> {
+    let root = a.root.as_ref().context(
+        "--protocol fog needs --root: the output of `fogbench synth --write-transmission`",
+    )?;
+    let rows = manifest::read_all(root)?;
+    anyhow::ensure!(
+        !rows.is_empty(),
+        "{}: no {} (the output of `fogbench synth --write-transmission`)",
+        root.display(),
+        manifest::MANIFEST
+    );
+    let mut sum = FogMeans::default();
+    let mut lines = vec![];
+    for (id, row) in &rows {
+        let [t_est, a_est] = fog_estimate::paths(&a.pred, id);
+        if !t_est.is_file() || !a_est.is_file() {
+            anyhow::ensure!(
+                a.allow_missing,
+                "sample {id}: no fog estimate {} / {}; pass --allow-missing to skip it",
+                t_est.display(),
+                a_est.display()
+            );
+            continue;
+        }
+        let t_true = transmission_path(root, id, true);
+        anyhow::ensure!(
+            t_true.is_file(),
+            "sample {id}: no rendered transmission {}; fog the dataset with `fogbench synth --write-transmission`",
+            t_true.display()
+        );
+        let a_true = row.airlight().with_context(|| {
+            format!(
+                "sample {id}: {} has no readable airlight",
+                root.join(manifest::MANIFEST).display()
+            )
+        })?;
+        let t = transmission_errors(
+            &stereo_io::read_disparity(&t_est, None)?,
+            &stereo_io::read_disparity(&t_true, None)?,
+            &format!("sample {id} ({})", t_est.display()),
+        )?;
+        let air = airlight_error(fog_estimate::read_airlight(&a_est)?, a_true);
+        lines.push(format!("{id},{:.6},{:.6},{air:.6}", t.mae, t.rmse));
+        sum.add(t, air);
+    }
+    anyhow::ensure!(
+        sum.samples > 0,
+        "nothing to evaluate in {}",
+        a.pred.display()
+    );
+    let m = sum.means();
+    if let Some(csv) = &a.csv {
+        let mut text = String::from("id,transmission_mae,transmission_rmse,airlight_error\n");
+        for l in &lines {
+            text.push_str(l);
+            text.push('\n');
+        }
+        stereo_io::atomic::write_bytes_atomic(csv, text.as_bytes())?;
+    }
+    let json = serde_json::json!({
+        "protocol": "fog",
+        "samples": m.samples,
+        "transmission_mae": m.transmission_mae,
+        "transmission_rmse": m.transmission_rmse,
+        "airlight_error": m.airlight,
+    });
+    match a.json.as_deref() {
+        Some(p) if p.as_os_str() == "-" => {
+            println!("{}", serde_json::to_string_pretty(&json)?);
+            return Ok(());
+        }
+        Some(p) => {
+            let text = serde_json::to_string_pretty(&json)? + "\n";
+            stereo_io::atomic::write_bytes_atomic(p, text.as_bytes())?;
+        }
+        None => {}
+    }
+    println!(
+        "| samples | transmission MAE ↓ | transmission RMSE ↓ | airlight error ↓ |\n|---:|---:|---:|---:|"
+    );
+    println!(
+        "| {} | {:.4} | {:.4} | {:.4} |",
+        m.samples, m.transmission_mae, m.transmission_rmse, m.airlight
+    );
+    Ok(())
+}
