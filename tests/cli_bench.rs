@@ -339,3 +339,57 @@ ablation = ["Net"]
         "{e}"
     );
 }
+
+#[test]
+fn two_shards_then_a_plain_run_give_the_tables_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("sharded.toml");
+    // Three scenes: shard 1/2 takes 000000 and 000002, shard 2/2 takes 000001.
+    let text = CONFIG
+        .replace("count = 2,", "count = 3,")
+        .replace(
+            "[[model]]\nname = \"broken\"\nspec = \"cmd:sh -c 'echo no disparity here >&2; exit 3' {left} {right} {out}\"\n",
+            "",
+        );
+    std::fs::write(&cfg, &text).unwrap();
+    let (one, one_cache) = (dir.path().join("one"), dir.path().join("c1"));
+    ok(&["bench", s(&cfg), "--out", s(&one), "--cache", s(&one_cache)]);
+
+    let (split, cache) = (dir.path().join("split"), dir.path().join("c2"));
+    for shard in ["1/2", "2/2"] {
+        let out = dir.path().join("shard-out");
+        let text = stdout(&ok(&[
+            "bench",
+            s(&cfg),
+            "--out",
+            s(&out),
+            "--cache",
+            s(&cache),
+            "--shard",
+            shard,
+        ]));
+        // 2 models × 3 conditions × its samples.
+        let want = if shard == "1/2" { 12 } else { 6 };
+        assert!(
+            text.contains(&format!("{want} predictions computed, 0 found")),
+            "{text}"
+        );
+        assert!(!out.exists(), "a shard writes no results");
+    }
+    ok(&["bench", s(&cfg), "--out", s(&split), "--cache", s(&cache)]);
+    let report = read(&split.join("report.md"));
+    for f in ["table.md", "table.csv", "per_sample.csv"] {
+        assert_eq!(read(&one.join(f)), read(&split.join(f)), "{f}\n{report}");
+    }
+    // A shard does not train: missing weights are an error naming the model.
+    let trained = format!(
+        "{text}\n[[model]]\nname = \"Net\"\nspec = \"cfdnet:{{weights}}\"\ntrain = {{ config = \"none.toml\", out = \"{}\" }}\n",
+        s(&dir.path().join("net"))
+    );
+    let cfg2 = dir.path().join("trained.toml");
+    std::fs::write(&cfg2, trained).unwrap();
+    let e = fails(&["bench", s(&cfg2), "--cache", s(&cache), "--shard", "1/2"]);
+    assert!(e.contains("Net") && e.contains("does not train"), "{e}");
+    let e = fails(&["bench", s(&cfg), "--shard", "3/2"]);
+    assert!(e.contains("1 ≤ I ≤ N"), "{e}");
+}

@@ -22,6 +22,11 @@ pub struct Args {
     /// models are unaffected.
     #[arg(long)]
     pub device: Option<String>,
+    /// Only fog and predict shard I of N (1 ≤ I ≤ N: the samples at positions I − 1 modulo N)
+    /// into the cache, and write no results; a plain run afterwards scores them all (a cluster
+    /// job array: docs/benchmark.md). Models must be trained first.
+    #[arg(long, value_parser = super::synth::parse_shard)]
+    pub shard: Option<(usize, usize)>,
 }
 
 /// Puts every network of `cfg` (and its training) on `device`.
@@ -142,6 +147,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let out = a.out.unwrap_or_else(|| Path::new("results").join(&stem));
     stereo_io::ensure_not_input(&out, &[&a.config])?;
     let cache = a.cache.unwrap_or_else(|| default_cache(&out));
+    if let Some(shard) = a.shard {
+        return run_shard(&cfg, &cache, shard);
+    }
     execute(
         &cfg,
         Path::new("."),
@@ -149,6 +157,34 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &cache,
         a.config.display().to_string(),
     )
+}
+
+/// `bench --shard I/N`: this shard's fog and predictions into the cache.
+fn run_shard(cfg: &BenchConfig, cache: &Path, shard: (usize, usize)) -> anyhow::Result<()> {
+    let pb = super::progress::bar(0, "bench shard");
+    let mut no_training = |_: &str, _: usize, _: usize| {};
+    let mut hooks = Hooks {
+        total: &|n| pb.set_length(n),
+        tick: &|what| {
+            pb.set_message(what.to_string());
+            pb.inc(1)
+        },
+        training: &mut no_training,
+    };
+    let t = std::time::Instant::now();
+    let r = suite::predict_shard(cfg, Path::new("."), cache, &mut hooks, shard)?;
+    pb.finish_and_clear();
+    println!(
+        "shard {}/{}: {} predictions computed, {} found in {}, {} failed ({:.0} s); run the config without --shard to score them",
+        shard.0,
+        shard.1,
+        r.computed,
+        r.cached,
+        cache.display(),
+        r.failed,
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 /// The folder holding `datasets/samples` and `weights`: the current one in a checkout, else the

@@ -75,7 +75,8 @@ pub struct Args {
     pub opts: FogOptArgs,
 }
 
-fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+/// `I/N` with 1 ≤ I ≤ N.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (i, n) = s
         .split_once('/')
         .ok_or_else(|| format!("shard {s:?} must be I/N"))?;

@@ -157,7 +157,9 @@ mod tests {
             .args(["-c", "echo boom >&2; exit 2"])
             .output()
             .unwrap();
-        let e = parse_json_line::<NetTiming>("x", &bad).unwrap_err().to_string();
+        let e = parse_json_line::<NetTiming>("x", &bad)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("boom") && e.contains("x failed"), "{e}");
     }
 }

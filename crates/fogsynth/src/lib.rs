@@ -8,7 +8,10 @@
 //! protocol. Whole datasets are fogged in parallel, resumably, deterministically from a seed,
 //! with a manifest of parameters and output hashes.
 //!
-//! It is not a dehazer and estimates nothing: depth comes from the data (or from `densify`).
+//! It is not a dehazer and estimates no fog. Depth comes from the data or from [`densify`], which
+//! fills sparse ground truth by the KITTI devkit's interpolation, an edge-aware fill, or any
+//! stereo model it is handed through the `matcher` interface (the paper fogs KITTI with a
+//! network's dense prediction): this crate runs such a model but builds none.
 
 pub mod densify;
 pub mod error;

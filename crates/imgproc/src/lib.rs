@@ -1,9 +1,12 @@
 //! Image filters that several fogbench crates need: box means, guided filters (grey and colour
-//! guide, He et al. 2010), square min filters (erosion, for dark channels), and exact
-//! nearest-valid-pixel filling by Euclidean distance transform.
+//! guide, He et al. 2010), square min filters (erosion, for dark channels), exact
+//! nearest-valid-pixel filling by Euclidean distance transform, and the KITTI devkit's
+//! background interpolation of invalid pixels along rows (`background`: the fill the devkit
+//! applies to sparse predictions, and fogsynth's densifier).
 //!
 //! All work on row-major `f32` planes of a given width and height and run in parallel over
-//! rows. This crate knows nothing about files, datasets or stereo.
+//! rows. This crate knows nothing about files or datasets; the KITTI fill is the one stereo
+//! convention it holds (a disparity row is a plane row like any other).
 
 pub mod boxfilter;
 pub mod guided;

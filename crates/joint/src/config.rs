@@ -205,13 +205,21 @@ impl JointConfig {
 
 fn validate_foggystereo(c: &FoggyStereoConfig) -> Result<(), String> {
     let n = "foggystereo";
-    let widths = c
-        .features
-        .iter()
-        .chain(&c.scattering)
-        .chain([&c.unary, &c.volume]);
+    // The 3-D layers hold 27·(2·volume)² weights each: a few hundred channels is already beyond
+    // any accelerator's memory for the volumes, so a file asking for more is refused before any
+    // allocation.
+    let widths = c.features.iter().chain(&c.scattering);
     if let Some(w) = widths.into_iter().find(|w| !(1..=1024).contains(*w)) {
         return Err(format!("{n} widths: {w} is outside 1…1024"));
+    }
+    if let Some(w) = [c.unary, c.volume].iter().find(|w| !(1..=256).contains(*w)) {
+        return Err(format!("{n} unary / volume width {w}: outside 1…256"));
+    }
+    if c.render == Render::Linear && c.max_optical_depth > 5.0 {
+        return Err(format!(
+            "{n} max_optical_depth = {} with render = \"linear\": at most 5 (the render grows as e^(β·Z))",
+            c.max_optical_depth
+        ));
     }
     if c.scattering[5] < 2 {
         return Err(format!(
@@ -277,8 +285,8 @@ mod tests {
         let e = JointConfig::Foggystereo(f.clone()).validate().unwrap_err();
         assert!(e.contains("multiple of 32"), "{e}");
         f.max_disp = 192;
-        f.volume = 5000;
+        f.volume = 1000;
         let e = JointConfig::Foggystereo(f).validate().unwrap_err();
-        assert!(e.contains("5000"), "{e}");
+        assert!(e.contains("1000"), "{e}");
     }
 }

@@ -8,7 +8,9 @@
 //!
 //! A process that dies between the two steps (SIGKILL, a file-size limit) leaves its temporary
 //! file behind. The first write of a process into a folder therefore sweeps that folder of
-//! temporary files whose writing process no longer exists.
+//! temporary files whose writing process no longer exists. Temporary names carry a tag of the
+//! writer's host and PID namespace, so on a shared file system (a cluster's shards) two machines
+//! never share a name, and a sweep only judges the files of processes it can see.
 
 use crate::error::{IoError, Result};
 use std::collections::BTreeSet;
@@ -22,12 +24,36 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// Folders this process has already swept of dead processes' temporary files.
 static SWEPT: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 
-/// The writer's process id of a temporary name `.NAME.tmpPID-N`, if it is one.
+/// 8 hex digits naming this host and PID namespace (where a process id means this process).
+fn host_tag() -> &'static str {
+    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TAG.get_or_init(|| {
+        use sha2::{Digest, Sha256};
+        let host = fs::read_to_string("/proc/sys/kernel/hostname")
+            .or_else(|_| fs::read_to_string("/etc/hostname"))
+            .unwrap_or_default();
+        let ns = fs::read_link("/proc/self/ns/pid")
+            .map(|p| p.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let h = Sha256::digest(format!("{}\n{ns}", host.trim()).as_bytes());
+        h[..4].iter().map(|b| format!("{b:02x}")).collect()
+    })
+}
+
+/// The writer's process id of a temporary name `.NAME.tmpPID-N-TAG` written on this host (or
+/// of an untagged `.NAME.tmpPID-N` of older versions), if it is one.
 fn temp_owner(file_name: &str) -> Option<u32> {
     let rest = file_name.strip_prefix('.')?;
     let (_, tail) = rest.rsplit_once(".tmp")?;
-    let (pid, n) = tail.split_once('-')?;
+    let (pid, rest) = tail.split_once('-')?;
+    let (n, tag) = match rest.split_once('-') {
+        Some((n, tag)) => (n, Some(tag)),
+        None => (rest, None),
+    };
     if n.is_empty() || !n.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    if tag.is_some_and(|t| t != host_tag()) {
         return None;
     }
     pid.parse().ok()
@@ -72,7 +98,11 @@ fn temp_name(path: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".{name}.tmp{}-{n}", std::process::id()))
+    path.with_file_name(format!(
+        ".{name}.tmp{}-{n}-{}",
+        std::process::id(),
+        host_tag()
+    ))
 }
 
 /// Writes `path` through `fill`, atomically: the destination folder is created if needed.
@@ -163,6 +193,10 @@ mod tests {
         assert_eq!(temp_owner("a.png.tmp123-4"), None);
         assert_eq!(temp_owner(".a.png.tmp123-"), None);
         assert_eq!(temp_owner(".notes.tmp"), None);
+        let ours = format!(".a.png.tmp123-4-{}", host_tag());
+        assert_eq!(temp_owner(&ours), Some(123));
+        // Another machine's (or container's) temporary is never judged by our process table.
+        assert_eq!(temp_owner(".a.png.tmp123-4-0badf00d"), None);
         let dir = tempfile::tempdir().unwrap();
         // PID 0 is never a process that could still be writing (no /proc/0 on Linux).
         let dead = dir.path().join(".x.pfm.tmp0-7");

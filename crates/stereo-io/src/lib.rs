@@ -7,8 +7,11 @@
 //! 2006/2014, ETH3D, PixelAccurateDepth, DrivingStereo (train/test and its weather sets) and
 //! FlyingShapes from a root folder. Every writer is atomic (temporary
 //! file, then rename) and every error names the file and what is wrong. It also keeps the
-//! records that make resuming safe (`provenance`: who made each output from which inputs) and
-//! checks memory estimates before large buffers are allocated (`memory`).
+//! records that make resuming safe (`provenance`: who made each output from which inputs),
+//! checks memory estimates before large buffers are allocated (`memory`), and owns the
+//! project's deterministic randomness (`seed`: per-sample seeds from (run seed, sample id) and
+//! a generator fixed by this code), because every crate that draws numbers already reads data
+//! through this one and must draw them the same way.
 //!
 //! It is not for processing: fog, metrics and matching live in their own crates.
 

@@ -19,6 +19,8 @@ pub enum SuiteError {
         condition: String,
         reason: String,
     },
+    #[error("shard {i}/{n}: needs 1 ≤ I ≤ N")]
+    Shard { i: usize, n: usize },
     #[error("training model {model}: {reason}")]
     Train { model: String, reason: String },
     #[error(transparent)]

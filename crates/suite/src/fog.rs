@@ -74,13 +74,16 @@ fn depth_source(
 }
 
 /// Renders every (dataset, foggy condition) into the cache, with each view's transmission when
-/// `transmission` (the truth fog estimates are scored against).
+/// `transmission` (the truth fog estimates are scored against); with a shard `(i, n)`, only the
+/// samples at positions `i − 1` modulo `n`.
+#[allow(clippy::too_many_arguments)]
 pub fn fog_all(
     cfg: &BenchConfig,
     datasets: &[BenchDataset],
     conditions: &[Condition],
     cache: &Path,
     transmission: bool,
+    shard: Option<(usize, usize)>,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<BTreeMap<(String, String), Fogged>> {
     let mut out = BTreeMap::new();
@@ -130,7 +133,7 @@ pub fn fog_all(
                 dataset: &d.data,
                 out: &dir,
                 plan: &plan,
-                shard: None,
+                shard,
                 disparity: source,
                 keep_going: true,
                 params_list: None,

@@ -11,7 +11,9 @@
 //! grids, the dehazing quality (PSNR, SSIM) of models with a dehazing stage, the fog-estimate
 //! errors (transmission, airlight) of models that estimate the fog, and a report with
 //! provenance. A failing model or sample is a table cell marked failed
-//! with its reason, not an aborted run.
+//! with its reason, not an aborted run. A run can be split into shards that each fog and
+//! predict a deterministic slice of the samples into a shared cache ([`predict_shard`]); a plain
+//! run afterwards only scores.
 //!
 //! It does not implement models, fog or metrics; it wires the crates that do.
 
@@ -32,4 +34,4 @@ pub mod tables;
 pub use config::BenchConfig;
 pub use error::{Result, SuiteError};
 pub use output::{Provenance, Written, write};
-pub use run::{Cell, Hooks, Results, run};
+pub use run::{Cell, Hooks, Results, Shard, ShardReport, predict_shard, run};

@@ -281,7 +281,8 @@ fn cell_table<T>(
         let _ = write!(s, "| {} |", r.models[mi].label);
         for (di, ci) in &cols {
             let text = cells.get(&(*di, *ci, mi)).map(&cell).unwrap_or_default();
-            let _ = write!(s, " {} |", text.replace('|', "/"));
+            let text = text.replace('|', "/").replace(['\n', '\r'], " / ");
+            let _ = write!(s, " {text} |");
         }
         s.push('\n');
     }

@@ -217,11 +217,13 @@ pub fn file_hash(path: &Path) -> std::io::Result<String> {
     Ok(hex(&Sha256::digest(std::fs::read(path)?)))
 }
 
-/// Builds every model, training the ones with a `[model.train]` table whose weights are missing.
+/// Builds every model, training the ones with a `[model.train]` table whose weights are missing
+/// (an error naming the model instead when `train` is false: a shard does not train).
 pub fn models(
     cfg: &BenchConfig,
     base: &Path,
     on_train: &mut dyn FnMut(&str, usize, usize),
+    train_missing: bool,
 ) -> Result<Vec<BenchModel>> {
     let mut out = Vec::new();
     for m in &cfg.models {
@@ -247,6 +249,14 @@ pub fn models(
                     let weights = out_dir.join("model.cfd");
                     let secs = if weights.is_file() {
                         None
+                    } else if !train_missing {
+                        return Err(SuiteError::Train {
+                            model: label,
+                            reason: format!(
+                                "{} is missing and a shard does not train: run the config once without --shard, or `fogbench train`",
+                                weights.display()
+                            ),
+                        });
                     } else {
                         let config = base.join(&t.config);
                         Some(train(&label, &config, &out_dir, &sets, on_train)?)

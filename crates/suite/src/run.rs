@@ -106,12 +106,36 @@ pub fn default_metrics(protocol: &str, available: &[String]) -> Vec<String> {
     }
 }
 
-/// Runs the benchmark; `base` resolves the relative paths of the config, `cache` holds
-/// generated data, fog and predictions.
-pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> Result<Results> {
+/// A slice of the predictions: shard `i` of `n` (1-based) takes the samples whose position in
+/// their dataset is `i − 1` modulo `n`, fogs just those and predicts them into the cache.
+pub type Shard = (usize, usize);
+
+/// Whether the sample at position `k` of its dataset belongs to `shard`.
+fn in_shard(shard: Option<Shard>, k: usize) -> bool {
+    shard.is_none_or(|(i, n)| k % n == i - 1)
+}
+
+/// What the stages before prediction produced.
+struct Prepared {
+    models: Vec<BenchModel>,
+    datasets: Vec<BenchDataset>,
+    conditions: Vec<Condition>,
+    fogged: BTreeMap<(String, String), Fogged>,
+    timings: Vec<(String, f64)>,
+}
+
+/// Models (trained where their weights are missing, unless a shard), datasets, conditions and
+/// the fog of the shard's samples (all of them without one).
+fn prepare_run(
+    cfg: &BenchConfig,
+    base: &Path,
+    cache: &Path,
+    hooks: &mut Hooks,
+    shard: Option<Shard>,
+) -> Result<Prepared> {
     let mut timings = Vec::new();
     let t = std::time::Instant::now();
-    let models = prepare::models(cfg, base, hooks.training)?;
+    let models = prepare::models(cfg, base, hooks.training, shard.is_none())?;
     timings.push((
         "models (build, train)".to_string(),
         t.elapsed().as_secs_f64(),
@@ -137,34 +161,60 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
     let estimating = models
         .iter()
         .any(|m| m.matcher.as_ref().is_ok_and(|m| m.estimates_fog()));
-    let fogged = fog_all(cfg, &datasets, &conditions, cache, estimating, &|c| {
-        (hooks.tick)(&format!("fog {c}"))
-    })?;
+    let fogged = fog_all(
+        cfg,
+        &datasets,
+        &conditions,
+        cache,
+        estimating,
+        shard,
+        &|c| (hooks.tick)(&format!("fog {c}")),
+    )?;
     timings.push(("fog".to_string(), t.elapsed().as_secs_f64()));
+    Ok(Prepared {
+        models,
+        datasets,
+        conditions,
+        fogged,
+        timings,
+    })
+}
 
-    let t = std::time::Instant::now();
-    let mut infos: Vec<ModelInfo> = models.iter().map(model_info).collect();
+/// The predictions of a run, by (dataset, condition, model, sample id).
+struct Predictions {
+    infos: Vec<ModelInfo>,
+    preds: BTreeMap<(usize, usize, usize, String), PathBuf>,
+    estimates: EstimateFiles,
+    failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>>,
+}
+
+/// Predicts (or finds in the cache) every model on the shard's samples under every condition.
+fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) -> Predictions {
+    let mut infos: Vec<ModelInfo> = p.models.iter().map(model_info).collect();
     let mut preds = BTreeMap::new();
     let mut estimates: EstimateFiles = BTreeMap::new();
     let mut failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>> = BTreeMap::new();
     let hashes = FileHashes::default();
-    for (mi, m) in models.iter().enumerate() {
-        for (di, d) in datasets.iter().enumerate() {
-            for (ci, c) in conditions.iter().enumerate() {
-                let Some(f) = fogged.get(&(d.name.clone(), c.name.clone())) else {
+    for (mi, m) in p.models.iter().enumerate() {
+        for (di, d) in p.datasets.iter().enumerate() {
+            for (ci, c) in p.conditions.iter().enumerate() {
+                let Some(f) = p.fogged.get(&(d.name.clone(), c.name.clone())) else {
                     continue;
                 };
                 // Samples one after another: every model parallelises inside a pair.
-                for s in &d.data.samples {
-                    let p = predict_one(m, d, s, f, cache, &hashes);
-                    if let Some(secs) = p.seconds {
+                for (k, s) in d.data.samples.iter().enumerate() {
+                    if !in_shard(shard, k) {
+                        continue;
+                    }
+                    let r = predict_one(m, d, s, f, cache, &hashes);
+                    if let Some(secs) = r.seconds {
                         infos[mi].seconds.push(secs);
                     }
-                    infos[mi].cached += p.cached as usize;
-                    match p.path {
+                    infos[mi].cached += r.cached as usize;
+                    match r.path {
                         Ok(path) => {
                             preds.insert((di, ci, mi, s.id.clone()), path);
-                            if let Some(f) = p.fog {
+                            if let Some(f) = r.fog {
                                 estimates.insert((di, ci, mi, s.id.clone()), f);
                             }
                         }
@@ -178,6 +228,69 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
             }
         }
     }
+    Predictions {
+        infos,
+        preds,
+        estimates,
+        failures,
+    }
+}
+
+/// What one shard did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ShardReport {
+    /// Predictions computed, found in the cache, and failed.
+    pub computed: usize,
+    pub cached: usize,
+    pub failed: usize,
+}
+
+/// Computes shard `i` of `n` of the predictions into `cache` (for a cluster's job array: the
+/// cache is content-addressed, so shards on a shared file system write disjoint or identical
+/// files); a plain [`run`] afterwards finds them all and only scores. Models must be trained
+/// already: a shard does not train.
+pub fn predict_shard(
+    cfg: &BenchConfig,
+    base: &Path,
+    cache: &Path,
+    hooks: &mut Hooks,
+    shard: Shard,
+) -> Result<ShardReport> {
+    if shard.1 == 0 || shard.0 == 0 || shard.0 > shard.1 {
+        return Err(crate::error::SuiteError::Shard {
+            i: shard.0,
+            n: shard.1,
+        });
+    }
+    let p = prepare_run(cfg, base, cache, hooks, Some(shard))?;
+    let r = predict_all(&p, cache, hooks, Some(shard));
+    let cached: usize = r.infos.iter().map(|i| i.cached).sum();
+    let failed = r.failures.values().map(Vec::len).sum();
+    Ok(ShardReport {
+        computed: r.preds.len() - cached.min(r.preds.len()),
+        cached,
+        failed,
+    })
+}
+
+/// Runs the benchmark; `base` resolves the relative paths of the config, `cache` holds
+/// generated data, fog and predictions.
+pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> Result<Results> {
+    let p = prepare_run(cfg, base, cache, hooks, None)?;
+    let t = std::time::Instant::now();
+    let Predictions {
+        infos,
+        preds,
+        estimates,
+        failures,
+    } = predict_all(&p, cache, hooks, None);
+    let Prepared {
+        models,
+        datasets,
+        conditions,
+        fogged,
+        mut timings,
+    } = p;
     timings.push(("predict".to_string(), t.elapsed().as_secs_f64()));
 
     let t = std::time::Instant::now();

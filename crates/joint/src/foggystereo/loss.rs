@@ -2,7 +2,9 @@
 //! log render at the true disparity, `ln|I − L̂∞| + β̂·Z`, and the clean image's `ln|J − L̂∞|`,
 //! in RGB and in grey (which supervises the scattering head through the physics, with no fog
 //! ground truth); and L1 between the airlight and the mean intensity of the foggy pixels whose
-//! disparity is below 1.5 px (the farthest, where `I ≈ L∞`). The loss weights are unpublished:
+//! disparity is below 1.5 px (the farthest, where `I ≈ L∞`). The render terms leave out pixels
+//! where the estimated optical depth reaches its clamp or the foggy grey is within three 8-bit
+//! steps of the airlight (there the logarithm measures rounding). The loss weights are unpublished:
 //! all 1 by default. Scenes without such far pixels give the airlight term nothing; the
 //! `airlight = "rendered"` option takes the rendered fog's airlight instead.
 
@@ -11,6 +13,10 @@ use super::fog_volume::{render, with_grey};
 use crate::config::Render;
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Pixels whose foggy grey is nearer than this to the estimated airlight (three 8-bit steps)
+/// are left out of the render terms.
+pub const RENDER_FLOOR: f32 = 3.0 / 255.0;
 
 /// What the airlight estimate is compared with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -116,12 +122,19 @@ pub fn loss(
         t.valid.clone(),
     );
 
-    // The log renders at the true depth, against the clean image's.
+    // The log renders at the true depth, against the clean image's. Pixels whose estimated
+    // optical depth reaches the clamp, or whose foggy grey lies within RENDER_FLOOR of the
+    // airlight, are left out: there `ln|I − L̂∞|` measures the 8-bit rounding of I, not the fog.
     let tau = (out.beta.clone().reshape([b, 1, 1, 1]).expand([b, 1, h, w])
         / t.disp.clone().clamp_min(1.0))
     .clamp_max(max_optical_depth);
     let shape = [b, 4, h, w];
-    let a = out.airlight.clone().reshape([b, 1, 1, 1]).expand(shape);
+    let a1 = out.airlight.clone().reshape([b, 1, 1, 1]);
+    let a = a1.clone().expand(shape);
+    let grey_gap = (t.foggy.clone().mean_dim(1) - a1.expand([b, 1, h, w])).abs();
+    let informative = tau.clone().lower_elem(max_optical_depth).float()
+        * grey_gap.greater_equal_elem(RENDER_FLOOR).float();
+    let mask = t.valid.clone() * informative.detach();
     let rendered = render(
         with_grey(t.foggy.clone()),
         a.clone(),
@@ -135,8 +148,8 @@ pub fn loss(
         Render::Log,
     );
     let err = (rendered - target).abs();
-    let render_rgb = masked_mean(err.clone().narrow(1, 0, 3), t.valid.clone());
-    let render_grey = masked_mean(err.narrow(1, 3, 1), t.valid.clone());
+    let render_rgb = masked_mean(err.clone().narrow(1, 0, 3), mask.clone());
+    let render_grey = masked_mean(err.narrow(1, 3, 1), mask);
 
     let airlight = match cfg.airlight_target {
         AirlightTarget::Rendered => (out.airlight.clone() - t.airlight.clone().mean_dim(1))
@@ -195,7 +208,8 @@ mod tests {
             airlight: Tensor::full([1, 3], a, &dev),
         };
         let close = |x: f32, y: f32| assert!((x - y).abs() < 1e-4, "{x} vs {y}");
-        // The true fog and disparity: every term 0 but the airlight's (far pixel grey vs 0.9).
+        // The true fog and disparity: every term 0 but the airlight's (far pixel grey vs 0.9);
+        // the far pixel (τ clamped, I within 3/255 of L∞) is left out of the render terms.
         let exact = FoggyOutput {
             disparity: row([8.0, 1.0]),
             beta: Tensor::full([1, 1], 8.0, &dev),
@@ -206,8 +220,8 @@ mod tests {
         close(scalar(l.render), 0.0);
         close(scalar(l.render_grey), 0.0);
         close(scalar(l.airlight), (a - foggy[1]).abs());
-        // β·f·b 4 instead of 8: τ is 0.5 (not 1) at 8 px and 4 (not 5) at 1 px, so each render
-        // is off by 0.5 and 1; disparity errors 1 and 0.5.
+        // β·f·b 4 instead of 8: τ is 0.5 (not 1) at 8 px, so the near pixel's render is off by
+        // 0.5 (the far one is still left out: its I is 0.0027 from L∞); disparity errors 1 and 0.5.
         let off = FoggyOutput {
             disparity: row([9.0, 0.5]),
             beta: Tensor::full([1, 1], 4.0, &dev),
@@ -220,9 +234,22 @@ mod tests {
         };
         let l = loss(&off, &t, &cfg, 5.0);
         close(scalar(l.disparity.clone()), 0.75);
-        close(scalar(l.render.clone()), 0.75);
-        close(scalar(l.render_grey.clone()), 0.75);
+        close(scalar(l.render.clone()), 0.5);
+        close(scalar(l.render_grey.clone()), 0.5);
         close(scalar(l.airlight.clone()), 0.0);
-        close(scalar(l.total), 0.75 + 0.75 + 2.0 * 0.75);
+        close(scalar(l.total), 0.75 + 0.5 + 2.0 * 0.5);
+        // Light fog (τ 0.25 and 2): both pixels count; β·f·b 1 instead of 2 gives τ̂ 1/8 and 1,
+        // render errors 0.125 and 1.
+        let light = |k: usize, tau: f32| j[k] * (-tau).exp() + a * (1.0 - (-tau).exp());
+        let t2 = FoggyTargets {
+            foggy: img([light(0, 0.25), light(1, 2.0)]),
+            ..t.clone()
+        };
+        let guess = FoggyOutput {
+            beta: Tensor::full([1, 1], 1.0, &dev),
+            ..exact.clone()
+        };
+        let l = loss(&guess, &t2, &FoggyLossConfig::default(), 5.0);
+        close(scalar(l.render), (0.125 + 1.0) / 2.0);
     }
 }
