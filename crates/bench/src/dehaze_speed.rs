@@ -20,6 +20,14 @@ pub(crate) fn uniform(shape: [usize; 4], dev: &Device) -> Tensor<4> {
     Tensor::<4>::random(shape, burn::tensor::Distribution::Uniform(0.0, 1.0), dev)
 }
 
+/// Reads a result back to the host, so that a timing includes all the work behind it.
+pub(crate) fn read_back(t: Tensor<4>) -> Result<()> {
+    t.into_data()
+        .try_to_vec::<f32>()
+        .map(|_| ())
+        .map_err(|e| BenchError::Other(format!("{e:?}")))
+}
+
 /// Seconds of each of `reps` runs of `f` after one warm-up run.
 pub(crate) fn timed_reps(reps: usize, mut f: impl FnMut() -> Result<()>) -> Result<Vec<f64>> {
     let mut times = Vec::new();
@@ -48,14 +56,7 @@ pub fn time(
         Mode::Inference => {
             let net = DehazeNet::new(cfg, &dev);
             let input = uniform([batch, 3, h, w], &dev);
-            timed_reps(reps, || {
-                let _: Vec<f32> = net
-                    .forward(input.clone())
-                    .into_data()
-                    .try_to_vec()
-                    .map_err(|e| BenchError::Other(format!("{e:?}")))?;
-                Ok(())
-            })?
+            timed_reps(reps, || read_back(net.forward(input.clone())))?
         }
         Mode::TrainStep => {
             let ad = dev.clone().autodiff();

@@ -2,7 +2,7 @@
 //! (forward, the network's own loss against constant targets, backward, an AdamW update) on a
 //! batch, with seeded random weights, in this process, for `fogbench bench-joint`.
 
-use crate::dehaze_speed::{Mode, timed_reps, uniform};
+use crate::dehaze_speed::{Mode, read_back, timed_reps, uniform};
 use crate::error::{BenchError, Result};
 use crate::net_speed::NetTiming;
 use burn::optim::{AdamWConfig, GradientsParams};
@@ -35,12 +35,7 @@ pub fn time(
             let (l, r) = (uniform(shape, &dev), uniform(shape, &dev));
             timed_reps(reps, || {
                 let out = net.forward(l.clone(), r.clone());
-                let d = out.disparities.last().cloned().expect("a disparity");
-                let _: Vec<f32> = d
-                    .into_data()
-                    .try_to_vec()
-                    .map_err(|e| BenchError::Other(format!("{e:?}")))?;
-                Ok(())
+                read_back(out.disparities.last().cloned().expect("a disparity"))
             })?
         }
         Mode::TrainStep => {

@@ -89,15 +89,7 @@ pub fn fog_view_homogeneous(
     sky: SkyPolicy,
     distance: Distance,
 ) -> (Image, Vec<f32>) {
-    let kernel = OnePass {
-        disp,
-        geo,
-        beta,
-        a: airlight_for(img.channels, a),
-        sky,
-        distance,
-        channels: img.channels,
-    };
+    let kernel = OnePass::new(img.channels, disp, geo, beta, a, sky, distance);
     let (data, t) = kernel.run(&img.data, |v| v, |v| v);
     (
         Image {
@@ -124,15 +116,7 @@ pub fn fog_view_homogeneous_u8(
     distance: Distance,
 ) -> (Vec<u8>, Vec<f32>) {
     assert_eq!(src.len(), disp.width * disp.height * channels);
-    let kernel = OnePass {
-        disp,
-        geo,
-        beta,
-        a: airlight_for(channels, a),
-        sky,
-        distance,
-        channels,
-    };
+    let kernel = OnePass::new(channels, disp, geo, beta, a, sky, distance);
     // `v as f32 / 255.0` is how the readers build their table: the same float, and a division
     // vectorises where a table lookup does not.
     kernel.run(src, |v| v as f32 / 255.0, stereo_io::image::quantize8)
@@ -150,7 +134,28 @@ struct OnePass<'a> {
     channels: usize,
 }
 
-impl OnePass<'_> {
+impl<'a> OnePass<'a> {
+    /// The kernel for `channels`-channel views: the airlight reduced to luma for grey ones.
+    fn new(
+        channels: usize,
+        disp: &'a DisparityMap,
+        geo: &'a ViewGeometry,
+        beta: f64,
+        a: [f32; 3],
+        sky: SkyPolicy,
+        distance: Distance,
+    ) -> Self {
+        OnePass {
+            disp,
+            geo,
+            beta,
+            a: airlight_for(channels, a),
+            sky,
+            distance,
+            channels,
+        }
+    }
+
     fn run<S: Copy + Sync, O: Copy + Default + Send>(
         &self,
         src: &[S],

@@ -548,63 +548,16 @@ mod tests {
         );
     }
 
-    /// A direct, unoptimised implementation of the 8-path recurrence.
-    fn reference(cost: &[u8], w: usize, h: usize, d: usize, p1: u16, p2: u16) -> Vec<u16> {
-        let dirs = [
-            (1i32, 0i32),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (-1, -1),
-            (1, -1),
-            (-1, 1),
-        ];
-        let mut s = vec![0u32; w * h * d];
-        for (dx, dy) in dirs {
-            let mut l = vec![0u32; w * h * d];
-            // Visit pixels so that p − r is done before p.
-            let ys: Vec<usize> = if dy >= 0 {
-                (0..h).collect()
-            } else {
-                (0..h).rev().collect()
-            };
-            let xs: Vec<usize> = if dx >= 0 {
-                (0..w).collect()
-            } else {
-                (0..w).rev().collect()
-            };
-            for &y in &ys {
-                for &x in &xs {
-                    let (px, py) = (x as i32 - dx, y as i32 - dy);
-                    let p = (y * w + x) * d;
-                    if px < 0 || py < 0 || px >= w as i32 || py >= h as i32 {
-                        for k in 0..d {
-                            l[p + k] = cost[p + k] as u32;
-                        }
-                        continue;
-                    }
-                    let q = (py as usize * w + px as usize) * d;
-                    let mn = (0..d).map(|k| l[q + k]).min().unwrap();
-                    for k in 0..d {
-                        let mut v = l[q + k];
-                        if k > 0 {
-                            v = v.min(l[q + k - 1] + p1 as u32);
-                        }
-                        if k + 1 < d {
-                            v = v.min(l[q + k + 1] + p1 as u32);
-                        }
-                        v = v.min(mn + p2 as u32);
-                        l[p + k] = cost[p + k] as u32 + v - mn;
-                    }
-                }
-            }
-            for i in 0..s.len() {
-                s[i] += l[i];
-            }
-        }
-        s.into_iter().map(|v| v as u16).collect()
-    }
+    const EIGHT: [(i32, i32); 8] = [
+        (1, 0),
+        (-1, 0),
+        (0, 1),
+        (0, -1),
+        (1, 1),
+        (-1, -1),
+        (1, -1),
+        (-1, 1),
+    ];
 
     #[test]
     fn eight_paths_equal_the_direct_recurrence() {
@@ -620,7 +573,7 @@ mod tests {
         };
         assert_eq!(
             aggregate_volume(&cost, &gray, w, h, d, pen, false),
-            reference(&cost, w, h, d, 3, 11)
+            super::super::reference::reference(&cost, (w, h, d), &EIGHT, (3, 11))
         );
     }
 }

@@ -117,9 +117,30 @@ impl RowCost {
         }
     }
 
+    /// Fills `out` (W·D bytes) with the costs of row `y` of images `w` wide: census codes `cl`,
+    /// `cr` and grey values `l`, `r` of the whole images.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn fill_row(
+        &self,
+        (cl, cr): (&[u64], &[u64]),
+        (l, r): (&[u8], &[u8]),
+        w: usize,
+        y: usize,
+        out: &mut [u8],
+    ) {
+        let span = y * w..(y + 1) * w;
+        self.fill(
+            &cl[span.clone()],
+            &cr[span.clone()],
+            &l[span.clone()],
+            &r[span],
+            out,
+        );
+    }
+
     /// Fills `out` (W·D bytes, every entry) from one row of census codes `cl`, `cr` and grey
     /// values `gl`, `gr`.
-    pub(crate) fn fill(&self, cl: &[u64], cr: &[u64], gl: &[u8], gr: &[u8], out: &mut [u8]) {
+    fn fill(&self, cl: &[u64], cr: &[u64], gl: &[u8], gr: &[u8], out: &mut [u8]) {
         let d = self.d;
         for x in 0..cl.len() {
             let out = &mut out[x * d..(x + 1) * d];
@@ -162,14 +183,7 @@ pub fn cost_volume_into(
     let cl = census(l, w, h, window.0, window.1);
     let cr = census(r, w, h, window.0, window.1);
     let row = RowCost::new(kind, window, d, d_real);
-    vol.par_chunks_mut(w * d).enumerate().for_each(|(y, out)| {
-        let span = y * w..(y + 1) * w;
-        row.fill(
-            &cl[span.clone()],
-            &cr[span.clone()],
-            &l[span.clone()],
-            &r[span],
-            out,
-        );
-    });
+    vol.par_chunks_mut(w * d)
+        .enumerate()
+        .for_each(|(y, out)| row.fill_row((&cl, &cr), (l, r), w, y, out));
 }

@@ -13,6 +13,8 @@
 
 pub mod aggregate;
 pub mod cost;
+#[cfg(test)]
+mod reference;
 pub mod select;
 pub mod single_pass;
 

@@ -178,14 +178,7 @@ pub fn single_pass_select(
                 })
                 .unwrap_or_else(|| (row_state(down, w, d), vec![0u8; w * d], vec![0u16; w * d]));
             for y in start..y1 {
-                let span = y * w..(y + 1) * w;
-                costs.fill(
-                    &cl[span.clone()],
-                    &cr[span.clone()],
-                    &l[span.clone()],
-                    &r[span],
-                    &mut cost,
-                );
+                costs.fill_row((&cl, &cr), (l, r), w, y, &mut cost);
                 run_row(&cost, l, y, y == start, (w, d), pen, &mut st, &mut acc);
                 if y >= y0 {
                     select_row(&acc, w, d, sel, &mut out[(y - y0) * w..(y - y0 + 1) * w]);
@@ -238,53 +231,8 @@ pub fn single_pass_volume(
 
 #[cfg(test)]
 mod tests {
+    use super::super::reference::reference;
     use super::*;
-
-    /// A direct, unoptimised SGM recurrence along the directions `dirs` ((dx, dy): from
-    /// (x − dx, y − dy)).
-    fn reference(
-        cost: &[u8],
-        (w, h, d): (usize, usize, usize),
-        dirs: &[(i32, i32)],
-        (p1, p2): (u32, u32),
-    ) -> Vec<u16> {
-        let mut s = vec![0u32; w * h * d];
-        for &(dx, dy) in dirs {
-            let mut l = vec![0u32; w * h * d];
-            let xs: Vec<usize> = if dx >= 0 {
-                (0..w).collect()
-            } else {
-                (0..w).rev().collect()
-            };
-            for y in 0..h {
-                for &x in &xs {
-                    let (px, py) = (x as i32 - dx, y as i32 - dy);
-                    let p = (y * w + x) * d;
-                    if px < 0 || py < 0 || px >= w as i32 || py >= h as i32 {
-                        l[p..p + d]
-                            .iter_mut()
-                            .zip(&cost[p..p + d])
-                            .for_each(|(o, c)| *o = *c as u32);
-                        continue;
-                    }
-                    let q = (py as usize * w + px as usize) * d;
-                    let mn = (0..d).map(|k| l[q + k]).min().unwrap();
-                    for k in 0..d {
-                        let mut v = l[q + k].min(mn + p2);
-                        if k > 0 {
-                            v = v.min(l[q + k - 1] + p1);
-                        }
-                        if k + 1 < d {
-                            v = v.min(l[q + k + 1] + p1);
-                        }
-                        l[p + k] = cost[p + k] as u32 + v - mn;
-                    }
-                }
-            }
-            s.iter_mut().zip(&l).for_each(|(a, b)| *a += b);
-        }
-        s.into_iter().map(|v| v as u16).collect()
-    }
 
     #[test]
     fn three_and_five_paths_equal_the_direct_recurrence() {
