@@ -22,7 +22,8 @@ fn main() {
     }
     let cli = cmd::Cli::parse();
     if let Err(e) = cmd::run(cli) {
-        eprintln!("error: {e:#}");
+        // The chain of causes, each once: many errors quote their source in their own message.
+        eprintln!("error: {}", stereo_io::error::with_causes(e.as_ref()));
         std::process::exit(1);
     }
 }

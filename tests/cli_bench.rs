@@ -54,20 +54,27 @@ fn read(p: &Path) -> String {
 
 /// The value of (condition, method, metric) in table.csv's main table.
 fn csv_value(csv: &str, method: &str, condition: &str, metric: &str) -> Option<f64> {
-    csv.lines().skip(1).find_map(|l| {
-        let f: Vec<&str> = l.split(',').collect();
-        (f[0] == "main" && f[2] == method && f[3] == condition && f[4] == metric)
-            .then(|| f[5].parse().ok())
+    use suite::table_csv::{TABLE_HEADER, TableLine};
+    stereo_io::csv::read_rows::<TableLine>(csv.as_bytes(), &TABLE_HEADER).find_map(|r| {
+        let (_, l) = r.expect("table.csv reads back");
+        (l.table == "main" && l.method == method && l.condition == condition && l.metric == metric)
+            .then(|| l.value.parse().ok())
             .flatten()
     })
 }
 
 /// The files that must not change between runs of the same config and inputs.
 fn tables_of(out: &Path) -> Vec<(&'static str, String)> {
-    ["table.md", "table.csv", "table.tex", "per_sample.csv"]
-        .into_iter()
-        .map(|f| (f, read(&out.join(f))))
-        .collect()
+    [
+        "table.md",
+        "table.csv",
+        "table.tex",
+        "per_sample.csv",
+        "metrics.csv",
+    ]
+    .into_iter()
+    .map(|f| (f, read(&out.join(f))))
+    .collect()
 }
 
 fn generated_root(cache: &Path) -> PathBuf {
@@ -158,6 +165,32 @@ fn bench_tables_match_eval_rerun_hits_the_cache_and_failures_are_reported() {
             .count(),
         6
     );
+    // metrics.csv says what each key means, from the metrics crate.
+    let legend = read(&out.join("metrics.csv"));
+    let lines: Vec<suite::table_csv::MetricLine> =
+        stereo_io::csv::read_rows(legend.as_bytes(), &suite::table_csv::METRICS_HEADER)
+            .map(|r| r.expect("metrics.csv reads back").1)
+            .collect();
+    let find = |k: &str| lines.iter().find(|l| l.dataset == "fs" && l.metric == k);
+    let epe = find("epe").expect("epe described");
+    assert_eq!(
+        (
+            epe.label.as_str(),
+            epe.unit.as_str(),
+            epe.better.as_str(),
+            epe.stored_as.as_str()
+        ),
+        ("EPE", "pixels", "lower", "")
+    );
+    let bad = lines
+        .iter()
+        .find(|l| l.metric.starts_with("bad"))
+        .expect("a bad-τ rate");
+    assert_eq!(
+        (bad.unit.as_str(), bad.stored_as.as_str()),
+        ("rate", "fraction")
+    );
+    assert!(bad.label.ends_with(" (%)"), "{}", bad.label);
     let grid = out.join("qualitative-fs-000001.png");
     let img = image::open(&grid).unwrap();
     assert_eq!(img.width() as usize, 3 * (96 + 4) + 4);

@@ -488,3 +488,76 @@ fn numpy_reference_agrees_within_one_grey_level() {
         ["721.5377", "0.53715", "0", "0.03", "0.95", "clamp:0.1"],
     );
 }
+
+/// `synth`'s flags and a benchmark config's `[fog]` table go through one set of rules: a height
+/// profile without `camera_height` takes the data's camera in both (a config used to refuse
+/// it), a lone focal length is an error, and the same fog gives the same images.
+#[test]
+fn flags_and_configs_share_one_fog_front_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = flyingshapes(dir.path(), 2, "96x64");
+    let fog = "height:scale=3";
+    // The seed the benchmark fogs its condition "height" with.
+    let seed = suite::fog::condition_seed(7, "height").to_string();
+    let synth = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "synth",
+            "--root",
+            s(&root),
+            "--out",
+            s(out),
+            "--beta",
+            "0.4",
+        ];
+        args.extend_from_slice(&["--seed", &seed]);
+        args.extend_from_slice(extra);
+        ok(&args);
+        tree(out)
+            .into_iter()
+            .filter(|(k, _)| k.ends_with(".png"))
+            .map(|(_, v)| v)
+            .collect::<std::collections::BTreeSet<_>>()
+    };
+    let height = synth(&dir.path().join("synth"), &["--beta-profile", fog]);
+    let homogeneous = synth(&dir.path().join("homog"), &[]);
+    assert_eq!(height.len(), 4, "two pairs");
+    assert!(
+        height.is_disjoint(&homogeneous),
+        "the profile changes the fog"
+    );
+    let e = fails(&[
+        "synth",
+        "--root",
+        s(&root),
+        "--out",
+        s(&dir.path().join("x")),
+        "--beta",
+        "0.4",
+        "--focal",
+        "100",
+    ]);
+    assert!(e.contains("give focal and baseline together"), "{e}");
+    let cfg = dir.path().join("b.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "seed = 7\n[[dataset]]\nname = \"fs\"\nroot = \"{}\"\nmax_disp = 64\n\
+             [[condition]]\nname = \"height\"\nfog = {{ beta = 0.4, beta_profile = \"{fog}\" }}\n\
+             [[model]]\nname = \"BM\"\nspec = \"bm:disp=32\"\n",
+            s(&root)
+        ),
+    )
+    .unwrap();
+    let cache = dir.path().join("cache");
+    let b = dir.path().join("b");
+    ok(&["bench", s(&cfg), "--out", s(&b), "--cache", s(&cache)]);
+    let cached: std::collections::BTreeSet<Vec<u8>> = tree(&cache)
+        .into_iter()
+        .filter(|(k, _)| k.ends_with(".png") && !k.contains("disp"))
+        .map(|(_, v)| v)
+        .collect();
+    assert!(
+        height.is_subset(&cached),
+        "the benchmark's fogged views are synth's, byte for byte"
+    );
+}

@@ -187,21 +187,6 @@ fn run_shard(cfg: &BenchConfig, cache: &Path, shard: (usize, usize)) -> anyhow::
     Ok(())
 }
 
-/// The folder holding `datasets/samples` and `weights`: the current one in a checkout, else the
-/// checkout this binary was built from.
-fn demo_base() -> anyhow::Result<PathBuf> {
-    let here = PathBuf::from(".");
-    if here.join("datasets/samples").is_dir() {
-        return Ok(here);
-    }
-    let built = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    anyhow::ensure!(
-        built.join("datasets/samples").is_dir(),
-        "the demo needs datasets/samples/ of a fogbench checkout; run it from the repository root"
-    );
-    Ok(built)
-}
-
 pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.count >= 1, "--count must be at least 1");
     let mut cfg = BenchConfig::parse(DEMO, Path::new("benchmarks/demo.toml"))?;
@@ -210,7 +195,8 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
             f.count = a.count;
         }
     }
-    let base = demo_base()?;
+    // The samples and weights this binary carries, unpacked once: no checkout is needed.
+    let base = assets::base()?;
     let cache = a.cache.clone().unwrap_or_else(|| default_cache(&a.out));
     execute(
         &cfg,

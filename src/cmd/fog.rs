@@ -3,7 +3,9 @@
 use super::fogargs::{FogOptArgs, airlight};
 use anyhow::Context;
 use clap::Parser;
-use fogsynth::params::{FogParams, SkyPolicy, beta_from_visibility};
+use fogsynth::params::FogParams;
+use fogsynth::plan::{AirlightSource, BetaSource};
+use fogsynth::spec::{Airlight, Amount, FogSpec};
 use std::path::PathBuf;
 use stereo_io::{Calibration, DispFormat, read_disparity, read_image, write_image};
 
@@ -67,14 +69,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         a.out_left != a.out_right,
         "--out-left and --out-right name the same file"
     );
-    let beta = match (a.beta, a.visibility) {
-        (Some(b), _) => b,
-        (None, Some(v)) => {
-            anyhow::ensure!(v > 0.0, "--visibility must be positive, got {v}");
-            beta_from_visibility(v)
-        }
-        (None, None) => unreachable!("clap requires one"),
+    let spec = a.opts.apply(FogSpec {
+        beta: a.beta.map(Amount::Value),
+        visibility: a.visibility.map(Amount::Value),
+        airlight: Some(Airlight::Colour(a.airlight.map(f64::from))),
+        ..Default::default()
+    });
+    let plan = spec.plan(a.seed)?;
+    let (BetaSource::Fixed(beta), AirlightSource::Fixed(airlight)) = (&plan.beta, &plan.airlight)
+    else {
+        anyhow::bail!("one pair's fog is fixed: give --beta or --visibility as one number");
     };
+    let (beta, airlight) = (*beta, *airlight);
     let mut calib = Calibration::new(a.focal, a.baseline, a.doffs, "command line");
     if let Some(p) = &a.principal {
         let (cx, cy) = p.split_once(',').context("--principal takes CX,CY")?;
@@ -95,11 +101,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .as_ref()
         .map(|p| read_disparity(p, a.disp_format))
         .transpose()?;
-    let opts = a.opts.options(SkyPolicy::Infinite, None)?;
-    let params = FogParams {
-        beta,
-        airlight: a.airlight,
-    };
+    let params = FogParams { beta, airlight };
     let fogged = fogsynth::fog_pair(
         &fogsynth::PairInput {
             left: &left,
@@ -109,7 +111,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             calib: &calib,
         },
         &params,
-        &opts,
+        &plan.opts,
         a.seed,
     )
     .with_context(|| format!("fogging {} / {}", a.left.display(), a.right.display()))?;

@@ -130,17 +130,52 @@ impl From<CpuConvArg> for netcore::conv::CpuConv {
     }
 }
 
-/// `fogbench --threads N --cpu-conv C`: a fresh fogbench process for one measurement, with
-/// this process's thread count and convolution.
-pub fn child_process(threads: usize) -> anyhow::Result<std::process::Command> {
+/// Makes `fogbench --threads N --cpu-conv C SUB`: a fresh fogbench process for one measurement
+/// of the sub-command `sub` (its hidden child mode), with this process's thread count and
+/// convolution; the experiment adds the child mode's flags.
+pub fn child_command(sub: &'static str) -> anyhow::Result<impl Fn() -> std::process::Command> {
+    let exe = std::env::current_exe()?;
+    let threads = rayon::current_num_threads().to_string();
     let conv = match netcore::conv::cpu_conv() {
         netcore::conv::CpuConv::Burn => "burn",
         netcore::conv::CpuConv::WinogradF2 => "winograd-f2",
         netcore::conv::CpuConv::WinogradF4 => "winograd-f4",
     };
-    let mut cmd = std::process::Command::new(std::env::current_exe()?);
-    cmd.args(["--threads", &threads.to_string(), "--cpu-conv", conv]);
-    Ok(cmd)
+    Ok(move || {
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.args(["--threads", &threads, "--cpu-conv", conv, sub]);
+        cmd
+    })
+}
+
+/// Prints a speed experiment's report: its warnings on standard error, then each table under
+/// its caption.
+pub fn print_report(report: &speed::report::Report) {
+    for w in &report.warnings {
+        eprintln!("{w}");
+    }
+    for t in &report.tables {
+        println!("{}\n", t.caption);
+        println!("{}", t.markdown());
+    }
+}
+
+/// Prints a speed experiment's table under its caption, each row as soon as it is measured.
+pub fn print_streamed(t: speed::report::Streamed) -> anyhow::Result<()> {
+    println!("{}\n", t.caption);
+    println!("{}", t.markdown_header());
+    for row in t.rows {
+        println!("{}", speed::report::Streamed::markdown_row(&row?));
+    }
+    Ok(())
+}
+
+/// Parses `HxW` (e.g. `256x512`), each 1 to 4096, for the speed experiments' `flag`.
+pub fn parse_hw_bounded(flag: &str, s: &str) -> anyhow::Result<(usize, usize)> {
+    s.split_once('x')
+        .and_then(|(h, w)| Some((h.parse::<usize>().ok()?, w.parse::<usize>().ok()?)))
+        .filter(|&(h, w)| (1..=4096).contains(&h) && (1..=4096).contains(&w))
+        .ok_or_else(|| anyhow::anyhow!("{flag} {s}: HxW, each 1 to 4096"))
 }
 
 /// The most worker threads a command starts: past this, start-up alone takes seconds to
@@ -182,6 +217,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Models => {
             for (name, what) in ::models::describe() {
                 println!("{name}\n    {what}");
+            }
+            println!("\nShipped weights (the name alone selects them):");
+            for s in assets::SHIPPED {
+                println!("{}\n    {} ({})", s.spec, s.what, s.file);
             }
             Ok(())
         }

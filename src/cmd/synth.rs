@@ -4,13 +4,10 @@ use super::dataset::DatasetArgs;
 use super::fogargs::{FogOptArgs, airlight};
 use anyhow::Context;
 use clap::Parser;
-use fogsynth::SkyPolicy;
-use fogsynth::params::beta_from_visibility;
 use fogsynth::params_list::ParamsList;
-use fogsynth::plan::{AirlightSource, BetaSource, FogPlan, named_preset, parse_range};
+use fogsynth::spec::{Airlight, Amount, FogSpec, camera_height};
 use fogsynth::synth::{DisparitySource, SynthJob, run_synth};
 use std::path::PathBuf;
-use stereo_io::LayoutKind;
 
 #[derive(Parser, Debug)]
 pub struct Args {
@@ -31,11 +28,11 @@ pub struct Args {
     #[arg(long, group = "density")]
     pub visibility: Option<f64>,
     /// β uniform in LO:HI.
-    #[arg(long, group = "density", value_parser = parse_range)]
-    pub beta_range: Option<(f64, f64)>,
+    #[arg(long, group = "density", value_name = "LO:HI")]
+    pub beta_range: Option<String>,
     /// Visibility uniform in LO:HI metres.
-    #[arg(long, group = "density", value_parser = parse_range)]
-    pub visibility_range: Option<(f64, f64)>,
+    #[arg(long, group = "density", value_name = "LO:HI")]
+    pub visibility_range: Option<String>,
     /// Per-image β, A, f and B from one of the first author's lists (DSSMD filenames/*.list,
     /// *_para.txt); samples the list does not name are left out.
     #[arg(long, group = "density")]
@@ -44,13 +41,13 @@ pub struct Args {
     #[arg(long, value_parser = airlight, conflicts_with = "airlight_range")]
     pub airlight: Option<[f32; 3]>,
     /// Grey airlight uniform in LO:HI.
-    #[arg(long, value_parser = parse_range)]
-    pub airlight_range: Option<(f64, f64)>,
+    #[arg(long, value_name = "LO:HI")]
+    pub airlight_range: Option<String>,
     /// Replace every sample's focal length (px) …
-    #[arg(long, requires = "baseline")]
+    #[arg(long)]
     pub focal: Option<f64>,
     /// … and baseline.
-    #[arg(long, requires = "focal")]
+    #[arg(long)]
     pub baseline: Option<f64>,
     /// Seed: each sample's fog depends on (seed, sample id) only.
     #[arg(long, default_value_t = 0)]
@@ -98,18 +95,6 @@ fn parse_disparity(s: &str) -> Result<DisparitySource, String> {
     }
 }
 
-/// Camera height and pitch for height fog: the dataset descriptor's, FlyingShapes' own.
-fn camera_height(layout: LayoutKind, root: &std::path::Path) -> Option<(f64, f64)> {
-    if layout == LayoutKind::FlyingShapes {
-        let text =
-            std::fs::read_to_string(root.join(stereo_io::layout::FLYINGSHAPES_MARKER)).ok()?;
-        let m: flyingshapes::Manifest = serde_json::from_str(&text).ok()?;
-        return Some((m.config.camera_height(), 0.0));
-    }
-    let d = stereo_io::descriptor::for_layout(layout);
-    d.camera_height.map(|h| (h, d.pitch.unwrap_or(0.0)))
-}
-
 pub fn run(a: Args) -> anyhow::Result<()> {
     let ds = a.data.open()?;
     let list = a
@@ -117,56 +102,39 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .as_ref()
         .map(|p| ParamsList::read(p))
         .transpose()?;
-    let preset = match &a.preset {
-        Some(name) => Some(named_preset(name).map_err(anyhow::Error::msg)?),
-        None => None,
-    };
-    let beta = match (
-        &preset,
-        a.beta,
-        a.visibility,
-        a.beta_range,
-        a.visibility_range,
-    ) {
-        (Some(p), ..) => p.beta.clone(),
-        (_, Some(b), ..) => BetaSource::Fixed(b),
-        (_, _, Some(v), ..) => {
-            anyhow::ensure!(v > 0.0, "--visibility must be positive");
-            BetaSource::Fixed(beta_from_visibility(v))
-        }
-        (_, _, _, Some((lo, hi)), _) => BetaSource::Range(lo, hi),
-        (_, _, _, _, Some((lo, hi))) => {
-            anyhow::ensure!(lo > 0.0, "--visibility-range must be positive");
-            BetaSource::VisibilityRange(lo, hi)
-        }
-        _ if list.is_some() => BetaSource::Fixed(0.0),
-        _ => anyhow::bail!(
-            "say how dense the fog is: --preset, --beta, --visibility, --beta-range, --visibility-range or --params-list"
-        ),
-    };
-    let airlight = match (a.airlight, a.airlight_range, &preset) {
-        (Some(v), ..) => AirlightSource::Fixed(v),
-        (_, Some((lo, hi)), _) => AirlightSource::Range(lo as f32, hi as f32),
-        (_, _, Some(p)) => p.airlight.clone(),
-        _ => AirlightSource::Fixed([1.0; 3]),
-    };
-    let default_sky = preset
-        .as_ref()
-        .map(|p| p.sky)
-        .unwrap_or(SkyPolicy::Infinite);
-    let opts = a
-        .opts
-        .options(default_sky, camera_height(ds.layout, &ds.root))?;
-    let plan = FogPlan {
-        beta,
-        airlight,
-        opts,
-        calib: match (a.focal, a.baseline) {
-            (Some(f), Some(b)) => Some((f, b)),
-            _ => preset.as_ref().and_then(|p| p.calib),
+    let density_given = a.preset.is_some()
+        || a.beta.is_some()
+        || a.visibility.is_some()
+        || a.beta_range.is_some()
+        || a.visibility_range.is_some();
+    let spec = a.opts.apply(FogSpec {
+        preset: a.preset.clone(),
+        beta: match (a.beta, &a.beta_range) {
+            (Some(b), _) => Some(Amount::Value(b)),
+            (None, Some(r)) => Some(Amount::Range(r.clone())),
+            // The list gives every sample's β; the plan's is never drawn.
+            (None, None) if list.is_some() && !density_given => Some(Amount::Value(0.0)),
+            (None, None) => None,
         },
-        seed: a.seed,
-    };
+        visibility: match (a.visibility, &a.visibility_range) {
+            (Some(v), _) => Some(Amount::Value(v)),
+            (None, r) => r.clone().map(Amount::Range),
+        },
+        airlight: match (a.airlight, &a.airlight_range) {
+            (Some(c), _) => Some(Airlight::Colour(c.map(f64::from))),
+            (None, r) => r.clone().map(Airlight::Range),
+        },
+        focal: a.focal,
+        baseline: a.baseline,
+        ..Default::default()
+    });
+    let plan = spec.plan_for(a.seed, camera_height(&ds)).map_err(|e| {
+        let flags = "flags: --preset, --beta, --visibility, --beta-range, --visibility-range or --params-list";
+        match density_given || list.is_some() {
+            true => anyhow::Error::new(e),
+            false => anyhow::anyhow!("{e} ({flags})"),
+        }
+    })?;
     let job = SynthJob {
         dataset: &ds,
         out: &a.out,

@@ -117,6 +117,14 @@ impl Matcher for Dehazer {
         format!("dcp+{}", self.inner.name())
     }
 
+    fn files(&self) -> Vec<std::path::PathBuf> {
+        self.inner.files()
+    }
+
+    fn cacheable(&self) -> bool {
+        self.inner.cacheable()
+    }
+
     fn needs_clean_pair(&self) -> bool {
         self.inner.needs_clean_pair()
     }

@@ -97,7 +97,10 @@ pub fn save(
     network: Network,
     optimizer: Option<&ModuleOptimizer>,
 ) -> Result<(), CfdError> {
-    let json = serde_json::to_vec_pretty(meta).map_err(|e| werr(path, e.to_string()))?;
+    let json = serde_json::to_vec_pretty(meta).map_err(|source| netcore::RecordError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
     netcore::record::save(path, MAGIC, &json, &network, optimizer, meta.format >= 2)?;
     Ok(())
 }
@@ -131,7 +134,12 @@ fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Meta, Sections<'a>), CfdEr
             ));
         }
     }
-    meta.network.validate().map_err(|e| werr(path, e))?;
+    meta.network
+        .validate()
+        .map_err(|source| netcore::RecordError::Config {
+            path: path.to_path_buf(),
+            source,
+        })?;
     Ok((meta, s))
 }
 

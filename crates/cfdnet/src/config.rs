@@ -2,6 +2,7 @@
 //! "simplified RAFT-Stereo" this crate trains) and `tiny` (for CPUs and tests).
 
 use burn::config::Config;
+use netcore::ConfigError;
 pub use netcore::norm::NormKind;
 use serde::{Deserialize, Serialize};
 
@@ -124,30 +125,48 @@ impl RaftStereoConfig {
     }
 
     /// Checks the combinations the network cannot build.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(1..=3).contains(&self.n_gru_layers) {
-            return Err(format!("n_gru_layers = {}: 1, 2 or 3", self.n_gru_layers));
+            return Err(ConfigError::value(
+                "n_gru_layers",
+                self.n_gru_layers,
+                "1, 2 or 3",
+            ));
         }
         if self.hidden_dims.len() < self.n_gru_layers {
-            return Err(format!(
-                "hidden_dims has {} entries but n_gru_layers = {}",
-                self.hidden_dims.len(),
-                self.n_gru_layers
+            return Err(ConfigError::invalid(
+                "hidden_dims",
+                format!(
+                    "hidden_dims has {} entries but n_gru_layers = {}",
+                    self.hidden_dims.len(),
+                    self.n_gru_layers
+                ),
             ));
         }
         if !(1..=3).contains(&self.n_downsample) {
-            return Err(format!("n_downsample = {}: 1, 2 or 3", self.n_downsample));
+            return Err(ConfigError::value(
+                "n_downsample",
+                self.n_downsample,
+                "1, 2 or 3",
+            ));
         }
         if self.encoder_dims.len() != 3 || self.encoder_dims.contains(&0) {
-            return Err("encoder_dims needs three positive widths".into());
+            return Err(ConfigError::invalid(
+                "encoder_dims",
+                "encoder_dims needs three positive widths",
+            ));
         }
         if self.corr_levels == 0 {
-            return Err("corr_levels must be at least 1".into());
+            return Err(ConfigError::invalid(
+                "corr_levels",
+                "corr_levels must be at least 1",
+            ));
         }
         if self.motion_dim < 4 || !self.motion_dim.is_multiple_of(2) {
-            return Err(format!(
-                "motion_dim = {}: an even width ≥ 4",
-                self.motion_dim
+            return Err(ConfigError::value(
+                "motion_dim",
+                self.motion_dim,
+                "an even width ≥ 4",
             ));
         }
         let groups_ok = |c: usize| c.is_multiple_of(8);
@@ -156,19 +175,25 @@ impl RaftStereoConfig {
             ("feature_norm", self.feature_norm),
         ] {
             if norm == NormKind::Group && !self.encoder_dims.iter().all(|&c| groups_ok(c)) {
-                return Err(format!("{name} = group needs encoder_dims divisible by 8"));
+                return Err(ConfigError::invalid(
+                    name,
+                    format!("{name} = group needs encoder_dims divisible by 8"),
+                ));
             }
         }
         if self.converter != ConverterKind::None
             && (self.converter_reduction == 0 || self.feature_dim < self.converter_reduction)
         {
-            return Err(format!(
-                "converter_reduction = {} must be in 1..=feature_dim",
-                self.converter_reduction
+            return Err(ConfigError::invalid(
+                "converter_reduction",
+                format!(
+                    "converter_reduction = {} must be in 1..=feature_dim",
+                    self.converter_reduction
+                ),
             ));
         }
         if self.iters == 0 {
-            return Err("iters must be at least 1".into());
+            return Err(ConfigError::invalid("iters", "iters must be at least 1"));
         }
         // A configuration read from a file must not make the network's allocation unbounded:
         // RAFT-Stereo's widest layer has 256 channels, its deepest search 4 levels × radius 4.
@@ -178,18 +203,24 @@ impl RaftStereoConfig {
             &self.head_dim,
         ]);
         if let Some(w) = widths.max().filter(|&&w| w > MAX_WIDTH) {
-            return Err(format!("a layer width of {w} exceeds {MAX_WIDTH}"));
+            return Err(ConfigError::invalid(
+                "widths",
+                format!("a layer width of {w} exceeds {MAX_WIDTH}"),
+            ));
         }
         if self.hidden_dims.len() > 3 || self.corr_levels > 8 || self.corr_radius > 32 {
-            return Err(format!(
-                "{} hidden_dims, corr_levels = {}, corr_radius = {}: at most 3, 8 and 32",
-                self.hidden_dims.len(),
-                self.corr_levels,
-                self.corr_radius
+            return Err(ConfigError::invalid(
+                "hidden_dims, corr_levels, corr_radius",
+                format!(
+                    "{} hidden_dims, corr_levels = {}, corr_radius = {}: at most 3, 8 and 32",
+                    self.hidden_dims.len(),
+                    self.corr_levels,
+                    self.corr_radius
+                ),
             ));
         }
         if self.iters > 1000 {
-            return Err(format!("iters = {}: at most 1000", self.iters));
+            return Err(ConfigError::value("iters", self.iters, "at most 1000"));
         }
         Ok(())
     }

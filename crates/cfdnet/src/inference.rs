@@ -5,7 +5,7 @@
 
 use crate::checkpoint::{self, Kind, Meta, Network};
 use crate::config::{NormKind, RaftStereoConfig};
-use crate::error::CfdError;
+use crate::error::{CfdError, DetectError};
 use crate::model::RaftStereo;
 use crate::pth::{PthTensor, read_state_dict};
 use crate::teacher::{ContextSource, Quad};
@@ -19,22 +19,22 @@ use stereo_io::{DisparityMap, Image};
 /// The network configuration an official state dict was saved from, read off its keys and
 /// shapes: shared backbone (no `fnet.*`), downsampling (mask head width), GRU levels and widths
 /// (`context_zqr_convs`), context normalisation (which norm keys exist).
-pub fn detect_config(state: &BTreeMap<String, PthTensor>) -> Result<RaftStereoConfig, String> {
+pub fn detect_config(state: &BTreeMap<String, PthTensor>) -> Result<RaftStereoConfig, DetectError> {
     let key = |k: &str| state.get(k).or_else(|| state.get(&format!("module.{k}")));
     let mut cfg = RaftStereoConfig::new();
     cfg.shared_backbone = key("fnet.conv1.weight").is_none();
-    let mask = key("update_block.mask.2.weight")
-        .ok_or("no update_block.mask.2.weight: not a RAFT-Stereo state dict")?;
+    let mask = key("update_block.mask.2.weight").ok_or(DetectError::MissingKey {
+        key: "update_block.mask.2.weight",
+    })?;
     let f2 = mask.shape[0] / 9;
     cfg.n_downsample = match f2 {
         4 => 1,
         16 => 2,
         64 => 3,
         _ => {
-            return Err(format!(
-                "mask head has {} outputs: no known downsampling",
-                mask.shape[0]
-            ));
+            return Err(DetectError::MaskHead {
+                outputs: mask.shape[0],
+            });
         }
     };
     let mut hidden = vec![];
@@ -42,7 +42,9 @@ pub fn detect_config(state: &BTreeMap<String, PthTensor>) -> Result<RaftStereoCo
         hidden.push(t.shape[0] / 3);
     }
     if hidden.is_empty() {
-        return Err("no context_zqr_convs: not a RAFT-Stereo state dict".into());
+        return Err(DetectError::MissingKey {
+            key: "context_zqr_convs",
+        });
     }
     cfg.n_gru_layers = hidden.len();
     // RAFT-Stereo builds all three levels' GRUs; widths of unused levels follow the last.
@@ -60,10 +62,7 @@ pub fn detect_config(state: &BTreeMap<String, PthTensor>) -> Result<RaftStereoCo
     if let Some(c) = key("update_block.encoder.convc1.weight") {
         // corr planes = levels·(2r+1); the official defaults (4, 4) give 36.
         if c.shape[1] != cfg.corr_planes() {
-            return Err(format!(
-                "correlation planes {} differ from the default 36 (4 levels, radius 4)",
-                c.shape[1]
-            ));
+            return Err(DetectError::CorrPlanes { planes: c.shape[1] });
         }
     }
     if cfg.shared_backbone {
@@ -83,9 +82,9 @@ pub fn load_pth(
     device: &Device,
 ) -> Result<(RaftStereo, LoadReport), CfdError> {
     let state = read_state_dict(path)?;
-    let cfg = detect_config(&state).map_err(|reason| CfdError::Weights {
+    let cfg = detect_config(&state).map_err(|source| CfdError::Detect {
         path: path.to_path_buf(),
-        reason,
+        source,
     })?;
     load_official(RaftStereo::new(&cfg, device), &state, strict, path)
 }
@@ -190,6 +189,10 @@ fn padded_tensor(img: &Image, pad: (usize, usize, usize, usize), dev: &Device) -
 impl Matcher for NetMatcher {
     fn name(&self) -> String {
         self.name.clone()
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        vec![self.path.clone()]
     }
 
     fn needs_clean_pair(&self) -> bool {

@@ -26,19 +26,15 @@ impl StageName {
 }
 
 impl TryFrom<String> for StageName {
-    type Error = String;
-    fn try_from(s: String) -> Result<Self, String> {
+    type Error = CfdError;
+    fn try_from(s: String) -> Result<Self, CfdError> {
         if s == "raft-stereo" {
             return Ok(StageName(Stage::parse("student-c").expect("a stage"), true));
         }
-        Stage::parse(&s)
-            .map(|st| StageName(st, false))
-            .ok_or_else(|| {
-                format!(
-                    "stage = {s:?} (known: raft-stereo, {})",
-                    crate::student::STAGES.join(", ")
-                )
-            })
+        match Stage::parse(&s) {
+            Some(st) => Ok(StageName(st, false)),
+            None => Err(CfdError::UnknownStage { stage: s }),
+        }
     }
 }
 
@@ -185,7 +181,7 @@ pub fn model_choice(table: &toml::Table) -> Result<ModelChoice, CfdError> {
             )));
         }
     };
-    let mut json = serde_json::to_value(&base).map_err(|e| CfdError::Config(e.to_string()))?;
+    let mut json = serde_json::to_value(&base).map_err(CfdError::ConfigJson)?;
     let obj = json
         .as_object_mut()
         .ok_or_else(|| CfdError::Config("network config is not a table".into()))?;
@@ -201,12 +197,11 @@ pub fn model_choice(table: &toml::Table) -> Result<ModelChoice, CfdError> {
                     .join(", ")
             )));
         }
-        let jv = serde_json::to_value(v).map_err(|e| CfdError::Config(e.to_string()))?;
+        let jv = serde_json::to_value(v).map_err(CfdError::ConfigJson)?;
         obj.insert(k, jv);
     }
-    let network: RaftStereoConfig =
-        serde_json::from_value(json).map_err(|e| CfdError::Config(format!("model: {e}")))?;
-    network.validate().map_err(CfdError::Config)?;
+    let network: RaftStereoConfig = serde_json::from_value(json).map_err(CfdError::ModelKeys)?;
+    network.validate().map_err(CfdError::InvalidConfig)?;
     Ok(ModelChoice {
         network,
         teacher_context,
@@ -238,6 +233,7 @@ impl Trainer {
                 path: config_path.to_path_buf(),
                 reason,
             },
+            TrainError::RunKeys(source) => TrainError::in_config(config_path, source),
             o => o,
         };
         let (run, rest) = ::train::split(&text.table).map_err(in_file)?;

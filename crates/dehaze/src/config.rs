@@ -1,6 +1,7 @@
 //! The two networks' configurations and their presets: `aod-net` (fixed: 1,761 parameters),
 //! `ffa-net` (the official 3 groups × 19 blocks × 64 channels), `ffa-tiny` (for CPUs and tests).
 
+use netcore::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// FFA-Net's shape. The official code asserts 3 groups; its `__main__` and README use 19 blocks,
@@ -69,23 +70,25 @@ impl DehazeConfig {
     }
 
     /// Bounds that keep a hostile file from asking for an absurd network.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         match self {
             DehazeConfig::AodNet => Ok(()),
             DehazeConfig::FfaNet(f) => {
                 if f.groups != 3 {
-                    return Err(format!(
-                        "ffa groups = {}: the official FFA-Net fuses exactly 3",
-                        f.groups
+                    return Err(ConfigError::value(
+                        "ffa groups",
+                        f.groups,
+                        "the official FFA-Net fuses exactly 3",
                     ));
                 }
                 if !(1..=64).contains(&f.blocks) {
-                    return Err(format!("ffa blocks = {}: 1 to 64", f.blocks));
+                    return Err(ConfigError::value("ffa blocks", f.blocks, "1 to 64"));
                 }
                 if !(16..=512).contains(&f.dim) || f.dim % 16 != 0 {
-                    return Err(format!(
-                        "ffa dim = {}: a multiple of 16 from 16 to 512 (the fusion attention divides it by 16)",
-                        f.dim
+                    return Err(ConfigError::value(
+                        "ffa dim",
+                        f.dim,
+                        "a multiple of 16 from 16 to 512 (the fusion attention divides it by 16)",
                     ));
                 }
                 Ok(())

@@ -103,15 +103,25 @@ impl Matcher for DehazeThenMatch {
         format!("{}+{}", self.label, self.inner.name())
     }
 
+    fn files(&self) -> Vec<PathBuf> {
+        let mut f = vec![self.dehazer.path.clone()];
+        f.extend(self.inner.files());
+        f
+    }
+
+    fn cacheable(&self) -> bool {
+        self.inner.cacheable()
+    }
+
     fn needs_clean_pair(&self) -> bool {
         self.inner.needs_clean_pair()
     }
 
     fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
         input.check_sizes()?;
-        let fail = |e: DehazeError| MatchError::Model {
+        let fail = |e: DehazeError| MatchError::Failed {
             model: self.label.clone(),
-            reason: e.to_string(),
+            source: Box::new(e),
         };
         let l = self.dehazer.dehaze(input.left).map_err(fail)?;
         let r = self.dehazer.dehaze(input.right).map_err(fail)?;

@@ -19,5 +19,6 @@ pub mod official;
 pub mod train;
 
 pub use config::{DehazeConfig, FfaConfig};
-pub use error::DehazeError;
+pub use error::{DehazeError, DetectError};
 pub use model::DehazeNet;
+pub use netcore::ConfigError;

@@ -3,7 +3,7 @@
 //! reader (no pickle code runs), the number of blocks read off the keys.
 
 use crate::config::FfaConfig;
-use crate::error::DehazeError;
+use crate::error::{DehazeError, DetectError};
 use crate::ffa::FfaNet;
 use burn::prelude::*;
 use netcore::pth::{PthTensor, read_state_dict};
@@ -71,7 +71,7 @@ pub fn our_name(key: &str, blocks: usize) -> Option<String> {
 }
 
 /// The configuration an official state dict describes (dim 64 and 3 groups are fixed there).
-pub fn detect(state: &BTreeMap<String, PthTensor>) -> Result<FfaConfig, String> {
+pub fn detect(state: &BTreeMap<String, PthTensor>) -> Result<FfaConfig, DetectError> {
     let bare = |k: &String| k.strip_prefix("module.").unwrap_or(k).to_string();
     let blocks = state
         .keys()
@@ -79,7 +79,7 @@ pub fn detect(state: &BTreeMap<String, PthTensor>) -> Result<FfaConfig, String> 
         .filter(|k| k.starts_with("g1.gp.") && k.ends_with(".conv1.weight"))
         .count();
     if blocks == 0 || !state.keys().map(bare).any(|k| k == "pre.0.weight") {
-        return Err("not an FFA-Net state dict (no pre.0.weight / g1.gp.N.conv1.weight)".into());
+        return Err(DetectError::NotFfaNet);
     }
     Ok(FfaConfig {
         groups: 3,
@@ -97,7 +97,10 @@ pub fn load(path: &Path, device: &Device) -> Result<(FfaConfig, FfaNet), DehazeE
         path: path.to_path_buf(),
         reason,
     };
-    let cfg = detect(&state).map_err(werr)?;
+    let cfg = detect(&state).map_err(|source| DehazeError::Detect {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut w: Weights = BTreeMap::new();
     for (k, t) in &state {
         // The released checkpoints were saved from nn.DataParallel.

@@ -47,8 +47,7 @@ pub struct DehazeKeys {
 
 /// The network a `network` key and `[model]` table describe.
 pub fn network_choice(network: &str, model: &toml::Table) -> Result<DehazeConfig, DehazeError> {
-    let (preset, rest) =
-        train::config::model_preset(network, model).map_err(DehazeError::Config)?;
+    let (preset, rest) = train::config::model_preset(network, model)?;
     let base = DehazeConfig::preset(&preset).ok_or_else(|| {
         DehazeError::Config(format!(
             "model.preset = {preset:?} (known: {})",
@@ -69,11 +68,9 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<DehazeConfig
             }
             DehazeConfig::AodNet
         }
-        DehazeConfig::FfaNet(f) => DehazeConfig::FfaNet(
-            train::config::override_fields(&f, rest).map_err(DehazeError::Config)?,
-        ),
+        DehazeConfig::FfaNet(f) => DehazeConfig::FfaNet(train::config::override_fields(&f, rest)?),
     };
-    cfg.validate().map_err(DehazeError::Config)?;
+    cfg.validate().map_err(DehazeError::InvalidConfig)?;
     Ok(cfg)
 }
 
@@ -88,15 +85,11 @@ impl Trainer {
     /// Checks the config (before any data is loaded); errors name the file.
     pub fn new(config_path: &Path, out: &Path, sets: &[String]) -> Result<Self, DehazeError> {
         let (run, rest) = Run::prepare(config_path, out, sets)?;
-        let in_file = |reason: String| {
-            DehazeError::Train(TrainError::ConfigFile {
-                path: config_path.to_path_buf(),
-                reason,
-            })
-        };
-        let keys = DehazeKeys::deserialize(rest).map_err(|e| in_file(e.to_string()))?;
+        let keys =
+            DehazeKeys::deserialize(rest).map_err(|e| TrainError::in_config(config_path, e))?;
         let name = run.cfg.network.clone().unwrap_or_default();
-        let network = network_choice(&name, &keys.model).map_err(|e| in_file(e.to_string()))?;
+        let network = network_choice(&name, &keys.model)
+            .map_err(|e| TrainError::in_config(config_path, e))?;
         let loss = keys.loss.kind.unwrap_or(match network {
             DehazeConfig::AodNet => LossKind::Mse,
             DehazeConfig::FfaNet(_) => LossKind::L1,

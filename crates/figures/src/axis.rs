@@ -1,18 +1,10 @@
-//! Axis ticks and the colours shared by every figure.
+//! Axis ticks: "nice" ranges, tick labels and the grid and tick marks every chart draws.
 
-use crate::canvas::Rgb;
+use crate::figure::Figure;
+use crate::font::{Anchor, cap_height};
+use crate::style::{GRID, INK, TICK};
 
-/// matplotlib's tab10, so figures read like the papers they sit beside.
-pub const PALETTE: [Rgb; 8] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [214, 39, 40],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [23, 190, 207],
-];
+pub use crate::style::PALETTE;
 
 /// A "nice" upper bound for an axis starting at 0 and its tick step (1, 2, 2.5 or 5 × 10^k).
 pub fn nice_axis(max: f64) -> (f64, f64) {
@@ -32,23 +24,36 @@ pub fn nice_axis(max: f64) -> (f64, f64) {
 }
 
 /// Horizontal grid lines and labels of a y axis from 0 to `top` every `step`, for a plot whose
-/// left edge is `x0`, `width` wide, `py` mapping a value to its row.
+/// left edge is `x0`, `width` wide, `py` mapping a value to its y (a pixel centre, so that
+/// 1-unit lines stay crisp).
 pub fn y_grid(
-    c: &mut crate::canvas::Canvas,
-    x0: i64,
-    width: i64,
+    f: &mut Figure,
+    x0: f64,
+    width: f64,
     (top, step): (f64, f64),
-    py: &dyn Fn(f64) -> i64,
+    py: &dyn Fn(f64) -> f64,
 ) {
     let mut y = 0.0;
     while y <= top + 1e-9 {
         let yy = py(y);
-        c.line((x0, yy), (x0 + width, yy), 1, [225; 3]);
-        let t = fmt_tick(y);
-        let tw = crate::canvas::Canvas::text_width(&t, 1);
-        c.text(x0 - 6 - tw, yy - 4, &t, 1, [0; 3]);
+        f.line((x0, yy), (x0 + width, yy), 1.0, GRID);
+        let baseline = yy + cap_height(TICK) / 2.0;
+        f.text(x0 - 6.0, baseline, &fmt_tick(y), TICK, INK, Anchor::End);
         y += step;
     }
+}
+
+/// A tick mark below the x axis at `x` (the axis at `y_axis`) and its label.
+pub fn x_tick(f: &mut Figure, x: f64, y_axis: f64, label: &str) {
+    f.line((x, y_axis), (x, y_axis + 4.0), 1.0, INK);
+    f.text(
+        x,
+        y_axis + 7.0 + cap_height(TICK),
+        label,
+        TICK,
+        INK,
+        Anchor::Middle,
+    );
 }
 
 /// A tick label with no more decimals than it needs.

@@ -1,8 +1,10 @@
-//! Line charts on linear axes, side by side in one PNG: the training curves (loss, validation
-//! EPE and bad-3 against the step).
+//! Line charts on linear axes, side by side in one figure: the training curves (loss,
+//! validation EPE and bad-3 against the step).
 
-use crate::axis::{PALETTE, fmt_tick, nice_axis, y_grid};
-use crate::canvas::Canvas;
+use crate::axis::{fmt_tick, nice_axis, x_tick, y_grid};
+use crate::figure::Figure;
+use crate::font::{Anchor, cap_height};
+use crate::style::{INK, LABEL, TITLE, marker, series_style};
 
 /// One named line of (x, y) points; non-finite points are skipped.
 #[derive(Clone, Debug, PartialEq)]
@@ -11,7 +13,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
-/// One panel: a title, an x-axis label and its lines (coloured in order from [`PALETTE`]).
+/// One panel: a title, an x-axis label and its lines (coloured and marked in order from
+/// [`crate::style::PALETTE`] and [`crate::style::MARKERS`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Chart {
     pub title: String,
@@ -25,6 +28,10 @@ const ML: i64 = 60;
 const MR: i64 = 16;
 const MT: i64 = 30;
 const MB: i64 = 44;
+/// Height of a legend row.
+const ROW: i64 = 14;
+/// Lines with fewer points than this also mark each point.
+const MARK_BELOW: usize = 40;
 
 fn finite(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
     s.points
@@ -33,22 +40,43 @@ fn finite(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
         .filter(|(x, y)| x.is_finite() && y.is_finite())
 }
 
-/// Draws the charts left to right, each with its legend below it.
-pub fn draw(charts: &[Chart]) -> Canvas {
+/// Draws the charts left to right, each with its legend below it; the PNG is at twice the
+/// figure's size.
+pub fn draw(charts: &[Chart]) -> Figure {
     let rows = charts.iter().map(|c| c.series.len()).max().unwrap_or(0) as i64;
-    let total_h = H + 8 + rows * 14 + 8;
-    let mut c = Canvas::new(
+    let total_h = H + 8 + rows * ROW + 8;
+    let mut f = Figure::new(
         (W * charts.len().max(1) as i64) as usize,
         total_h as usize,
         [255; 3],
     );
+    f.scale = 2;
     for (i, ch) in charts.iter().enumerate() {
-        panel(&mut c, i as i64 * W, ch);
+        panel(&mut f, (i as i64 * W) as f64, ch);
     }
-    c
+    f
 }
 
-fn panel(c: &mut Canvas, ox: i64, ch: &Chart) {
+/// A legend entry at row top `y`: a line sample (with the marker when points are marked) and
+/// the label.
+pub fn legend_entry(f: &mut Figure, x: f64, y: f64, k: usize, label: &str, marked: bool) {
+    let (col, m) = series_style(k);
+    let mid = y + (ROW as f64) / 2.0;
+    f.line((x, mid), (x + 24.0, mid), 2.0, col);
+    if marked {
+        marker(f, m, (x + 12.0, mid), 3.0, col);
+    }
+    f.text(
+        x + 30.0,
+        mid + cap_height(LABEL) / 2.0,
+        label,
+        LABEL,
+        INK,
+        Anchor::Start,
+    );
+}
+
+fn panel(f: &mut Figure, ox: f64, ch: &Chart) {
     let pts: Vec<(f64, f64)> = ch.series.iter().flat_map(finite).collect();
     let (xmin, xmax) = pts
         .iter()
@@ -62,67 +90,65 @@ fn panel(c: &mut Canvas, ox: i64, ch: &Chart) {
     };
     let ymax = pts.iter().map(|p| p.1).fold(0.0f64, f64::max);
     let (ytop, ystep) = nice_axis(ymax);
-    let (pw, ph) = (W - ML - MR, H - MT - MB);
-    let px = |x: f64| ox + ML + ((x - xmin) / (xmax - xmin) * pw as f64).round() as i64;
-    let py = |y: f64| MT + ph - (y.clamp(0.0, ytop) / ytop * ph as f64).round() as i64;
-    c.text(ox + ML, 10, &ch.title, 1, [0; 3]);
-    y_grid(c, ox + ML, pw, (ytop, ystep), &py);
+    let (pw, ph) = ((W - ML - MR) as f64, (H - MT - MB) as f64);
+    let (left, top) = (ox + ML as f64 + 0.5, MT as f64 + 0.5);
+    let bottom = top + ph;
+    let px = |x: f64| left + (x - xmin) / (xmax - xmin) * pw;
+    let py = |y: f64| bottom - y.clamp(0.0, ytop) / ytop * ph;
+    f.text(left, MT as f64 - 10.0, &ch.title, TITLE, INK, Anchor::Start);
+    y_grid(f, left, pw, (ytop, ystep), &py);
     let (xtop, xstep) = nice_axis(xmax);
     let mut x = (xmin / xstep).ceil() * xstep;
     while x <= xtop.min(xmax) + 1e-9 {
-        let xx = px(x);
-        c.line((xx, MT + ph), (xx, MT + ph + 4), 1, [0; 3]);
-        let t = fmt_tick(x);
-        c.text(
-            xx - Canvas::text_width(&t, 1) / 2,
-            MT + ph + 8,
-            &t,
-            1,
-            [0; 3],
-        );
+        x_tick(f, px(x), bottom, &fmt_tick(x));
         x += xstep;
     }
-    c.text(
-        ox + ML + pw / 2 - Canvas::text_width(&ch.x_label, 1) / 2,
-        MT + ph + 24,
+    f.text(
+        left + pw / 2.0,
+        bottom + 36.0,
         &ch.x_label,
-        1,
-        [0; 3],
+        LABEL,
+        INK,
+        Anchor::Middle,
     );
-    c.line((ox + ML, MT), (ox + ML, MT + ph), 1, [0; 3]);
-    c.line((ox + ML, MT + ph), (ox + ML + pw, MT + ph), 1, [0; 3]);
+    f.line((left, top), (left, bottom), 1.0, INK);
+    f.line((left, bottom), (left + pw, bottom), 1.0, INK);
     for (k, s) in ch.series.iter().enumerate() {
-        let col = PALETTE[k % PALETTE.len()];
-        let p: Vec<(f64, f64)> = finite(s).collect();
-        for w in p.windows(2) {
-            c.line((px(w[0].0), py(w[0].1)), (px(w[1].0), py(w[1].1)), 2, col);
+        let (col, m) = series_style(k);
+        let p: Vec<(f64, f64)> = finite(s).map(|q| (px(q.0), py(q.1))).collect();
+        if p.len() >= 2 {
+            f.path(p.clone(), 2.0, col, None);
         }
-        if p.len() < 40 {
+        let marked = p.len() < MARK_BELOW;
+        if marked {
             for q in &p {
-                c.rect(px(q.0) - 2, py(q.1) - 2, 5, 5, col);
+                marker(f, m, *q, 3.0, col);
             }
         }
-        let ly = H + 8 + k as i64 * 14;
-        c.line((ox + ML, ly + 4), (ox + ML + 24, ly + 4), 2, col);
-        c.text(ox + ML + 32, ly, &s.label, 1, [0; 3]);
+        let ly = (H + 8 + k as i64 * ROW) as f64;
+        legend_entry(f, left, ly, k, &s.label, marked);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::style::PALETTE;
 
-    #[test]
-    fn lines_land_where_their_values_say() {
-        let ch = Chart {
+    fn chart() -> Chart {
+        Chart {
             title: "t".into(),
             x_label: "step".into(),
             series: vec![Series {
                 label: "a".into(),
                 points: vec![(0.0, 0.0), (10.0, 5.0), (f64::NAN, 1.0)],
             }],
-        };
-        let c = draw(&[ch]);
+        }
+    }
+
+    #[test]
+    fn lines_land_where_their_values_say() {
+        let c = draw(&[chart()]).raster(1);
         assert_eq!((c.width, c.height as i64), (W as usize, H + 8 + 14 + 8));
         let at = |x: i64, y: i64| {
             let i = (y as usize * c.width + x as usize) * 3;
@@ -135,5 +161,46 @@ mod tests {
         // Halfway along x the line is halfway up.
         assert_eq!(at(ML + pw / 2, MT + ph / 2), PALETTE[0]);
         assert_eq!(at(ML + pw / 2, MT + 5), [255; 3]);
+    }
+
+    #[test]
+    fn the_svg_holds_the_labels_and_the_line_at_its_coordinates() {
+        let f = draw(&[chart()]);
+        let s = f.svg();
+        let (pw, ph) = ((W - ML - MR) as f64, (H - MT - MB) as f64);
+        let (x0, y0) = (ML as f64 + 0.5, MT as f64 + 0.5 + ph);
+        let want = format!(
+            "<polyline points=\"{},{} {},{}\" fill=\"none\" stroke=\"#0072b2\"",
+            x0,
+            y0,
+            x0 + pw,
+            y0 - ph
+        );
+        assert!(s.contains(&want), "{want} not in\n{s}");
+        for label in [
+            ">t</text>",
+            ">step</text>",
+            ">a</text>",
+            ">4</text>",
+            ">10</text>",
+        ] {
+            assert!(s.contains(label), "{label} not in the SVG");
+        }
+        // As many opening as closing text tags, and one root.
+        assert_eq!(s.matches("<text ").count(), s.matches("</text>").count());
+        assert_eq!(s.matches("<svg ").count(), 1);
+        // The PNG is the same drawing at twice the size.
+        let png = image::load_from_memory(&f.png()).unwrap();
+        assert_eq!(
+            (png.width(), png.height()),
+            (2 * W as u32, 2 * (H + 30) as u32)
+        );
+    }
+
+    #[test]
+    fn two_renders_are_byte_identical() {
+        let charts = [chart(), chart()];
+        assert_eq!(draw(&charts).png(), draw(&charts).png());
+        assert_eq!(draw(&charts).svg(), draw(&charts).svg());
     }
 }

@@ -23,7 +23,7 @@ pub enum CleanSource {
 /// One sample's fit, or why it has none.
 pub struct Row {
     pub id: String,
-    pub fit: std::result::Result<Fit, String>,
+    pub fit: Result<Fit>,
 }
 
 /// The distance of each pixel in metres: the depth ground truth, else the disparity ground
@@ -122,7 +122,10 @@ fn fit_sample(s: &Sample, clean: Option<&Sample>, opts: &FitOptions) -> Result<F
         clean: j.as_ref().map(|j| j.data.as_slice()),
         distance: &z,
     };
-    fit(&o, opts).map_err(|e| fail(e.to_string()))
+    fit(&o, opts).map_err(|e| FitError::SampleFit {
+        id: s.id.clone(),
+        source: Box::new(e),
+    })
 }
 
 /// Fits every sample of `ds` (the clean ones of a `Weather` source are skipped: they are the
@@ -156,7 +159,7 @@ pub fn fit_dataset(
             progress();
             Row {
                 id: s.id.clone(),
-                fit: r.map_err(|e| e.to_string()),
+                fit: r,
             }
         })
         .collect()

@@ -8,6 +8,13 @@ pub enum FitError {
     /// A sample of a dataset: what went wrong with it.
     #[error("sample {id}: {reason}")]
     Sample { id: String, reason: String },
+    /// A sample of a dataset that could not be fitted (the fit's error says why).
+    #[error("sample {id}: {source}")]
+    SampleFit {
+        id: String,
+        #[source]
+        source: Box<FitError>,
+    },
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
     #[error("{path}: {source}")]

@@ -26,7 +26,7 @@ pub mod synth;
 pub mod transmission;
 pub mod warp;
 
-pub use error::{FogError, Result};
+pub use error::{FogError, ParseError, Result};
 pub use pair::{FoggedPair, FoggedPair8, PairInput, RightDisparity, fog_pair, fog_pair_u8};
 pub use params::{BetaProfile, Distance, FogOptions, FogParams, SkyPolicy};
 pub use plan::{FogPlan, preset};

@@ -30,42 +30,73 @@ pub const HEADER: [&str; 17] = [
     "sha256_right",
     "sha256_inputs",
 ];
-/// Rows written before the inputs' hash was recorded: read, but never up to date.
-const OLD_WIDTH: usize = 16;
-
-#[derive(Clone, Debug, PartialEq)]
+/// One fogged sample, in the manifest's column order. Every field keeps the exact text it was
+/// written with, so that comparing settings never depends on float formatting.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
-    pub fields: Vec<String>,
+    pub sample_id: String,
+    pub out_left: String,
+    pub out_right: String,
+    pub beta: String,
+    pub visibility_m: String,
+    pub airlight_r: String,
+    pub airlight_g: String,
+    pub airlight_b: String,
+    pub sky: String,
+    pub seed: String,
+    pub options: String,
+    pub right_disparity: String,
+    pub focal: String,
+    pub baseline: String,
+    pub sha256_left: String,
+    pub sha256_right: String,
+    /// Empty for a row written before the inputs' hash was recorded: read, but never up to date.
+    #[serde(default)]
+    pub sha256_inputs: String,
 }
 
 impl Row {
-    pub fn id(&self) -> &str {
-        &self.fields[0]
-    }
-    pub fn out_left(&self) -> &str {
-        &self.fields[1]
-    }
-    pub fn out_right(&self) -> &str {
-        &self.fields[2]
-    }
     /// The airlight the sample was fogged with (R, G, B); None if a field does not parse.
     pub fn airlight(&self) -> Option<[f32; 3]> {
-        let f = |i: usize| self.fields.get(i)?.parse::<f32>().ok();
-        Some([f(5)?, f(6)?, f(7)?])
+        let f = |s: &str| s.parse::<f32>().ok();
+        Some([
+            f(&self.airlight_r)?,
+            f(&self.airlight_g)?,
+            f(&self.airlight_b)?,
+        ])
     }
+
     /// Everything but the hashes: what decides the outputs.
-    pub fn settings(&self) -> &[String] {
-        &self.fields[..14]
+    pub fn settings(&self) -> [&str; 14] {
+        [
+            &self.sample_id,
+            &self.out_left,
+            &self.out_right,
+            &self.beta,
+            &self.visibility_m,
+            &self.airlight_r,
+            &self.airlight_g,
+            &self.airlight_b,
+            &self.sky,
+            &self.seed,
+            &self.options,
+            &self.right_disparity,
+            &self.focal,
+            &self.baseline,
+        ]
+        .map(String::as_str)
     }
-    pub fn sha_left(&self) -> &str {
-        &self.fields[14]
+
+    fn hashes(&self) -> impl Iterator<Item = &str> {
+        [&self.sha256_left, &self.sha256_right]
+            .into_iter()
+            .chain((!self.sha256_inputs.is_empty()).then_some(&self.sha256_inputs))
+            .map(String::as_str)
     }
-    pub fn sha_right(&self) -> &str {
-        &self.fields[15]
-    }
-    /// The inputs' hash; empty for a row of an older manifest.
-    pub fn sha_inputs(&self) -> &str {
-        self.fields.get(16).map(String::as_str).unwrap_or("")
+
+    /// The row as one journal line.
+    pub fn journal_line(&self) -> String {
+        csv::write_rows::<&str, _>(&[], [self])
     }
 }
 
@@ -89,31 +120,17 @@ pub fn read_rows(path: &Path, strict: bool) -> Result<Vec<Row>> {
         ))
     };
     let mut rows = Vec::new();
-    for (i, rec) in csv::records(&bytes).enumerate() {
-        let (line, fields) = match rec {
+    for rec in csv::read_rows::<Row>(&bytes, &HEADER) {
+        let (line, row) = match rec {
             Ok(r) => r,
             Err((line, why)) if strict => return Err(bad(line, &why)),
             // A journal's torn tail: nothing after it is trustworthy.
             Err(_) => break,
         };
-        if i == 0 && fields.first().is_some_and(|f| f == "sample_id") {
-            continue;
-        }
-        let problem = if fields.len() != HEADER.len() && fields.len() != OLD_WIDTH {
-            Some(format!(
-                "{} fields, expected {}",
-                fields.len(),
-                HEADER.len()
-            ))
-        } else if !fields[14..].iter().all(|f| is_sha(f)) {
-            Some("a SHA-256 field is not 64 hex digits".to_string())
-        } else {
-            None
-        };
-        match problem {
-            None => rows.push(Row { fields }),
-            Some(why) if strict => return Err(bad(line, &why)),
-            Some(_) => {}
+        if row.hashes().all(is_sha) {
+            rows.push(row);
+        } else if strict {
+            return Err(bad(line, "a SHA-256 field is not 64 hex digits"));
         }
     }
     Ok(rows)
@@ -123,7 +140,7 @@ pub fn read_rows(path: &Path, strict: bool) -> Result<Vec<Row>> {
 pub fn read_all(out: &Path) -> Result<BTreeMap<String, Row>> {
     let mut map = BTreeMap::new();
     for r in read_rows(&out.join(MANIFEST), true)? {
-        map.insert(r.id().to_string(), r);
+        map.insert(r.sample_id.clone(), r);
     }
     let mut journals: Vec<_> = std::fs::read_dir(out)
         .map(|rd| {
@@ -138,7 +155,7 @@ pub fn read_all(out: &Path) -> Result<BTreeMap<String, Row>> {
     journals.sort();
     for j in journals {
         for r in read_rows(&j, false)? {
-            map.insert(r.id().to_string(), r);
+            map.insert(r.sample_id.clone(), r);
         }
     }
     Ok(map)
@@ -146,10 +163,7 @@ pub fn read_all(out: &Path) -> Result<BTreeMap<String, Row>> {
 
 /// Writes the manifest (sorted by id) atomically.
 pub fn write_manifest(out: &Path, rows: &BTreeMap<String, Row>) -> Result<()> {
-    let mut text = csv::line(&HEADER);
-    for r in rows.values() {
-        text.push_str(&csv::line(&r.fields));
-    }
+    let text = csv::write_rows(&HEADER, rows.values());
     stereo_io::atomic::write_bytes_atomic(&out.join(MANIFEST), text.as_bytes())?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! Every option defaults to the first author's protocol (Magicboomliu/DSSMD): homogeneous fog on
 //! planar depth, sRGB values blended as they are, no smoothing of the transmission.
 
-use crate::error::{FogError, Result};
+use crate::error::{FogError, ParseError, Result};
 use std::fmt;
 use std::str::FromStr;
 
@@ -36,18 +36,22 @@ pub enum SkyPolicy {
 }
 
 impl FromStr for SkyPolicy {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = ParseError;
+    fn from_str(s: &str) -> std::result::Result<Self, ParseError> {
         match s {
             "infinite" => Ok(SkyPolicy::Infinite),
             "nearest" => Ok(SkyPolicy::Nearest),
             "clamp" => Ok(SkyPolicy::Clamp(0.1)),
             _ => match s.strip_prefix("clamp:").map(str::parse::<f32>) {
                 Some(Ok(d)) if d > 0.0 && d.is_finite() => Ok(SkyPolicy::Clamp(d)),
-                Some(_) => Err(format!("clamp:D needs a positive disparity D, got {s:?}")),
-                None => Err(format!(
-                    "unknown sky policy {s:?} (infinite, clamp:D, nearest)"
-                )),
+                Some(_) => Err(ParseError::OutOfRange(format!(
+                    "clamp:D needs a positive disparity D, got {s:?}"
+                ))),
+                None => Err(ParseError::Unknown {
+                    what: "sky policy".into(),
+                    got: s.to_string(),
+                    known: "infinite, clamp:D, nearest".into(),
+                }),
             },
         }
     }
@@ -73,12 +77,16 @@ pub enum Distance {
 }
 
 impl FromStr for Distance {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = ParseError;
+    fn from_str(s: &str) -> std::result::Result<Self, ParseError> {
         match s {
             "planar" | "depth" => Ok(Distance::Planar),
             "ray" => Ok(Distance::Ray),
-            _ => Err(format!("unknown distance {s:?} (planar, ray)")),
+            _ => Err(ParseError::Unknown {
+                what: "distance".into(),
+                got: s.to_string(),
+                known: "planar, ray".into(),
+            }),
         }
     }
 }
@@ -105,25 +113,25 @@ pub enum BetaProfile {
     },
 }
 
-fn kv(s: &str) -> std::result::Result<Vec<(String, f64)>, String> {
+fn kv(s: &str) -> std::result::Result<Vec<(String, f64)>, ParseError> {
     s.split(',')
         .filter(|p| !p.trim().is_empty())
         .map(|p| {
             let (k, v) = p
                 .split_once('=')
-                .ok_or_else(|| format!("{p:?} is not key=value"))?;
+                .ok_or_else(|| ParseError::Syntax(format!("{p:?} is not key=value")))?;
             let v: f64 = v
                 .trim()
                 .parse()
-                .map_err(|_| format!("{k}={v} is not a number"))?;
+                .map_err(|_| ParseError::Syntax(format!("{k}={v} is not a number")))?;
             Ok((k.trim().to_string(), v))
         })
         .collect()
 }
 
 impl FromStr for BetaProfile {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = ParseError;
+    fn from_str(s: &str) -> std::result::Result<Self, ParseError> {
         if s == "homogeneous" {
             return Ok(BetaProfile::Homogeneous);
         }
@@ -134,29 +142,36 @@ impl FromStr for BetaProfile {
             "height" => &["scale", "camera_height", "pitch"],
             "noise" => &["scale", "amp", "octaves", "step"],
             _ => {
-                return Err(format!(
-                    "unknown beta profile {s:?} (homogeneous, height:…, noise:…)"
-                ));
+                return Err(ParseError::Unknown {
+                    what: "beta profile".into(),
+                    got: s.to_string(),
+                    known: "homogeneous, height:…, noise:…".into(),
+                });
             }
         };
         if let Some((k, _)) = items.iter().find(|(k, _)| !known.contains(&k.as_str())) {
-            return Err(format!(
-                "unknown {kind} parameter {k:?} (known: {})",
-                known.join(", ")
-            ));
+            return Err(ParseError::Unknown {
+                what: format!("{kind} parameter"),
+                got: k.clone(),
+                known: format!("known: {}", known.join(", ")),
+            });
         }
         let positive = |k: &str, v: f64| {
             if v > 0.0 && v.is_finite() {
                 Ok(v)
             } else {
-                Err(format!("{k} must be positive, got {v}"))
+                Err(ParseError::OutOfRange(format!(
+                    "{k} must be positive, got {v}"
+                )))
             }
         };
         match kind {
             "height" => Ok(BetaProfile::Height {
                 scale: positive(
                     "scale",
-                    get("scale").ok_or("height: needs scale=H (metres)")?,
+                    get("scale").ok_or_else(|| {
+                        ParseError::Syntax("height: needs scale=H (metres)".into())
+                    })?,
                 )?,
                 camera_height: get("camera_height")
                     .map(|v| positive("camera_height", v))
@@ -165,7 +180,9 @@ impl FromStr for BetaProfile {
                 pitch_deg: {
                     let p = get("pitch").unwrap_or(0.0);
                     if !(-90.0..=90.0).contains(&p) {
-                        return Err(format!("pitch must be in [-90, 90] degrees, got {p}"));
+                        return Err(ParseError::OutOfRange(format!(
+                            "pitch must be in [-90, 90] degrees, got {p}"
+                        )));
                     }
                     p
                 },
@@ -173,11 +190,15 @@ impl FromStr for BetaProfile {
             _ => {
                 let amplitude = get("amp").unwrap_or(0.5);
                 if !(0.0..=1.0).contains(&amplitude) {
-                    return Err(format!("amp must be in [0, 1], got {amplitude}"));
+                    return Err(ParseError::OutOfRange(format!(
+                        "amp must be in [0, 1], got {amplitude}"
+                    )));
                 }
                 let octaves = get("octaves").unwrap_or(3.0);
                 if !(1.0..=8.0).contains(&octaves) || octaves.fract() != 0.0 {
-                    return Err(format!("octaves must be an integer in 1..8, got {octaves}"));
+                    return Err(ParseError::OutOfRange(format!(
+                        "octaves must be an integer in 1..8, got {octaves}"
+                    )));
                 }
                 Ok(BetaProfile::Noise {
                     scale: positive("scale", get("scale").unwrap_or(10.0))?,
@@ -188,9 +209,9 @@ impl FromStr for BetaProfile {
                         // 5 cm a deep scene takes hours for no visible change.
                         let step = positive("step", get("step").unwrap_or(0.5))?;
                         if step < MIN_NOISE_STEP {
-                            return Err(format!(
+                            return Err(ParseError::OutOfRange(format!(
                                 "step must be at least {MIN_NOISE_STEP} (scene units), got {step}"
-                            ));
+                            )));
                         }
                         step
                     },
@@ -289,38 +310,42 @@ impl FogOptions {
 }
 
 /// Parses `R,EPS` for `--guided`.
-pub fn parse_guided(s: &str) -> std::result::Result<(usize, f32), String> {
+pub fn parse_guided(s: &str) -> std::result::Result<(usize, f32), ParseError> {
     let (r, e) = s
         .split_once(',')
-        .ok_or_else(|| format!("--guided takes R,EPS, got {s:?}"))?;
+        .ok_or_else(|| ParseError::Syntax(format!("--guided takes R,EPS, got {s:?}")))?;
     let r: usize = r
         .trim()
         .parse()
-        .map_err(|_| format!("bad guided radius {r:?}"))?;
+        .map_err(|_| ParseError::Syntax(format!("bad guided radius {r:?}")))?;
     let e: f32 = e
         .trim()
         .parse()
-        .map_err(|_| format!("bad guided eps {e:?}"))?;
+        .map_err(|_| ParseError::Syntax(format!("bad guided eps {e:?}")))?;
     if r == 0 || e.is_nan() || e <= 0.0 {
-        return Err("guided radius and eps must be positive".into());
+        return Err(ParseError::OutOfRange(
+            "guided radius and eps must be positive".into(),
+        ));
     }
     Ok((r, e))
 }
 
 /// Parses `A` (grey) or `R,G,B` for `--airlight`.
-pub fn parse_airlight(s: &str) -> std::result::Result<[f32; 3], String> {
+pub fn parse_airlight(s: &str) -> std::result::Result<[f32; 3], ParseError> {
     let vals: Vec<f32> = s
         .split(',')
         .map(|v| {
             v.trim()
                 .parse::<f32>()
-                .map_err(|_| format!("bad airlight value {v:?}"))
+                .map_err(|_| ParseError::Syntax(format!("bad airlight value {v:?}")))
         })
         .collect::<std::result::Result<_, _>>()?;
     match vals.as_slice() {
         [a] => Ok([*a; 3]),
         [r, g, b] => Ok([*r, *g, *b]),
-        _ => Err(format!("airlight takes A or R,G,B, got {s:?}")),
+        _ => Err(ParseError::Syntax(format!(
+            "airlight takes A or R,G,B, got {s:?}"
+        ))),
     }
 }
 
@@ -374,6 +399,7 @@ mod tests {
             "height:scale=5,scael=1"
                 .parse::<BetaProfile>()
                 .unwrap_err()
+                .to_string()
                 .contains("scael")
         );
         assert!("noise:amp=2".parse::<BetaProfile>().is_err());

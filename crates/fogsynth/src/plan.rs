@@ -1,6 +1,7 @@
 //! How each sample's fog is chosen: fixed values, ranges, or the first author's preset lists,
 //! drawn from (seed, sample id) alone so shards, thread counts and resumed runs agree.
 
+use crate::error::{FogError, ParseError};
 use crate::params::{FogOptions, FogParams, SkyPolicy, beta_from_visibility};
 use stereo_io::seed::{Rng, sample_seed};
 
@@ -74,29 +75,36 @@ const MAX_FITTED_BYTES: u64 = 256 << 20;
 /// A preset by name: one of [`PRESETS`], or `fitted:FILE`, the (β, airlight) pairs of a
 /// `fogbench fit-fog` manifest (`fitted.csv`: its `beta`, `airlight_r`, `airlight_g`,
 /// `airlight_b` columns, rows whose `status` is `ok`), each drawn uniformly.
-pub fn named_preset(name: &str) -> Result<Preset, String> {
+pub fn named_preset(name: &str) -> crate::error::Result<Preset> {
     if let Some(file) = name.strip_prefix("fitted:") {
         return fitted_preset(std::path::Path::new(file));
     }
     preset(name).ok_or_else(|| {
-        format!(
-            "unknown fog preset {name:?} (known: {}, fitted:FILE)",
-            PRESETS.join(", ")
-        )
+        ParseError::Unknown {
+            what: "fog preset".into(),
+            got: name.to_string(),
+            known: format!("known: {}, fitted:FILE", PRESETS.join(", ")),
+        }
+        .into()
     })
 }
 
-fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
-    let fail = |why: String| format!("fitted fog {}: {why}", path.display());
-    let len = std::fs::metadata(path)
-        .map_err(|e| fail(e.to_string()))?
-        .len();
+fn fitted_preset(path: &std::path::Path) -> crate::error::Result<Preset> {
+    let fail = |why: String| FogError::Fitted {
+        path: path.to_path_buf(),
+        reason: why,
+    };
+    let read = |source| FogError::FittedRead {
+        path: path.to_path_buf(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(read)?.len();
     if len > MAX_FITTED_BYTES {
         return Err(fail(format!(
             "{len} bytes; a manifest is at most {MAX_FITTED_BYTES}"
         )));
     }
-    let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+    let bytes = std::fs::read(path).map_err(read)?;
     // Quoted fields (an id with a comma, a reason with a newline) are read as CSV.
     let mut records = stereo_io::csv::records(&bytes);
     let head: Vec<String> = match records.next() {
@@ -122,7 +130,7 @@ fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
         if status.is_some_and(|s| f.get(s).is_some_and(|v| v.trim() != "ok")) {
             continue;
         }
-        let num = |i: usize| -> Result<f64, String> {
+        let num = |i: usize| -> crate::error::Result<f64> {
             f.get(i)
                 .and_then(|v| v.trim().parse::<f64>().ok())
                 .filter(|v| v.is_finite())
@@ -132,9 +140,11 @@ fn fitted_preset(path: &std::path::Path) -> Result<Preset, String> {
             beta: num(b)?,
             airlight: [num(r)? as f32, num(g)? as f32, num(bl)? as f32],
         };
-        params
-            .validate()
-            .map_err(|e| fail(format!("line {line}: {e}")))?;
+        params.validate().map_err(|e| FogError::FittedRow {
+            path: path.to_path_buf(),
+            line,
+            source: Box::new(e),
+        })?;
         rows.push((params.beta, params.airlight));
     }
     if rows.is_empty() {
@@ -244,20 +254,22 @@ impl FogPlan {
 }
 
 /// Parses `LO:HI` into a pair with LO ≤ HI.
-pub fn parse_range(s: &str) -> Result<(f64, f64), String> {
+pub fn parse_range(s: &str) -> Result<(f64, f64), ParseError> {
     let (a, b) = s
         .split_once(':')
-        .ok_or_else(|| format!("range {s:?} must be LO:HI"))?;
+        .ok_or_else(|| ParseError::Syntax(format!("range {s:?} must be LO:HI")))?;
     let a: f64 = a
         .trim()
         .parse()
-        .map_err(|_| format!("bad range start in {s:?}"))?;
+        .map_err(|_| ParseError::Syntax(format!("bad range start in {s:?}")))?;
     let b: f64 = b
         .trim()
         .parse()
-        .map_err(|_| format!("bad range end in {s:?}"))?;
+        .map_err(|_| ParseError::Syntax(format!("bad range end in {s:?}")))?;
     if a > b || !a.is_finite() || !b.is_finite() {
-        return Err(format!("range {s:?} needs finite LO ≤ HI"));
+        return Err(ParseError::OutOfRange(format!(
+            "range {s:?} needs finite LO ≤ HI"
+        )));
     }
     Ok((a, b))
 }
@@ -326,8 +338,15 @@ mod tests {
         assert_eq!(seen.len(), 2);
         std::fs::write(&p, "beta,airlight_r\n0.1,0.5\n").unwrap();
         let e = named_preset(&format!("fitted:{}", p.display())).unwrap_err();
+        assert!(matches!(e, FogError::Fitted { .. }), "{e}");
+        let e = e.to_string();
         assert!(e.contains("airlight_g") && e.contains("fitted.csv"), "{e}");
-        assert!(named_preset("nope").unwrap_err().contains("fitted:FILE"));
+        let e = named_preset("nope").unwrap_err();
+        assert!(
+            matches!(e, FogError::Parse(ParseError::Unknown { .. })),
+            "{e}"
+        );
+        assert!(e.to_string().contains("fitted:FILE"));
     }
 
     #[test]

@@ -1,12 +1,30 @@
-//! A fog condition as configuration files write it (the `[fog]` tables of `fogbench train` and
-//! `fogbench bench`), turned into a [`FogPlan`] and applied to one in-memory pair.
+//! A fog condition as configuration files and command lines write it (the `[fog]` tables of
+//! `fogbench train` and `fogbench bench`, the flags of `fogbench fog` and `synth`, the Python
+//! sampler), turned into a [`FogPlan`] by one set of rules and applied to one in-memory pair.
 
 use crate::error::{FogError, Result};
 use crate::pair::{FoggedPair, PairInput, fog_pair};
 use crate::params::{BetaProfile, Distance, FogOptions, SkyPolicy, parse_airlight, parse_guided};
 use crate::plan::{AirlightSource, BetaSource, FogPlan, named_preset, parse_range};
 use serde::{Deserialize, Serialize};
-use stereo_io::{Calibration, DisparityMap, Image};
+use stereo_io::{Calibration, Dataset, DisparityMap, Image, LayoutKind};
+
+/// A camera's height above the ground (scene units) and pitch (degrees): what a height profile
+/// without `camera_height=…` takes from the data.
+pub type CameraHeight = (f64, f64);
+
+/// The camera height of a dataset, where its layout knows one: FlyingShapes' marker, else the
+/// layout's descriptor (`datasets/layouts.toml`).
+pub fn camera_height(ds: &Dataset) -> Option<CameraHeight> {
+    if ds.layout == LayoutKind::FlyingShapes {
+        let text =
+            std::fs::read_to_string(ds.root.join(stereo_io::layout::FLYINGSHAPES_MARKER)).ok()?;
+        let m: flyingshapes::Manifest = serde_json::from_str(&text).ok()?;
+        return Some((m.config.camera_height(), 0.0));
+    }
+    let d = stereo_io::descriptor::for_layout(ds.layout);
+    d.camera_height.map(|h| (h, d.pitch.unwrap_or(0.0)))
+}
 
 /// A number, or a `LO:HI` range written as a string.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -77,17 +95,24 @@ impl FogSpec {
         }
     }
 
-    /// The plan this condition draws each sample's fog from, seeded by `seed`.
+    /// The plan this condition draws each sample's fog from, seeded by `seed`, for data whose
+    /// camera height is unknown.
     pub fn plan(&self, seed: u64) -> Result<FogPlan> {
+        self.plan_for(seed, None)
+    }
+
+    /// The plan for data whose camera sits at `camera` (see [`camera_height`]): a height
+    /// profile without `camera_height=…` takes it (and its pitch, unless one is given).
+    pub fn plan_for(&self, seed: u64, camera: Option<CameraHeight>) -> Result<FogPlan> {
         let p = match &self.preset {
-            Some(name) => Some(named_preset(name).map_err(bad)?),
+            Some(name) => Some(named_preset(name)?),
             None => None,
         };
         let beta = match (&self.beta, &self.visibility, &p) {
             (Some(_), Some(_), _) => return Err(bad("give beta or visibility, not both")),
             (Some(Amount::Value(b)), None, _) => BetaSource::Fixed(*b),
             (Some(Amount::Range(r)), None, _) => {
-                let (lo, hi) = parse_range(r).map_err(bad)?;
+                let (lo, hi) = parse_range(r)?;
                 BetaSource::Range(lo, hi)
             }
             (None, Some(Amount::Value(v)), _) if *v > 0.0 => {
@@ -97,7 +122,7 @@ impl FogSpec {
                 return Err(bad(format!("visibility {v} must be positive")));
             }
             (None, Some(Amount::Range(r)), _) => {
-                let (lo, hi) = parse_range(r).map_err(bad)?;
+                let (lo, hi) = parse_range(r)?;
                 if lo <= 0.0 {
                     return Err(bad("visibility range must be positive"));
                 }
@@ -105,13 +130,15 @@ impl FogSpec {
             }
             (None, None, Some(p)) => p.beta.clone(),
             (None, None, None) => {
-                return Err(bad("a fog condition needs preset, beta or visibility"));
+                return Err(bad(
+                    "say how dense the fog is: a fog condition needs preset, beta or visibility (each fixed or LO:HI)",
+                ));
             }
         };
         if let BetaSource::Fixed(b) = beta
             && !(b >= 0.0 && b.is_finite())
         {
-            return Err(bad(format!("beta {b} must be finite and ≥ 0")));
+            return Err(bad(format!("beta must be a finite number ≥ 0, got {b}")));
         }
         let airlight = match (&self.airlight, &p) {
             (Some(Airlight::Grey(a)), _) => AirlightSource::Fixed([*a as f32; 3]),
@@ -119,10 +146,10 @@ impl FogSpec {
                 AirlightSource::Fixed([c[0] as f32, c[1] as f32, c[2] as f32])
             }
             (Some(Airlight::Range(r)), _) if r.contains(':') => {
-                let (lo, hi) = parse_range(r).map_err(bad)?;
+                let (lo, hi) = parse_range(r)?;
                 AirlightSource::Range(lo as f32, hi as f32)
             }
-            (Some(Airlight::Range(r)), _) => AirlightSource::Fixed(parse_airlight(r).map_err(bad)?),
+            (Some(Airlight::Range(r)), _) => AirlightSource::Fixed(parse_airlight(r)?),
             (None, Some(p)) => p.airlight.clone(),
             (None, None) => AirlightSource::Fixed([1.0; 3]),
         };
@@ -138,29 +165,39 @@ impl FogSpec {
             }
         };
         let default_sky = p.as_ref().map(|p| p.sky).unwrap_or(SkyPolicy::Infinite);
-        let opts = FogOptions {
+        let mut opts = FogOptions {
             sky: match &self.sky {
-                Some(s) => s.parse().map_err(bad)?,
+                Some(s) => s.parse::<SkyPolicy>()?,
                 None => default_sky,
             },
             linear: self.linear,
             distance: match &self.distance {
-                Some(s) => s.parse::<Distance>().map_err(bad)?,
+                Some(s) => s.parse::<Distance>()?,
                 None => Distance::Planar,
             },
             guided: match &self.guided {
-                Some(s) => Some(parse_guided(s).map_err(bad)?),
+                Some(s) => Some(parse_guided(s)?),
                 None => None,
             },
             profile: match &self.beta_profile {
-                Some(s) => s.parse::<BetaProfile>().map_err(bad)?,
+                Some(s) => s.parse::<BetaProfile>()?,
                 None => BetaProfile::Homogeneous,
             },
         };
-        if let BetaProfile::Height { camera_height, .. } = opts.profile
+        if let BetaProfile::Height {
+            camera_height,
+            pitch_deg,
+            ..
+        } = &mut opts.profile
             && camera_height.is_nan()
         {
-            return Err(bad("a height profile in a config needs camera_height=…"));
+            let (h, pitch) = camera.ok_or_else(|| {
+                bad("the height profile needs camera_height=… for this data (no default is known)")
+            })?;
+            *camera_height = h;
+            if *pitch_deg == 0.0 {
+                *pitch_deg = pitch;
+            }
         }
         Ok(FogPlan {
             beta,

@@ -187,28 +187,26 @@ impl SynthJob<'_> {
     ) -> Row {
         let a = p.params.airlight;
         Row {
-            fields: vec![
-                s.id.clone(),
-                rel_string(self.dataset.relative(&s.left)),
-                rel_string(self.dataset.relative(&s.right)),
-                fmt_f(p.params.beta),
-                fmt_f((visibility_from_beta(p.params.beta) * 1000.0).round() / 1000.0),
-                format!("{}", a[0]),
-                format!("{}", a[1]),
-                format!("{}", a[2]),
-                self.plan.opts.sky.to_string(),
-                self.plan.seed.to_string(),
-                self.plan.opts.describe(),
-                match right {
-                    RightDisparity::Given => "given".into(),
-                    RightDisparity::Warped => "warped".into(),
-                },
-                fmt_f(p.calib.focal),
-                fmt_f(p.calib.baseline),
-                sha.0.to_string(),
-                sha.1.to_string(),
-                inputs.to_string(),
-            ],
+            sample_id: s.id.clone(),
+            out_left: rel_string(self.dataset.relative(&s.left)),
+            out_right: rel_string(self.dataset.relative(&s.right)),
+            beta: fmt_f(p.params.beta),
+            visibility_m: fmt_f((visibility_from_beta(p.params.beta) * 1000.0).round() / 1000.0),
+            airlight_r: format!("{}", a[0]),
+            airlight_g: format!("{}", a[1]),
+            airlight_b: format!("{}", a[2]),
+            sky: self.plan.opts.sky.to_string(),
+            seed: self.plan.seed.to_string(),
+            options: self.plan.opts.describe(),
+            right_disparity: match right {
+                RightDisparity::Given => "given".into(),
+                RightDisparity::Warped => "warped".into(),
+            },
+            focal: fmt_f(p.calib.focal),
+            baseline: fmt_f(p.calib.baseline),
+            sha256_left: sha.0.to_string(),
+            sha256_right: sha.1.to_string(),
+            sha256_inputs: inputs.to_string(),
         }
     }
 
@@ -306,7 +304,7 @@ impl SynthJob<'_> {
         if old.settings() != expect_given.settings() && old.settings() != expect_warped.settings() {
             return false;
         }
-        if old.sha_inputs() != inputs {
+        if old.sha256_inputs != inputs {
             return false;
         }
         let matches = |path: &Path, sha: &str| {
@@ -319,8 +317,8 @@ impl SynthJob<'_> {
                 .iter()
                 .all(|&l| transmission_path(self.out, &s.id, l).is_file());
         transmission
-            && matches(&p.out_left, old.sha_left())
-            && matches(&p.out_right, old.sha_right())
+            && matches(&p.out_left, &old.sha256_left)
+            && matches(&p.out_right, &old.sha256_right)
     }
 }
 
@@ -399,7 +397,7 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
                     return Ok((Outcome::Skipped, Some(old.clone())));
                 }
                 let row = job.process(s, &p, &inputs)?;
-                let line = stereo_io::csv::line(&row.fields);
+                let line = row.journal_line();
                 let mut j = journal.lock().expect("journal lock");
                 j.write_all(line.as_bytes())
                     .and_then(|_| j.flush())
@@ -443,9 +441,7 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         }
     }
     // Keep only rows whose outputs exist, then replace the journal by the manifest.
-    rows.retain(|_, r| {
-        job.out.join(r.out_left()).is_file() && job.out.join(r.out_right()).is_file()
-    });
+    rows.retain(|_, r| job.out.join(&r.out_left).is_file() && job.out.join(&r.out_right).is_file());
     manifest::write_manifest(job.out, &rows)?;
     let _ = std::fs::remove_file(&journal_path);
     if !job.keep_going

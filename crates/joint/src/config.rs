@@ -2,6 +2,7 @@
 //! first author's DSSMD re-implementations), `foggystereo` (widths of our choosing: its code is
 //! unpublished) and their `-tiny` versions (for CPUs and tests).
 
+use netcore::ConfigError;
 use netcore::norm::NormKind;
 use serde::{Deserialize, Serialize};
 
@@ -161,86 +162,114 @@ impl JointConfig {
     }
 
     /// Bounds that keep a hostile file from asking for an absurd network.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let n = self.name();
         let c = match self {
             JointConfig::Sdnet(c) | JointConfig::Ssmdnet(c) => c,
             JointConfig::Foggystereo(c) => return validate_foggystereo(c),
         };
+        let field = |f: &str| format!("{n} {f}");
         if let Some(w) = c.widths.iter().find(|w| !(2..=2048).contains(*w)) {
-            return Err(format!("{n} widths: {w} is outside 2…2048"));
+            return Err(ConfigError::invalid(
+                field("widths"),
+                format!("{n} widths: {w} is outside 2…2048"),
+            ));
         }
         if c.widths[0] % 2 != 0 {
-            return Err(format!(
-                "{n} widths[0] = {}: even (the full-resolution decoder stage has half of it)",
-                c.widths[0]
+            return Err(ConfigError::value(
+                field("widths[0]"),
+                c.widths[0],
+                "even (the full-resolution decoder stage has half of it)",
             ));
         }
         if matches!(self, JointConfig::Ssmdnet(_)) && c.widths[2] < 8 {
-            return Err(format!(
-                "{n} widths[2] = {}: at least 8 (the fusion's attention divides it by 8)",
-                c.widths[2]
+            return Err(ConfigError::value(
+                field("widths[2]"),
+                c.widths[2],
+                "at least 8 (the fusion's attention divides it by 8)",
             ));
         }
         if !(1..=2048).contains(&c.redirect) {
-            return Err(format!("{n} redirect = {}: 1…2048", c.redirect));
+            return Err(ConfigError::value(field("redirect"), c.redirect, "1…2048"));
         }
         if !(8..=1024).contains(&c.max_disp) || c.max_disp % 8 != 0 {
-            return Err(format!(
-                "{n} max_disp = {}: a multiple of 8 from 8 to 1024",
-                c.max_disp
+            return Err(ConfigError::value(
+                field("max_disp"),
+                c.max_disp,
+                "a multiple of 8 from 8 to 1024",
             ));
         }
         if let Some(w) = c.airlight.iter().find(|w| !(1..=1024).contains(*w)) {
-            return Err(format!("{n} airlight widths: {w} is outside 1…1024"));
+            return Err(ConfigError::invalid(
+                field("airlight"),
+                format!("{n} airlight widths: {w} is outside 1…1024"),
+            ));
         }
         if c.norm == NormKind::Group && c.widths.iter().any(|w| w % 8 != 0) {
-            return Err(format!(
-                "{n} norm = group needs widths that are multiples of 8"
+            return Err(ConfigError::invalid(
+                field("norm"),
+                format!("{n} norm = group needs widths that are multiples of 8"),
             ));
         }
         Ok(())
     }
 }
 
-fn validate_foggystereo(c: &FoggyStereoConfig) -> Result<(), String> {
+fn validate_foggystereo(c: &FoggyStereoConfig) -> Result<(), ConfigError> {
     let n = "foggystereo";
+    let field = |f: &str| format!("{n} {f}");
     // The 3-D layers hold 27·(2·volume)² weights each: a few hundred channels is already beyond
     // any accelerator's memory for the volumes, so a file asking for more is refused before any
     // allocation.
     let widths = c.features.iter().chain(&c.scattering);
     if let Some(w) = widths.into_iter().find(|w| !(1..=1024).contains(*w)) {
-        return Err(format!("{n} widths: {w} is outside 1…1024"));
+        return Err(ConfigError::invalid(
+            field("widths"),
+            format!("{n} widths: {w} is outside 1…1024"),
+        ));
     }
     if let Some(w) = [c.unary, c.volume].iter().find(|w| !(1..=256).contains(*w)) {
-        return Err(format!("{n} unary / volume width {w}: outside 1…256"));
+        return Err(ConfigError::invalid(
+            field("unary / volume"),
+            format!("{n} unary / volume width {w}: outside 1…256"),
+        ));
     }
     if c.render == Render::Linear && c.max_optical_depth > 5.0 {
-        return Err(format!(
-            "{n} max_optical_depth = {} with render = \"linear\": at most 5 (the render grows as e^(β·Z))",
-            c.max_optical_depth
+        return Err(ConfigError::invalid(
+            field("max_optical_depth"),
+            format!(
+                "{n} max_optical_depth = {} with render = \"linear\": at most 5 (the render grows as e^(β·Z))",
+                c.max_optical_depth
+            ),
         ));
     }
     if c.scattering[5] < 2 {
-        return Err(format!(
-            "{n} scattering[5] = {}: at least 2 (each branch has half of it)",
-            c.scattering[5]
+        return Err(ConfigError::value(
+            field("scattering[5]"),
+            c.scattering[5],
+            "at least 2 (each branch has half of it)",
         ));
     }
     if !(32..=1024).contains(&c.max_disp) || !c.max_disp.is_multiple_of(32) {
-        return Err(format!(
-            "{n} max_disp = {}: a multiple of 32 from 32 to 1024",
-            c.max_disp
+        return Err(ConfigError::value(
+            field("max_disp"),
+            c.max_disp,
+            "a multiple of 32 from 32 to 1024",
         ));
     }
     if !(c.max_optical_depth > 0.0 && c.max_optical_depth <= 20.0) {
-        return Err(format!(
-            "{n} max_optical_depth = {}: in (0, 20]",
-            c.max_optical_depth
+        return Err(ConfigError::value(
+            field("max_optical_depth"),
+            c.max_optical_depth,
+            "in (0, 20]",
         ));
     }
     if !(c.beta_scale > 0.0 && c.beta_scale <= 1000.0) {
-        return Err(format!("{n} beta_scale = {}: in (0, 1000]", c.beta_scale));
+        return Err(ConfigError::value(
+            field("beta_scale"),
+            c.beta_scale,
+            "in (0, 1000]",
+        ));
     }
     if c.norm == NormKind::Group
         && [c.features[0], c.features[1], c.volume, 2 * c.volume]
@@ -248,8 +277,9 @@ fn validate_foggystereo(c: &FoggyStereoConfig) -> Result<(), String> {
             .chain(&c.scattering)
             .any(|w| w % 8 != 0)
     {
-        return Err(format!(
-            "{n} norm = group needs widths that are multiples of 8"
+        return Err(ConfigError::invalid(
+            field("norm"),
+            format!("{n} norm = group needs widths that are multiples of 8"),
         ));
     }
     Ok(())
@@ -276,17 +306,24 @@ mod tests {
             JointConfig::Sdnet(c)
                 .validate()
                 .unwrap_err()
+                .to_string()
                 .contains("multiple of 8")
         );
         let JointConfig::Foggystereo(mut f) = JointConfig::preset("foggystereo").unwrap() else {
             unreachable!()
         };
         f.max_disp = 200;
-        let e = JointConfig::Foggystereo(f.clone()).validate().unwrap_err();
+        let e = JointConfig::Foggystereo(f.clone())
+            .validate()
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("multiple of 32"), "{e}");
         f.max_disp = 192;
         f.volume = 1000;
-        let e = JointConfig::Foggystereo(f).validate().unwrap_err();
+        let e = JointConfig::Foggystereo(f)
+            .validate()
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("1000"), "{e}");
     }
 }

@@ -7,6 +7,37 @@ pub enum JointError {
     /// A network configuration that cannot be built.
     #[error("config: {0}")]
     Config(String),
+    /// A network configuration the network cannot build (the field at fault and why).
+    #[error("config: {0}")]
+    InvalidConfig(#[source] netcore::ConfigError),
+    /// A `[loss]` table whose keys do not apply to the network's loss.
+    #[error("loss: {0}")]
+    LossKeys(#[source] toml::de::Error),
+    /// A training crop the network's strides do not divide.
+    #[error("augment.crop = [{}, {}]: {network} needs multiples of {multiple}", crop[0], crop[1])]
+    Crop {
+        crop: [usize; 2],
+        network: &'static str,
+        multiple: usize,
+    },
+    /// A training config without the rendered fog the network learns from.
+    #[error(
+        "{network} learns transmission and airlight from fog rendered on the fly: add a [fog] table"
+    )]
+    NeedsFog { network: &'static str },
+    /// A loss of one network asked of another network.
+    #[error("the [loss] table is of another network")]
+    LossOfAnotherNetwork,
+    /// A network output without a disparity to score.
+    #[error("the network gave no disparity")]
+    NoDisparity,
+    /// A training step of `network` whose loss cannot be computed.
+    #[error("config: {network}: {source}")]
+    Step {
+        network: &'static str,
+        #[source]
+        source: Box<JointError>,
+    },
     /// A weight file that cannot be used.
     #[error("{}: {reason}", path.display())]
     Weights { path: PathBuf, reason: String },

@@ -108,6 +108,10 @@ impl Matcher for JointMatcher {
         self.name.clone()
     }
 
+    fn files(&self) -> Vec<PathBuf> {
+        vec![self.path.clone()]
+    }
+
     fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
         self.predict_with_fog(input).map(|(d, _)| d)
     }
@@ -123,9 +127,9 @@ impl Matcher for JointMatcher {
         input.check_sizes()?;
         let e = self
             .estimate(input.left, input.right)
-            .map_err(|e| MatchError::Model {
+            .map_err(|e| MatchError::Failed {
                 model: self.name.clone(),
-                reason: e.to_string(),
+                source: Box::new(e),
             })?;
         let (w, h) = (e.disparity.width, e.disparity.height);
         let fog = FogEstimate {

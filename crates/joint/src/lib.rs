@@ -29,4 +29,5 @@ pub mod train;
 pub use config::{FoggyStereoConfig, JointConfig, SdNetConfig};
 pub use error::JointError;
 pub use model::{JointNet, JointOutput};
+pub use netcore::ConfigError;
 pub use sdnet::SdNet;

@@ -50,8 +50,8 @@ pub enum Losses {
 
 impl Losses {
     /// The `[loss]` table for `network`; unknown keys are errors.
-    pub fn parse(network: &JointConfig, table: toml::Table) -> Result<Self, String> {
-        let e = |e: toml::de::Error| format!("loss: {e}");
+    pub fn parse(network: &JointConfig, table: toml::Table) -> Result<Self, JointError> {
+        let e = JointError::LossKeys;
         Ok(match network {
             JointConfig::Foggystereo(_) => Losses::Foggystereo(table.try_into().map_err(e)?),
             _ => Losses::Sdnet(table.try_into().map_err(e)?),
@@ -69,8 +69,7 @@ impl Losses {
 
 /// The network a `network` key and `[model]` table describe.
 pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig, JointError> {
-    let conf = JointError::Config;
-    let (preset, rest) = train::config::model_preset(network, model).map_err(JointError::Config)?;
+    let (preset, rest) = train::config::model_preset(network, model)?;
     let base = JointConfig::preset(&preset).ok_or_else(|| {
         JointError::Config(format!(
             "model.preset = {preset:?} (known: {})",
@@ -83,13 +82,11 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig,
         )));
     }
     let cfg = match &base {
-        JointConfig::Sdnet(c) => JointConfig::Sdnet(override_fields(c, rest).map_err(conf)?),
-        JointConfig::Ssmdnet(c) => JointConfig::Ssmdnet(override_fields(c, rest).map_err(conf)?),
-        JointConfig::Foggystereo(c) => {
-            JointConfig::Foggystereo(override_fields(c, rest).map_err(conf)?)
-        }
+        JointConfig::Sdnet(c) => JointConfig::Sdnet(override_fields(c, rest)?),
+        JointConfig::Ssmdnet(c) => JointConfig::Ssmdnet(override_fields(c, rest)?),
+        JointConfig::Foggystereo(c) => JointConfig::Foggystereo(override_fields(c, rest)?),
     };
-    cfg.validate().map_err(JointError::Config)?;
+    cfg.validate().map_err(JointError::InvalidConfig)?;
     Ok(cfg)
 }
 
@@ -112,7 +109,11 @@ pub struct JointBatch {
 /// full-resolution disparity); an error when `losses` is of another network.
 pub type BatchLoss = (Tensor<1>, Vec<(&'static str, Option<f32>)>, Tensor<4>);
 
-pub fn batch_loss(model: &JointNet, losses: &Losses, b: JointBatch) -> Result<BatchLoss, String> {
+pub fn batch_loss(
+    model: &JointNet,
+    losses: &Losses,
+    b: JointBatch,
+) -> Result<BatchLoss, JointError> {
     let scalar = |t: &Tensor<1>| Some(t.clone().into_scalar());
     match (losses, model) {
         (Losses::Foggystereo(cfg), JointNet::Foggystereo(net)) => {
@@ -154,10 +155,10 @@ pub fn batch_loss(model: &JointNet, losses: &Losses, b: JointBatch) -> Result<Ba
                 .disparities
                 .last()
                 .cloned()
-                .ok_or("the network gave no disparity")?;
+                .ok_or(JointError::NoDisparity)?;
             Ok((l.total, values, last))
         }
-        _ => Err("the [loss] table is of another network".into()),
+        _ => Err(JointError::LossOfAnotherNetwork),
     }
 }
 
@@ -172,15 +173,12 @@ impl Trainer {
     /// Checks the config (before any data is loaded); errors name the file.
     pub fn new(config_path: &Path, out: &Path, sets: &[String]) -> Result<Self, JointError> {
         let (run, rest) = Run::prepare(config_path, out, sets)?;
-        let in_file = |reason: String| {
-            JointError::Train(TrainError::ConfigFile {
-                path: config_path.to_path_buf(),
-                reason,
-            })
-        };
-        let keys = JointKeys::deserialize(rest).map_err(|e| in_file(e.to_string()))?;
+        let in_file = |e: JointError| JointError::Train(TrainError::in_config(config_path, e));
+        let keys =
+            JointKeys::deserialize(rest).map_err(|e| TrainError::in_config(config_path, e))?;
         let name = run.cfg.network.clone().unwrap_or_default();
-        let network = network_choice(&name, &keys.model).map_err(|e| in_file(e.to_string()))?;
+        let network = network_choice(&name, &keys.model)
+            .map_err(|e| TrainError::in_config(config_path, e))?;
         check_run(&run.cfg, &network).map_err(in_file)?;
         let loss = Losses::parse(&network, keys.loss).map_err(in_file)?;
         Ok(Trainer { run, network, loss })
@@ -207,20 +205,20 @@ impl Trainer {
 }
 
 /// Crops that the network's strides divide, and fog it can learn transmission from.
-fn check_run(cfg: &RunConfig, network: &JointConfig) -> Result<(), String> {
+fn check_run(cfg: &RunConfig, network: &JointConfig) -> Result<(), JointError> {
     let m = network.multiple();
     let [h, w] = cfg.augment.crop;
     if h % m != 0 || w % m != 0 {
-        return Err(format!(
-            "augment.crop = [{h}, {w}]: {} needs multiples of {m}",
-            network.name()
-        ));
+        return Err(JointError::Crop {
+            crop: [h, w],
+            network: network.name(),
+            multiple: m,
+        });
     }
     if cfg.fog.is_none() {
-        return Err(format!(
-            "{} learns transmission and airlight from fog rendered on the fly: add a [fog] table",
-            network.name()
-        ));
+        return Err(JointError::NeedsFog {
+            network: network.name(),
+        });
     }
     Ok(())
 }
@@ -297,8 +295,12 @@ impl Task for JointTask {
             transmission,
             airlight,
         };
-        let (total, mut values, last) = batch_loss(model, &self.loss, batch)
-            .map_err(|e| TrainError::Config(format!("{}: {e}", self.meta.network.name())))?;
+        let (total, mut values, last) = batch_loss(model, &self.loss, batch).map_err(|e| {
+            net_error(JointError::Step {
+                network: self.meta.network.name(),
+                source: Box::new(e),
+            })
+        })?;
         values.push(("epe", Some(hb.epe(last.detach()))));
         Ok(Terms { values, total })
     }

@@ -64,6 +64,13 @@ pub enum MatchError {
     NeedsCleanPair { model: String },
     #[error("model {model}: {reason}")]
     Model { model: String, reason: String },
+    /// A model that failed with an error of its own (a network's, a dehazer's).
+    #[error("model {model}: {source}")]
+    Failed {
+        model: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     #[error(transparent)]
     Io(#[from] IoError),
 }
@@ -72,6 +79,19 @@ pub enum MatchError {
 pub trait Matcher: Send + Sync {
     /// A name that identifies the model and its parameters (used for caching and tables).
     fn name(&self) -> String;
+
+    /// The files the model's output depends on besides its name: weights, and the scripts and
+    /// data a command declares. Caches hash their bytes, so retrained weights or an edited
+    /// script never pass for the old ones.
+    fn files(&self) -> Vec<std::path::PathBuf> {
+        vec![]
+    }
+
+    /// Whether a cache may keep the model's output. False for models that read results another
+    /// program may rewrite at any time (`preds:DIR`), which are read afresh every run.
+    fn cacheable(&self) -> bool {
+        true
+    }
 
     /// Whether the model needs the clean pair besides the foggy one (a teacher, not a student).
     fn needs_clean_pair(&self) -> bool {

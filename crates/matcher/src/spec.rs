@@ -98,17 +98,27 @@ impl ModelSpec {
             if rest.trim().is_empty() {
                 return Err(err(&format!("{kind}: needs an argument")));
             }
-            let mut map = BTreeMap::new();
+            let mut map: BTreeMap<String, String> = BTreeMap::new();
+            let mut last: Option<String> = None;
             for item in params
                 .unwrap_or("")
                 .split(',')
                 .map(str::trim)
                 .filter(|i| !i.is_empty())
             {
-                let (k, v) = item
-                    .split_once('=')
-                    .ok_or_else(|| err(&format!("{item:?} is not key=value")))?;
-                map.insert(k.trim().to_string(), v.trim().to_string());
+                match (item.split_once('='), &last) {
+                    (Some((k, v)), _) => {
+                        map.insert(k.trim().to_string(), v.trim().to_string());
+                        last = Some(k.trim().to_string());
+                    }
+                    // A list value goes on past commas: `files=a.py,b.pt`.
+                    (None, Some(k)) => {
+                        let v = map.get_mut(k).expect("the key was just inserted");
+                        v.push(',');
+                        v.push_str(item);
+                    }
+                    (None, None) => return Err(err(&format!("{item:?} is not key=value"))),
+                }
             }
             return Ok(ModelSpec {
                 stages: vec![],

@@ -6,8 +6,12 @@ use std::path::PathBuf;
 pub enum MetricsError {
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
-    #[error("unknown protocol {0:?}; known: {known}", known = crate::protocols::Protocol::NAMES.join(", "))]
-    UnknownProtocol(String),
+    /// `known` lists the protocols' names (the error does not reach into the protocols).
+    #[error("unknown protocol {name:?}; known: {}", known.join(", "))]
+    UnknownProtocol {
+        name: String,
+        known: &'static [&'static str],
+    },
     #[error(
         "sample {id}: no prediction found (looked for {looked}); pass --allow-missing to skip it"
     )]

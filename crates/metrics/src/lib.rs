@@ -10,11 +10,17 @@
 //! SSIM as scikit-image computes them) and fog estimates against the rendered fog
 //! (transmission MAE and RMSE, airlight error).
 //!
+//! Each protocol's samples carry a typed partial (pixel counts, the KITTI devkit's
+//! accumulators, DSSMD's sums) that merges into the aggregate, and [`MetricInfo`] says what each
+//! metric key means (label, unit, percent or fraction, which direction is better) for the
+//! tables, figures and Python API that show it.
+//!
 //! It does not run models or fog; it reads predictions and ground truth and scores them.
 
 pub mod depth;
 pub mod error;
 pub mod fog;
+pub mod info;
 pub mod load;
 pub mod pixel;
 pub mod protocols;
@@ -24,6 +30,7 @@ pub mod sample;
 pub mod viz;
 
 pub use error::{MetricsError, Result};
+pub use info::{Better, MetricInfo, Unit};
 pub use protocols::{Accumulator, Protocol, evaluate};
 pub use report::EvalReport;
 pub use sample::EvalSample;

@@ -47,6 +47,22 @@ impl EvalReport {
                 "note": "rates not listed under percent are fractions in [0, 1]; epe/avgerr in pixels; depth errors in metres",
             }),
         );
+        // Every metric's label, unit and direction, for plots and tables that show them.
+        let info: serde_json::Map<String, serde_json::Value> = self
+            .summary
+            .iter()
+            .map(|(k, _)| {
+                let i = self.info(k);
+                let v = serde_json::json!({
+                    "label": i.label(),
+                    "unit": i.unit,
+                    "better": i.better,
+                    "percent": i.stored_percent,
+                });
+                (k.clone(), v)
+            })
+            .collect();
+        m.insert("info".into(), serde_json::Value::Object(info));
         serde_json::Value::Object(m)
     }
 
@@ -101,18 +117,20 @@ impl EvalReport {
         }
     }
 
+    /// What `key` means in this report (its label, unit, scale and direction).
+    pub fn info(&self, key: &str) -> crate::MetricInfo {
+        crate::MetricInfo::of(key, &self.percent_keys)
+    }
+
     /// A value for display: rates as percentages with 2 decimals, the rest with 4 digits.
     pub fn display(&self, key: &str, v: f64) -> String {
         if !v.is_finite() {
             return "-".into();
         }
-        let is_rate = key.starts_with("bad")
-            || key.starts_with("d1")
-            || key.starts_with("p1")
-            || key.starts_with("density");
-        if self.percent_keys.iter().any(|k| k == key) {
+        let info = self.info(key);
+        if info.stored_percent {
             format!("{v:.2}")
-        } else if is_rate {
+        } else if info.unit == crate::Unit::Rate {
             format!("{:.2} %", 100.0 * v)
         } else {
             format!("{v:.4}")

@@ -68,6 +68,10 @@ impl Matcher for Predictions {
         format!("preds:{}", self.dir.display())
     }
 
+    fn cacheable(&self) -> bool {
+        false
+    }
+
     fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
         let id = input
             .id
@@ -95,11 +99,26 @@ pub struct CommandModel {
     pub timeout: Duration,
     /// Extension of `{out}`: pfm, npy, png (KITTI) or exr.
     pub out_ext: String,
+    /// What the command reads that its words do not name (`cmd[files=model.pt,lib.py]:…`):
+    /// modules a script imports, its weights.
+    pub declared: Vec<PathBuf>,
 }
 
 impl Matcher for CommandModel {
     fn name(&self) -> String {
         format!("cmd:{}", self.template)
+    }
+
+    /// The declared files, then the words of the command that are files (the script it runs).
+    fn files(&self) -> Vec<PathBuf> {
+        let mut f = self.declared.clone();
+        f.extend(
+            self.template
+                .split([' ', '\'', '"', '=', ':'])
+                .map(PathBuf::from)
+                .filter(|p| !p.as_os_str().is_empty() && p.is_file()),
+        );
+        f
     }
 
     fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {

@@ -1,27 +1,21 @@
 //! A model's identity for caches and provenance records: its canonical name with parameters,
-//! plus the SHA-256 of every file its spec names (weights, scripts), so that retrained weights
-//! or an edited script never pass for the old ones.
+//! plus the SHA-256 of every file the model says it depends on (weights, the scripts and data a
+//! command declares), so that retrained weights or an edited script never pass for the old ones.
 
 use matcher::Matcher;
-use std::path::{Path, PathBuf};
-
-/// Files a spec names (weights, scripts): tokens of the spec that are existing files.
-pub fn named_files(spec: &str) -> Vec<PathBuf> {
-    let mut out: Vec<PathBuf> = spec
-        .split([':', ',', ' ', '=', '\'', '"', '+'])
-        .map(PathBuf::from)
-        .filter(|p| !p.as_os_str().is_empty() && p.is_file())
-        .collect();
-    out.sort();
-    out.dedup();
-    out
-}
+use std::path::Path;
 
 /// `name file <sha256> …` for the model built from `spec` (the spec itself when it did not
 /// build, so a failing model still has a stable identity).
 pub fn identity(spec: &str, built: Option<&dyn Matcher>) -> String {
-    let mut id = built.map(|m| m.name()).unwrap_or_else(|| spec.to_string());
-    for f in named_files(spec) {
+    let Some(m) = built else {
+        return spec.to_string();
+    };
+    let mut id = m.name();
+    let mut files = m.files();
+    files.sort();
+    files.dedup();
+    for f in files {
         let h = stereo_io::provenance::file_sha256(&f)
             .unwrap_or_else(|| format!("unreadable {}", Path::display(&f)));
         id.push_str(&format!(" file {h}"));
@@ -54,7 +48,46 @@ pub fn on_device(spec: &str, device: &str) -> Option<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::on_device;
+    use super::{identity, on_device};
+
+    #[test]
+    fn declared_and_named_files_decide_a_command_identity() {
+        let dir = tempfile::tempdir().unwrap();
+        let (script, weights) = (dir.path().join("run.sh"), dir.path().join("model.pt"));
+        std::fs::write(&script, "echo 1").unwrap();
+        std::fs::write(&weights, "w1").unwrap();
+        let spec = format!(
+            "cmd[files={},timeout=9]:sh {} {{left}} {{right}} {{out}}",
+            weights.display(),
+            script.display()
+        );
+        let id = |s: &str| identity(s, Some(crate::build_str(s).unwrap().as_ref()));
+        let before = id(&spec);
+        assert_eq!(before.matches(" file ").count(), 2, "{before}");
+        std::fs::write(&weights, "w2").unwrap();
+        let after_weights = id(&spec);
+        assert_ne!(before, after_weights, "a declared file's bytes count");
+        std::fs::write(&script, "echo 2").unwrap();
+        assert_ne!(
+            after_weights,
+            id(&spec),
+            "the script the command runs counts"
+        );
+        // A list value runs on past its commas; a declared file that is missing is an error.
+        let two = format!("cmd[files={},{}]:true", weights.display(), script.display());
+        assert_eq!(id(&two).matches(" file ").count(), 2);
+        let e = crate::build_str("cmd[files=/no/such/file.pt]:true")
+            .err()
+            .unwrap();
+        assert!(
+            e.to_string().contains("/no/such/file.pt is not a file"),
+            "{e}"
+        );
+        // Predictions are read afresh: never cached; a dehazer in front keeps that.
+        assert!(!crate::build_str("preds:/tmp").unwrap().cacheable());
+        assert!(!crate::build_str("dcp+preds:/tmp").unwrap().cacheable());
+        assert!(crate::build_str("sgm").unwrap().cacheable());
+    }
 
     #[test]
     fn device_goes_to_networks_only() {

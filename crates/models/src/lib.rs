@@ -4,13 +4,17 @@
 //!
 //! It also holds the models defined outside fogbench: predictions computed by another program
 //! (`preds:`) and a command run per pair (`cmd:`). The models themselves live in their crates
-//! (`baselines`, `cfdnet`, `dehaze`, `joint`); this crate only knows their names and parameters.
+//! (`baselines`, `cfdnet`, `dehaze`, `joint`); this crate only knows their names and parameters,
+//! and which shipped weights a bare name means (`cfdnet` alone: the small student, from the
+//! `assets` crate). A model's identity for caches is its name plus the bytes of the files the
+//! model itself reports ([`Matcher::files`]), never a guess from the spec's text.
 
 mod external;
 mod identity;
 mod registry;
 pub mod training;
 
+pub use dehaze::DehazeError;
 pub use external::{CommandModel, Predictions};
-pub use identity::{identity, named_files, on_device};
+pub use identity::{identity, on_device};
 pub use registry::{DehazeFn, MODEL_NAMES, ModelsError, build, build_str, dehazer, describe};

@@ -16,6 +16,13 @@ pub enum ModelsError {
     Unknown { name: String },
     #[error("model {model}: {reason}")]
     Build { model: String, reason: String },
+    /// A learned dehazing stage whose weights could not be opened as the dehazer it names.
+    #[error("model {model}: {source}")]
+    Dehazer {
+        model: String,
+        #[source]
+        source: Box<dehaze::DehazeError>,
+    },
     /// The model's files could not be loaded (the source says why: a missing file, a bad header).
     #[error("model {model}")]
     Load {
@@ -52,7 +59,7 @@ pub const MODEL_NAMES: [&str; 12] = [
     "ffa:WEIGHTS+MODEL",
     "aod:WEIGHTS+MODEL",
     "preds:DIR",
-    "cmd[timeout=S,ext=E]:COMMAND",
+    "cmd[timeout=S,ext=E,files=F,…]:COMMAND",
 ];
 
 /// One line per model: name with its parameters and defaults, and what it is.
@@ -68,7 +75,7 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         ),
         (
             "cfdnet:WEIGHTS[,iters=N,device=cpu|ndarray|wgpu|cuda]",
-            "a CFDNet student or teacher trained by `fogbench train` (.cfd); a teacher needs the clean pair too",
+            "a CFDNet student or teacher trained by `fogbench train` (.cfd); a teacher needs the clean pair too; `cfdnet` alone is the shipped small student, `cfdnet:teacher` its teacher",
         ),
         (
             "raft-stereo:PATH[,iters=32,device=cpu,strict=1]",
@@ -92,19 +99,19 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         ),
         (
             "ffa:WEIGHTS[,device=cpu]+MODEL",
-            "FFA-Net (Qin et al. 2020) trained by `fogbench train` dehazes both views, then MODEL",
+            "FFA-Net (Qin et al. 2020) trained by `fogbench train` dehazes both views, then MODEL (`ffa:tiny` is the shipped one)",
         ),
         (
             "aod:WEIGHTS[,device=cpu]+MODEL",
-            "AOD-Net (Li et al. 2017) trained by `fogbench train` dehazes both views, then MODEL",
+            "AOD-Net (Li et al. 2017) trained by `fogbench train` dehazes both views, then MODEL (`aod:tiny` is the shipped one)",
         ),
         (
             "preds:DIR",
             "predictions from another program: DIR/<sample id>.{pfm,png,npy,exr}",
         ),
         (
-            "cmd[timeout=S,ext=E]:COMMAND",
-            "runs COMMAND per pair with {left} {right} {out} substituted (default timeout 600 s, out .pfm)",
+            "cmd[timeout=S,ext=E,files=F,…]:COMMAND",
+            "runs COMMAND per pair with {left} {right} {out} substituted (default timeout 600 s, out .pfm); files= lists what it reads (modules, weights) so caches notice edits",
         ),
     ]
 }
@@ -221,12 +228,31 @@ fn bm(spec: &ModelSpec) -> Result<BlockMatching, ModelsError> {
     Ok(BlockMatching { params: p })
 }
 
+/// The weights `NAME:ARG` names: the file ARG, else the shipped weights `NAME` (ARG absent) or
+/// `NAME:ARG` (`cfdnet:teacher`) stand for.
+fn weights(spec: &ModelSpec, name: &str, arg: Option<&str>) -> Result<PathBuf, ModelsError> {
+    if let Some(a) = arg
+        && std::path::Path::new(a).exists()
+    {
+        return Ok(PathBuf::from(a));
+    }
+    let key = match arg {
+        Some(a) => format!("{name}:{a}"),
+        None => name.to_string(),
+    };
+    match (assets::shipped(&key), arg) {
+        (Some(s), _) => assets::path(s.file).map_err(|e| load_err(spec, e)),
+        (None, Some(a)) => Ok(PathBuf::from(a)),
+        (None, None) => Err(bad(
+            spec,
+            format!("{name}:PATH needs the weights (fogbench ships none for {name})"),
+        )),
+    }
+}
+
 fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     spec.check_keys(&["iters", "device", "strict"])?;
-    let path = spec
-        .arg
-        .as_ref()
-        .ok_or_else(|| bad(spec, format!("{}:PATH needs the weights", spec.name)))?;
+    let path = weights(spec, &spec.name, spec.arg.as_deref())?;
     let iters: Option<usize> = match spec.params.get("iters") {
         Some(_) => Some(spec.get("iters", 0usize)?),
         None => None,
@@ -236,35 +262,28 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     }
     let device: String = spec.get("device", "cpu".to_string())?;
     let strict: u8 = spec.get("strict", 1u8)?;
-    let m = cfdnet::inference::NetMatcher::open(
-        &spec.canonical(),
-        std::path::Path::new(path),
-        iters,
-        &device,
-        strict != 0,
-    )
-    .map_err(|e| load_err(spec, e))?;
+    let m =
+        cfdnet::inference::NetMatcher::open(&spec.canonical(), &path, iters, &device, strict != 0)
+            .map_err(|e| load_err(spec, e))?;
     Ok(Box::new(m))
 }
 
 /// `sdnet:W`, `ssmdnet:W`, `foggystereo:W`: a joint dehaze-and-match network.
 fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     spec.check_keys(&["device"])?;
-    let path = spec
-        .arg
-        .as_ref()
-        .ok_or_else(|| bad(spec, format!("{}:WEIGHTS needs the weights", spec.name)))?;
+    let path = weights(spec, &spec.name, spec.arg.as_deref())?;
     let device: String = spec.get("device", "cpu".to_string())?;
-    let m = joint::inference::JointMatcher::open(
-        &spec.canonical(),
-        std::path::Path::new(path),
-        &device,
-    )
-    .map_err(|e| load_err(spec, e))?;
+    let m = joint::inference::JointMatcher::open(&spec.canonical(), &path, &device)
+        .map_err(|e| load_err(spec, e))?;
     if m.config.name() != spec.name {
         return Err(bad(
             spec,
-            format!("{path} holds {}, not {}", m.config.name(), spec.name),
+            format!(
+                "{} holds {}, not {}",
+                path.display(),
+                m.config.name(),
+                spec.name
+            ),
         ));
     }
     Ok(Box::new(m))
@@ -283,13 +302,13 @@ fn learned_dehazer(
     } else {
         "aod-net"
     };
-    let path = stage
-        .arg
-        .as_deref()
-        .ok_or_else(|| bad(spec, format!("{label}: needs the dehazer's weights")))?;
+    if stage.arg.is_none() {
+        return Err(bad(spec, format!("{label}: needs the dehazer's weights")));
+    }
+    let path = weights(spec, &stage.name, stage.arg.as_deref())?;
     let device: String = stage.get("device", "cpu".to_string())?;
-    let d = dehaze::inference::Dehazer::open_as(std::path::Path::new(path), &device, want)
-        .map_err(|e| bad(spec, e.to_string()))?;
+    let d = dehaze::inference::Dehazer::open_as(&path, &device, want)
+        .map_err(|e| dehazer_err(spec, e))?;
     Ok(Box::new(dehaze::inference::DehazeThenMatch {
         label: label.to_string(),
         dehazer: d,
@@ -299,7 +318,14 @@ fn learned_dehazer(
 
 /// A dehazing stage on its own: one image in, the dehazed image out.
 pub type DehazeFn =
-    Box<dyn Fn(&stereo_io::Image) -> Result<stereo_io::Image, String> + Send + Sync>;
+    Box<dyn Fn(&stereo_io::Image) -> Result<stereo_io::Image, dehaze::DehazeError> + Send + Sync>;
+
+fn dehazer_err(spec: &ModelSpec, source: dehaze::DehazeError) -> ModelsError {
+    ModelsError::Dehazer {
+        model: spec.canonical(),
+        source: Box::new(source),
+    }
+}
 
 /// The dehazer in front of a model (`dcp+…`, `ffa:W+…`, `aod:W+…`), for scoring its images;
 /// `None` when the model dehazes nothing.
@@ -319,13 +345,11 @@ pub fn dehazer(spec: &str) -> Result<Option<DehazeFn>, ModelsError> {
         "aod" => "aod-net",
         _ => return Ok(None),
     };
-    let path = st.arg.clone().unwrap_or_default();
+    let path = weights(&spec, &st.name, st.arg.as_deref())?;
     let device: String = st.get("device", "cpu".to_string())?;
-    let d = dehaze::inference::Dehazer::open_as(std::path::Path::new(&path), &device, want)
-        .map_err(|e| bad(&spec, e.to_string()))?;
-    Ok(Some(Box::new(move |img: &stereo_io::Image| {
-        d.dehaze(img).map_err(|e| e.to_string())
-    })))
+    let d = dehaze::inference::Dehazer::open_as(&path, &device, want)
+        .map_err(|e| dehazer_err(&spec, e))?;
+    Ok(Some(Box::new(move |img: &stereo_io::Image| d.dehaze(img))))
 }
 
 pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
@@ -360,7 +384,18 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
             dir: PathBuf::from(spec.arg.clone().unwrap_or_default()),
         })),
         "cmd" => {
-            spec.check_keys(&["timeout", "ext"])?;
+            spec.check_keys(&["timeout", "ext", "files"])?;
+            let declared: Vec<PathBuf> = spec
+                .params
+                .get("files")
+                .map(|f| f.split(',').map(|p| PathBuf::from(p.trim())).collect())
+                .unwrap_or_default();
+            if let Some(missing) = declared.iter().find(|p| !p.is_file()) {
+                return Err(bad(
+                    spec,
+                    format!("files: {} is not a file", missing.display()),
+                ));
+            }
             let timeout: f64 = spec.get("timeout", 600.0)?;
             let ext: String = spec.get("ext", "pfm".to_string())?;
             if !["pfm", "npy", "png", "exr"].contains(&ext.as_str()) {
@@ -380,6 +415,7 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
                 template: spec.arg.clone().unwrap_or_default(),
                 timeout: Duration::from_secs_f64(timeout),
                 out_ext: ext,
+                declared,
             }))
         }
         other => Err(ModelsError::Unknown {

@@ -10,6 +10,55 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// A network configuration its network cannot build, or that would make it allocate beyond
+/// reason (a hostile or mistaken file's): each network crate's `validate` says which field.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    /// A field whose value the network does not take: `field = value: allowed`.
+    #[error("{field} = {value}: {allowed}")]
+    Value {
+        /// The field as the message names it (`n_gru_layers`, `sdnet max_disp`, `ffa dim`).
+        field: String,
+        value: String,
+        /// What the field takes (`1, 2 or 3`, `a multiple of 8 from 8 to 1024`).
+        allowed: String,
+    },
+    /// Fields that do not fit together, or a field wrong in another way: the field at fault
+    /// and the whole message.
+    #[error("{message}")]
+    Invalid { field: String, message: String },
+}
+
+impl ConfigError {
+    /// `field = value: allowed`.
+    pub fn value(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        ConfigError::Value {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+
+    /// Any other fault of `field`, `message` saying what it is.
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        ConfigError::Invalid {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The field at fault, as the message names it.
+    pub fn field(&self) -> &str {
+        match self {
+            ConfigError::Value { field, .. } | ConfigError::Invalid { field, .. } => field,
+        }
+    }
+}
+
 /// A file family: what its files start with and say when they are not ours.
 pub struct Family {
     pub magic: &'static [u8; 16],
@@ -48,7 +97,10 @@ impl Family {
         network: &M,
         optimizer: Option<&ModuleOptimizer>,
     ) -> Result<(), RecordError> {
-        let json = serde_json::to_vec_pretty(meta).map_err(|e| werr(path, e.to_string()))?;
+        let json = serde_json::to_vec_pretty(meta).map_err(|source| RecordError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
         record::save(path, self.magic, &json, network, optimizer, true)
     }
 
@@ -57,7 +109,7 @@ impl Family {
     pub fn load<N: DeserializeOwned, M: Module>(
         &self,
         path: &Path,
-        validate: impl Fn(&N) -> Result<(), String>,
+        validate: impl Fn(&N) -> Result<(), ConfigError>,
         build: impl FnOnce(&N) -> M,
     ) -> Result<Loaded<N, M>, RecordError> {
         let bytes = std::fs::read(path).map_err(|source| {
@@ -76,7 +128,10 @@ impl Family {
                 format!("format {} is newer than this fogbench", meta.format),
             ));
         }
-        validate(&meta.network).map_err(|e| werr(path, e))?;
+        validate(&meta.network).map_err(|source| RecordError::Config {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let weights = record::decode_weights(path, s.weights)?;
         let network = record::apply_weights(build(&meta.network), &weights, path)?;
         let optimizer = s.optimizer_record(path)?;

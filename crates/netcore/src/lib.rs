@@ -21,5 +21,6 @@ pub mod pth;
 pub mod record;
 pub mod winograd;
 
+pub use family::ConfigError;
 pub use paths::PathStack;
-pub use record::RecordError;
+pub use record::{PickleError, RecordError};

@@ -20,15 +20,20 @@ pub enum NormKind {
     None,
 }
 
+/// A norm name that is none of [`NormKind`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("norm {0:?}: batch, instance, group or none")]
+pub struct UnknownNorm(pub String);
+
 impl std::str::FromStr for NormKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownNorm;
+    fn from_str(s: &str) -> Result<Self, UnknownNorm> {
         match s {
             "batch" => Ok(NormKind::Batch),
             "instance" => Ok(NormKind::Instance),
             "group" => Ok(NormKind::Group),
             "none" => Ok(NormKind::None),
-            _ => Err(format!("norm {s:?}: batch, instance, group or none")),
+            _ => Err(UnknownNorm(s.to_string())),
         }
     }
 }

@@ -6,6 +6,7 @@
 //! dict names (`_rebuild_tensor_v2`, `_rebuild_parameter`, `OrderedDict`); anything else is an
 //! error naming it, so a malicious pickle cannot run code here.
 
+pub use crate::record::PickleError;
 use crate::record::RecordError;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -79,24 +80,33 @@ pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, Recor
             source,
         })
     })?;
-    let archive_len = file.metadata().map_err(|e| err(path, e.to_string()))?.len();
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| {
-        err(
-            path,
-            format!(
-                "not a PyTorch zip checkpoint ({e}); files written by torch.save before 1.6 \
-                 (legacy format) are not supported: load and re-save them with a recent torch"
-            ),
-        )
+    let archive_len = file
+        .metadata()
+        .map_err(|source| RecordError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .len();
+    let mut zip = zip::ZipArchive::new(file).map_err(|source| RecordError::NotZip {
+        path: path.to_path_buf(),
+        source,
     })?;
     let pkl_name = (0..zip.len())
         .filter_map(|i| zip.by_index(i).ok().map(|f| f.name().to_string()))
         .find(|n| n.ends_with("data.pkl"))
         .ok_or_else(|| err(path, "the archive has no data.pkl"))?;
     let prefix = pkl_name.trim_end_matches("data.pkl").to_string();
-    let pkl = member(&mut zip, &pkl_name, archive_len)
-        .map_err(|e| err(path, format!("reading {pkl_name}: {e}")))?;
-    let root = Unpickler::new(&pkl).run().map_err(|e| err(path, e))?;
+    let pkl = member(&mut zip, &pkl_name, archive_len).map_err(|source| RecordError::Member {
+        path: path.to_path_buf(),
+        member: pkl_name.clone(),
+        source,
+    })?;
+    let root = Unpickler::new(&pkl)
+        .run()
+        .map_err(|source| RecordError::Pickle {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let root = unwrap_state_dict(root);
     let Value::Dict(items) = root else {
         return Err(err(path, "the pickle is not a dictionary of tensors"));
@@ -113,11 +123,19 @@ pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, Recor
         };
         if !storages.contains_key(&t.key) {
             let entry = format!("{prefix}data/{}", t.key);
-            let bytes = member(&mut zip, &entry, archive_len)
-                .map_err(|e| err(path, format!("reading storage {entry}: {e}")))?;
+            let bytes =
+                member(&mut zip, &entry, archive_len).map_err(|source| RecordError::Member {
+                    path: path.to_path_buf(),
+                    member: format!("storage {entry}"),
+                    source,
+                })?;
             storages.insert(t.key.clone(), bytes);
         }
-        let data = gather(&storages[&t.key], &t).map_err(|e| err(path, format!("{name}: {e}")))?;
+        let data = gather(&storages[&t.key], &t).map_err(|source| RecordError::Tensor {
+            path: path.to_path_buf(),
+            tensor: name.clone(),
+            source,
+        })?;
         out.insert(
             name,
             PthTensor {
@@ -181,8 +199,9 @@ fn half_to_f32(h: u16) -> f32 {
 }
 
 /// Reads a strided view of a storage into a contiguous row-major vector.
-fn gather(storage: &[u8], t: &TensorRef) -> Result<Vec<f32>, String> {
-    let es = element_size(&t.dtype).ok_or_else(|| format!("unsupported storage {}", t.dtype))?;
+fn gather(storage: &[u8], t: &TensorRef) -> Result<Vec<f32>, PickleError> {
+    let es =
+        element_size(&t.dtype).ok_or_else(|| PickleError::UnsupportedStorage(t.dtype.clone()))?;
     let n: usize = t.shape.iter().product();
     let mut out = Vec::with_capacity(n);
     let mut idx = vec![0usize; t.shape.len()];
@@ -190,7 +209,7 @@ fn gather(storage: &[u8], t: &TensorRef) -> Result<Vec<f32>, String> {
         let off = t.offset + idx.iter().zip(&t.stride).map(|(i, s)| i * s).sum::<usize>();
         let b = storage
             .get(off * es..(off + 1) * es)
-            .ok_or("the tensor reaches past the end of its storage")?;
+            .ok_or(PickleError::PastStorage)?;
         out.push(decode(b, &t.dtype));
         for d in (0..idx.len()).rev() {
             idx[d] += 1;
@@ -220,54 +239,50 @@ impl<'a> Unpickler<'a> {
         }
     }
 
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], PickleError> {
         let s = self
             .data
             .get(self.pos..self.pos + n)
-            .ok_or("the pickle is truncated")?;
+            .ok_or(PickleError::Truncated)?;
         self.pos += n;
         Ok(s)
     }
 
-    fn u8(&mut self) -> Result<u8, String> {
+    fn u8(&mut self) -> Result<u8, PickleError> {
         Ok(self.take(1)?[0])
     }
 
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, PickleError> {
         let b = self.take(4)?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
 
-    fn line(&mut self) -> Result<String, String> {
+    fn line(&mut self) -> Result<String, PickleError> {
         let start = self.pos;
         while self.u8()? != b'\n' {}
         Ok(String::from_utf8_lossy(&self.data[start..self.pos - 1]).into_owned())
     }
 
-    fn pop(&mut self) -> Result<Value, String> {
-        self.stack
-            .pop()
-            .ok_or_else(|| "pickle stack underflow".to_string())
+    fn pop(&mut self) -> Result<Value, PickleError> {
+        self.stack.pop().ok_or(PickleError::StackUnderflow)
     }
 
-    fn pop_mark(&mut self) -> Result<Vec<Value>, String> {
+    fn pop_mark(&mut self) -> Result<Vec<Value>, PickleError> {
         let at = self
             .stack
             .iter()
             .rposition(|v| matches!(v, Value::Mark))
-            .ok_or("pickle MARK missing")?;
+            .ok_or(PickleError::MarkMissing)?;
         let items = self.stack.split_off(at + 1);
         self.stack.pop();
         Ok(items)
     }
 
-    fn top(&mut self) -> Result<&mut Value, String> {
-        self.stack
-            .last_mut()
-            .ok_or_else(|| "pickle stack underflow".to_string())
+    fn top(&mut self) -> Result<&mut Value, PickleError> {
+        self.stack.last_mut().ok_or(PickleError::StackUnderflow)
     }
 
-    fn run(mut self) -> Result<Value, String> {
+    fn run(mut self) -> Result<Value, PickleError> {
         loop {
             let op = self.u8()?;
             match op {
@@ -312,7 +327,10 @@ impl<'a> Unpickler<'a> {
                 }
                 b'G' => {
                     let b = self.take(8)?;
-                    let v = f64::from_be_bytes(b.try_into().map_err(|_| "bad float")?);
+                    let v = f64::from_be_bytes(
+                        b.try_into()
+                            .map_err(|_| PickleError::Malformed("bad float"))?,
+                    );
                     self.stack.push(Value::Float(v))
                 }
                 b'X' | 0x8c | 0x8d => {
@@ -321,7 +339,10 @@ impl<'a> Unpickler<'a> {
                         0x8c => self.u8()? as usize,
                         _ => {
                             let b = self.take(8)?;
-                            u64::from_le_bytes(b.try_into().map_err(|_| "bad length")?) as usize
+                            u64::from_le_bytes(
+                                b.try_into()
+                                    .map_err(|_| PickleError::Malformed("bad length"))?,
+                            ) as usize
                         }
                     };
                     let s = String::from_utf8_lossy(self.take(n)?).into_owned();
@@ -361,7 +382,7 @@ impl<'a> Unpickler<'a> {
                     } else {
                         self.u32()?
                     };
-                    let v = self.memo.get(&k).cloned().ok_or("pickle memo miss")?;
+                    let v = self.memo.get(&k).cloned().ok_or(PickleError::MemoMiss)?;
                     self.stack.push(v)
                 }
                 b'c' => {
@@ -374,7 +395,7 @@ impl<'a> Unpickler<'a> {
                     let module = self.pop()?;
                     match (module, name) {
                         (Value::Str(m), Value::Str(n)) => self.stack.push(Value::Global(m, n)),
-                        _ => return Err("STACK_GLOBAL needs two strings".into()),
+                        _ => return Err(PickleError::Malformed("STACK_GLOBAL needs two strings")),
                     }
                 }
                 b't' => {
@@ -387,7 +408,7 @@ impl<'a> Unpickler<'a> {
                         .stack
                         .len()
                         .checked_sub(n)
-                        .ok_or("pickle stack underflow")?;
+                        .ok_or(PickleError::StackUnderflow)?;
                     let items = self.stack.split_off(at);
                     self.stack.push(Value::Tuple(items))
                 }
@@ -435,22 +456,22 @@ impl<'a> Unpickler<'a> {
                 0x81 => {
                     let _args = self.pop()?;
                     let cls = self.pop()?;
-                    return Err(format!("the pickle constructs an object of {cls:?}"));
+                    return Err(PickleError::ConstructsObject(format!("{cls:?}")));
                 }
                 _ => {
-                    return Err(format!(
-                        "unsupported pickle opcode 0x{op:02x} at byte {}",
-                        self.pos - 1
-                    ));
+                    return Err(PickleError::UnsupportedOpcode {
+                        op,
+                        at: self.pos - 1,
+                    });
                 }
             }
         }
     }
 }
 
-fn persistent(pid: Value) -> Result<Value, String> {
+fn persistent(pid: Value) -> Result<Value, PickleError> {
     let Value::Tuple(t) = pid else {
-        return Err("persistent id is not a tuple".into());
+        return Err(PickleError::Malformed("persistent id is not a tuple"));
     };
     match t.as_slice() {
         [
@@ -462,29 +483,29 @@ fn persistent(pid: Value) -> Result<Value, String> {
             dtype: dtype.clone(),
             key: key.clone(),
         }),
-        _ => Err(format!("unsupported persistent id {t:?}")),
+        _ => Err(PickleError::PersistentId(format!("{t:?}"))),
     }
 }
 
-fn usizes(v: &Value) -> Result<Vec<usize>, String> {
+fn usizes(v: &Value) -> Result<Vec<usize>, PickleError> {
     match v {
         Value::Tuple(t) | Value::List(t) => t
             .iter()
             .map(|x| match x {
                 Value::Int(i) if *i >= 0 => Ok(*i as usize),
-                _ => Err(format!("bad size entry {x:?}")),
+                _ => Err(PickleError::SizeEntry(format!("{x:?}"))),
             })
             .collect(),
-        _ => Err(format!("expected a tuple of sizes, got {v:?}")),
+        _ => Err(PickleError::NotSizes(format!("{v:?}"))),
     }
 }
 
-fn reduce(f: Value, args: Value) -> Result<Value, String> {
+fn reduce(f: Value, args: Value) -> Result<Value, PickleError> {
     let Value::Global(module, name) = &f else {
-        return Err(format!("REDUCE on {f:?}"));
+        return Err(PickleError::ReduceOn(format!("{f:?}")));
     };
     let Value::Tuple(a) = args else {
-        return Err("REDUCE arguments are not a tuple".into());
+        return Err(PickleError::Malformed("REDUCE arguments are not a tuple"));
     };
     match (module.as_str(), name.as_str()) {
         ("torch._utils", "_rebuild_tensor_v2") | ("torch._utils", "_rebuild_tensor") => {
@@ -495,7 +516,9 @@ fn reduce(f: Value, args: Value) -> Result<Value, String> {
                 Some(stride),
             ) = (a.first(), a.get(1), a.get(2), a.get(3))
             else {
-                return Err("malformed _rebuild_tensor arguments".into());
+                return Err(PickleError::Malformed(
+                    "malformed _rebuild_tensor arguments",
+                ));
             };
             Ok(Value::Tensor(TensorRef {
                 dtype: dtype.clone(),
@@ -508,11 +531,12 @@ fn reduce(f: Value, args: Value) -> Result<Value, String> {
         ("torch._utils", "_rebuild_parameter") => a
             .into_iter()
             .next()
-            .ok_or_else(|| "empty _rebuild_parameter".to_string()),
+            .ok_or(PickleError::Malformed("empty _rebuild_parameter")),
         ("collections", "OrderedDict") => Ok(Value::Dict(vec![])),
-        _ => Err(format!(
-            "the pickle calls {module}.{name}, which a state dict never needs"
-        )),
+        _ => Err(PickleError::ForbiddenCall {
+            module: module.clone(),
+            name: name.clone(),
+        }),
     }
 }
 
@@ -563,6 +587,7 @@ mod tests {
         p.extend_from_slice(&2u32.to_le_bytes());
         p.extend_from_slice(b"lstR.");
         let e = Unpickler::new(&p).run().unwrap_err();
-        assert!(e.contains("os.system"), "{e}");
+        assert!(matches!(e, PickleError::ForbiddenCall { .. }), "{e}");
+        assert!(e.to_string().contains("os.system"), "{e}");
     }
 }

@@ -27,6 +27,100 @@ pub enum RecordError {
     Weights { path: PathBuf, reason: String },
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
+    /// A weight file whose size or metadata cannot be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A `.pth` file that is not a zip archive (legacy `torch.save` files are not).
+    #[error(
+        "{}: not a PyTorch zip checkpoint ({source}); files written by torch.save before 1.6 \
+         (legacy format) are not supported: load and re-save them with a recent torch",
+        path.display()
+    )]
+    NotZip {
+        path: PathBuf,
+        #[source]
+        source: zip::result::ZipError,
+    },
+    /// A member of a `.pth` archive (`data.pkl`, a storage) that cannot be read.
+    #[error("{}: reading {member}: {source}", path.display())]
+    Member {
+        path: PathBuf,
+        /// `archive/data.pkl`, or `storage archive/data/N`.
+        member: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A `.pth` pickle that is not a plain state dict.
+    #[error("{}: {source}", path.display())]
+    Pickle {
+        path: PathBuf,
+        #[source]
+        source: PickleError,
+    },
+    /// A tensor of a `.pth` state dict that cannot be rebuilt from its storage.
+    #[error("{}: {tensor}: {source}", path.display())]
+    Tensor {
+        path: PathBuf,
+        tensor: String,
+        #[source]
+        source: PickleError,
+    },
+    /// A file whose recorded network configuration cannot be built.
+    #[error("{}: {source}", path.display())]
+    Config {
+        path: PathBuf,
+        #[source]
+        source: crate::family::ConfigError,
+    },
+    /// Metadata that cannot be serialised.
+    #[error("{}: {source}", path.display())]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
+/// What is wrong with the pickle of a PyTorch checkpoint: the reader runs only the few
+/// operations and callables a state dict uses.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PickleError {
+    #[error("the pickle is truncated")]
+    Truncated,
+    #[error("pickle stack underflow")]
+    StackUnderflow,
+    #[error("pickle MARK missing")]
+    MarkMissing,
+    #[error("pickle memo miss")]
+    MemoMiss,
+    /// An operation whose arguments are not what it takes.
+    #[error("{0}")]
+    Malformed(&'static str),
+    #[error("unsupported pickle opcode 0x{op:02x} at byte {at}")]
+    UnsupportedOpcode { op: u8, at: usize },
+    /// NEWOBJ: the pickle builds an object (of the class shown).
+    #[error("the pickle constructs an object of {0}")]
+    ConstructsObject(String),
+    /// A callable no state dict needs (`os.system`, …): refused, never run.
+    #[error("the pickle calls {module}.{name}, which a state dict never needs")]
+    ForbiddenCall { module: String, name: String },
+    #[error("REDUCE on {0}")]
+    ReduceOn(String),
+    #[error("unsupported persistent id {0}")]
+    PersistentId(String),
+    #[error("bad size entry {0}")]
+    SizeEntry(String),
+    #[error("expected a tuple of sizes, got {0}")]
+    NotSizes(String),
+    /// A storage element type this reader does not decode.
+    #[error("unsupported storage {0}")]
+    UnsupportedStorage(String),
+    #[error("the tensor reaches past the end of its storage")]
+    PastStorage,
 }
 
 pub fn werr(path: &Path, reason: impl Into<String>) -> RecordError {

@@ -249,7 +249,7 @@ pub fn open_dataset(
     let kind = layout
         .map(LayoutKind::parse)
         .transpose()
-        .map_err(pyo3::exceptions::PyValueError::new_err)?;
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     if !root.exists() {
         return Err(pyo3::exceptions::PyFileNotFoundError::new_err(format!(
             "{}: no such dataset folder",

@@ -3,10 +3,8 @@
 
 use crate::arrays::{self, Held, OutPixels};
 use crate::error::py_err;
-use fogsynth::params::{
-    BetaProfile, Distance, FogOptions, FogParams, SkyPolicy, beta_from_visibility, parse_guided,
-    visibility_from_beta,
-};
+use fogsynth::params::{FogOptions, FogParams, parse_guided, visibility_from_beta};
+use fogsynth::plan::BetaSource;
 use fogsynth::spec::{Airlight, Amount};
 use fogsynth::{FogPlan, FogSpec, PairInput};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -149,14 +147,16 @@ fn guided_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(usize, f32)>> 
         return Ok(None);
     }
     if let Ok(s) = obj.extract::<String>() {
-        return parse_guided(&s).map(Some).map_err(PyValueError::new_err);
+        return parse_guided(&s)
+            .map(Some)
+            .map_err(|e| PyValueError::new_err(e.to_string()));
     }
     let (r, eps): (usize, f32) = obj.extract().map_err(|_| {
         PyTypeError::new_err("guided takes (radius, eps) or \"R,EPS\", e.g. (20, 1e-3)")
     })?;
     parse_guided(&format!("{r},{eps}"))
         .map(Some)
-        .map_err(PyValueError::new_err)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// The string form of a guided-filter argument, as a config writes it.
@@ -176,11 +176,6 @@ fn airlight_arg(obj: &Bound<'_, PyAny>) -> PyResult<[f32; 3]> {
         PyTypeError::new_err("airlight takes a grey value or an (r, g, b) triple in [0, 1]")
     })?;
     Ok([f32_of(c.0), f32_of(c.1), f32_of(c.2)])
-}
-
-fn parse<T: std::str::FromStr<Err = String>>(what: &str, s: &str) -> PyResult<T> {
-    s.parse::<T>()
-        .map_err(|e| PyValueError::new_err(format!("{what}={s:?}: {e}")))
 }
 
 /// Fogs a stereo pair: I = J·T + A·(1 − T), T = exp(−∫β dz), each view with its own depth.
@@ -234,22 +229,22 @@ pub fn fog<'py>(
     seed: u64,
     return_transmission: bool,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let beta = match (beta, visibility) {
-        (Some(_), Some(_)) => {
-            return Err(PyValueError::new_err("give beta or visibility, not both"));
-        }
-        (Some(b), None) => b,
-        (None, Some(v)) if v > 0.0 => beta_from_visibility(v),
-        (None, Some(v)) => {
-            return Err(PyValueError::new_err(format!(
-                "visibility must be positive, got {v}"
-            )));
-        }
-        (None, None) => {
-            return Err(PyValueError::new_err(
-                "say how dense the fog is: beta=… (1/m) or visibility=… (m)",
-            ));
-        }
+    // One pair's fog goes through the same rules as the CLI's flags and the configs.
+    let spec = FogSpec {
+        beta: beta.map(Amount::Value),
+        visibility: visibility.map(Amount::Value),
+        sky: Some(sky.to_string()),
+        linear,
+        distance: Some(distance.to_string()),
+        guided: guided_string(guided)?,
+        beta_profile: profile.map(str::to_string),
+        ..Default::default()
+    };
+    let plan = spec.plan(seed).map_err(py_err)?;
+    let BetaSource::Fixed(beta) = plan.beta else {
+        return Err(PyValueError::new_err(
+            "beta and visibility take one number here",
+        ));
     };
     let mut calib = Calibration::new(focal, baseline, doffs, "arguments");
     if let Some((cx, cy)) = principal {
@@ -270,23 +265,7 @@ pub fn fog<'py>(
         },
     };
     params.validate().map_err(py_err)?;
-    let opts = FogOptions {
-        sky: parse::<SkyPolicy>("sky", sky)?,
-        linear,
-        distance: parse::<Distance>("distance", distance)?,
-        guided: guided_arg(guided)?,
-        profile: match profile {
-            Some(p) => parse::<BetaProfile>("profile", p)?,
-            None => BetaProfile::Homogeneous,
-        },
-    };
-    if let BetaProfile::Height { camera_height, .. } = opts.profile
-        && camera_height.is_nan()
-    {
-        return Err(PyValueError::new_err(
-            "profile=\"height:…\" needs camera_height=… (metres above the ground)",
-        ));
-    }
+    let opts = plan.opts;
     let pair = read_pair(left, right, disp_left, disp_right)?;
     let out = fog_without_gil(
         py,

@@ -29,7 +29,7 @@ pub fn read_disparity<'py>(
     let format = format
         .map(DispFormat::parse)
         .transpose()
-        .map_err(pyo3::exceptions::PyValueError::new_err)?;
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     let d = py
         .detach(|| stereo_io::read_disparity(&path, format))
         .map_err(py_err)?;

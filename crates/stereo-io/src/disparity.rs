@@ -123,7 +123,8 @@ impl DispFormat {
     }
 
     /// Parses a format name: `pfm`, `kitti`, `png16:S`, `mb2006:S`, `npy`, `exr`.
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+    pub fn parse(s: &str) -> std::result::Result<Self, crate::error::ParseError> {
+        use crate::error::ParseError;
         match s {
             "pfm" => Ok(DispFormat::Pfm),
             "kitti" | "png" => Ok(DispFormat::KittiPng),
@@ -133,25 +134,19 @@ impl DispFormat {
                 if let Some(scale) = s.strip_prefix("png16:") {
                     return match scale.parse::<f32>() {
                         Ok(v) if v > 0.0 && v.is_finite() => Ok(DispFormat::Png16 { scale: v }),
-                        _ => Err(format!(
-                            "png16 scale must be a positive number, got {scale:?}"
-                        )),
+                        _ => Err(ParseError::Png16Scale(scale.to_string())),
                     };
                 }
                 if let Some(scale) = s.strip_prefix("mb2006:") {
                     let scale: f32 = scale
                         .parse()
-                        .map_err(|_| format!("bad Middlebury 2006 scale {scale:?}"))?;
+                        .map_err(|_| ParseError::Mb2006ScaleSyntax(scale.to_string()))?;
                     if scale > 0.0 && scale.is_finite() {
                         return Ok(DispFormat::Middlebury2006 { scale });
                     }
-                    return Err(format!(
-                        "Middlebury 2006 scale must be positive, got {scale}"
-                    ));
+                    return Err(ParseError::Mb2006Scale(scale));
                 }
-                Err(format!(
-                    "unknown disparity format {s:?} (pfm, kitti, png16:SCALE, mb2006:SCALE, npy, exr)"
-                ))
+                Err(ParseError::UnknownDispFormat(s.to_string()))
             }
         }
     }
@@ -272,9 +267,9 @@ fn read_png_u16(path: &Path) -> Result<(usize, usize, Vec<u16>, u8)> {
     crate::image::check_announced_size(path, &bytes)?;
     let img =
         image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
-            IoError::Image {
+            IoError::ImageDecode {
                 path: path.to_path_buf(),
-                reason: e.to_string(),
+                source: e,
             }
         })?;
     let (w, h) = (img.width() as usize, img.height() as usize);
@@ -325,7 +320,7 @@ fn check_png_range(
 
 /// Encodes `map` in `format` in memory.
 pub fn encode_disparity(map: &DisparityMap, format: DispFormat) -> std::io::Result<Vec<u8>> {
-    let err = |e: image::ImageError| std::io::Error::other(e.to_string());
+    let err = std::io::Error::other;
     let (w, h) = (map.width as u32, map.height as u32);
     Ok(match format {
         DispFormat::Pfm => {

@@ -17,12 +17,26 @@ pub enum IoError {
     },
     #[error("{path}: not a readable image ({reason})")]
     Image { path: PathBuf, reason: String },
+    /// An image the decoder rejects (its format, its data).
+    #[error("{path}: not a readable image ({source})")]
+    ImageDecode {
+        path: PathBuf,
+        #[source]
+        source: image::ImageError,
+    },
     #[error("{path}: bad PFM file: {reason}")]
     Pfm { path: PathBuf, reason: String },
     #[error("{path}: bad .npy file: {reason}")]
     Npy { path: PathBuf, reason: String },
     #[error("{path}: bad OpenEXR file: {reason}")]
     Exr { path: PathBuf, reason: String },
+    /// An OpenEXR file the decoder rejects.
+    #[error("{path}: bad OpenEXR file: {source}")]
+    ExrDecode {
+        path: PathBuf,
+        #[source]
+        source: exr::error::Error,
+    },
     #[error("{path}: bad disparity map: {reason}")]
     Disparity { path: PathBuf, reason: String },
     #[error("{path}: unknown file format (extension {ext:?}); name one explicitly")]
@@ -55,6 +69,24 @@ pub enum IoError {
         width: usize,
         height: usize,
     },
+}
+
+/// A name or text form (a command-line flag, a config value) that does not parse.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParseError {
+    #[error("unknown layout {got:?}; known: {known}")]
+    UnknownLayout { got: String, known: String },
+    #[error("unknown disparity format {0:?} (pfm, kitti, png16:SCALE, mb2006:SCALE, npy, exr)")]
+    UnknownDispFormat(String),
+    /// `png16:S` whose scale is not a positive number (the text given).
+    #[error("png16 scale must be a positive number, got {0:?}")]
+    Png16Scale(String),
+    /// `mb2006:S` whose scale is not a number (the text given).
+    #[error("bad Middlebury 2006 scale {0:?}")]
+    Mb2006ScaleSyntax(String),
+    /// `mb2006:S` whose scale is not positive.
+    #[error("Middlebury 2006 scale must be positive, got {0}")]
+    Mb2006Scale(f32),
 }
 
 pub type Result<T, E = IoError> = std::result::Result<T, E>;

@@ -177,9 +177,9 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image> {
     check_announced_size(path, bytes)?;
     let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|e| IoError::Image {
+        .map_err(|e| IoError::ImageDecode {
             path: path.to_path_buf(),
-            reason: e.to_string(),
+            source: image::ImageError::IoError(e),
         })?;
     if reader.format().is_none() {
         return Err(IoError::Image {
@@ -187,9 +187,9 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image> {
             reason: "unrecognised image format".into(),
         });
     }
-    let img = reader.decode().map_err(|e| IoError::Image {
+    let img = reader.decode().map_err(|e| IoError::ImageDecode {
         path: path.to_path_buf(),
-        reason: e.to_string(),
+        source: e,
     })?;
     Ok(from_dynamic(img))
 }
@@ -279,7 +279,7 @@ impl ImageFormat {
 pub fn encode_image(img: &Image, format: ImageFormat) -> std::io::Result<Vec<u8>> {
     let mut out = Vec::with_capacity(img.data.len());
     let (w, h) = (img.width as u32, img.height as u32);
-    let err = |e: image::ImageError| std::io::Error::other(e.to_string());
+    let err = std::io::Error::other;
     match format {
         ImageFormat::Png if img.bit_depth == BitDepth::Sixteen => {
             // The png encoder takes native-endian u16 samples as bytes.
@@ -348,9 +348,9 @@ pub fn write_image(path: &Path, img: &Image) -> Result<()> {
 pub fn read_gray8(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
     check_announced_size(path, &bytes)?;
-    let img = image::load_from_memory(&bytes).map_err(|e| IoError::Image {
+    let img = image::load_from_memory(&bytes).map_err(|e| IoError::ImageDecode {
         path: path.to_path_buf(),
-        reason: e.to_string(),
+        source: e,
     })?;
     let g = img.to_luma8();
     Ok((g.width() as usize, g.height() as usize, g.into_raw()))
@@ -362,7 +362,7 @@ pub fn write_rgb8_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> R
     write_atomic(path, |w| {
         PngEncoder::new_with_quality(w, CompressionType::Default, FilterType::Adaptive)
             .write_image(rgb, width as u32, height as u32, ExtendedColorType::Rgb8)
-            .map_err(|e| std::io::Error::other(e.to_string()))
+            .map_err(std::io::Error::other)
     })
 }
 

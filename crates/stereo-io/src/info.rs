@@ -44,9 +44,9 @@ pub fn summarize(ds: &Dataset, progress: &(dyn Fn() + Sync)) -> Result<DatasetIn
         .map(|s| {
             let (w, h) = image::image_dimensions(&s.left)
                 .map(|(w, h)| (w as usize, h as usize))
-                .map_err(|e| crate::IoError::Image {
+                .map_err(|e| crate::IoError::ImageDecode {
                     path: s.left.clone(),
-                    reason: e.to_string(),
+                    source: e,
                 })?;
             let stats = s.read_disp_left(Some((w, h)))?.map(|d| {
                 let (min, max) = d.range().unwrap_or((f32::INFINITY, f32::NEG_INFINITY));

@@ -35,6 +35,6 @@ pub use calib::Calibration;
 pub use disparity::{
     DispFormat, DisparityMap, read_disparity, write_disparity, write_disparity_bytes,
 };
-pub use error::{IoError, Result};
+pub use error::{IoError, ParseError, Result};
 pub use image::{BitDepth, Image, read_image, write_image};
 pub use layout::{Dataset, LayoutKind, LayoutOptions, Sample, discover};

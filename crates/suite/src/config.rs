@@ -2,7 +2,7 @@
 //! sweeps, models, tables and figures. Every table is `deny_unknown_fields`, so a typo is an
 //! error that names the key instead of a silently ignored setting.
 
-use crate::error::{Result, SuiteError};
+use crate::error::{ConfigProblem, Result, SuiteError};
 use fogsynth::spec::FogSpec;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -215,12 +215,14 @@ pub fn slug(s: &str) -> String {
 impl BenchConfig {
     /// Parses and checks a config; `path` only names the file in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
-        let fail = |reason: String| SuiteError::Config {
+        let cfg: BenchConfig = toml::from_str(text).map_err(|source| SuiteError::ConfigSyntax {
             path: path.to_path_buf(),
-            reason,
-        };
-        let cfg: BenchConfig = toml::from_str(text).map_err(|e| fail(e.to_string()))?;
-        cfg.check().map_err(fail)?;
+            source,
+        })?;
+        cfg.check().map_err(|source| SuiteError::ConfigCheck {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(cfg)
     }
 
@@ -238,15 +240,15 @@ impl BenchConfig {
         hex(&Sha256::digest(json.as_bytes()))
     }
 
-    fn check(&self) -> std::result::Result<(), String> {
+    fn check(&self) -> std::result::Result<(), ConfigProblem> {
         if self.datasets.is_empty() {
-            return Err("no [[dataset]]".into());
+            return Err(ConfigProblem::Missing("[[dataset]]"));
         }
         if self.models.is_empty() {
-            return Err("no [[model]]".into());
+            return Err(ConfigProblem::Missing("[[model]]"));
         }
         if self.conditions.is_empty() && self.sweeps.is_empty() {
-            return Err("no [[condition]] or [[sweep]]".into());
+            return Err(ConfigProblem::Missing("[[condition]] or [[sweep]]"));
         }
         unique("dataset", self.datasets.iter().map(|d| d.name.clone()))?;
         unique("condition", self.condition_names())?;
@@ -254,34 +256,28 @@ impl BenchConfig {
         for d in &self.datasets {
             match (&d.root, &d.flyingshapes) {
                 (Some(_), Some(_)) => {
-                    return Err(format!(
-                        "dataset {}: root or flyingshapes, not both",
-                        d.name
-                    ));
+                    return Err(dataset(d, "root or flyingshapes, not both".into()));
                 }
                 (None, None) => {
-                    return Err(format!(
-                        "dataset {}: give root = … or flyingshapes = {{…}}",
-                        d.name
-                    ));
+                    return Err(dataset(d, "give root = … or flyingshapes = {…}".into()));
                 }
                 _ => {}
             }
             if let Some(f) = &d.flyingshapes
                 && (f.count == 0 || f.width < 32 || f.height < 32)
             {
-                return Err(format!(
-                    "dataset {}: flyingshapes needs count ≥ 1 and a size of at least 32×32",
-                    d.name
+                return Err(dataset(
+                    d,
+                    "flyingshapes needs count ≥ 1 and a size of at least 32×32".into(),
                 ));
             }
             match d.depth.as_deref() {
                 None | Some("gt" | "edge-aware" | "background") => {}
                 Some(m) if m.starts_with("model:") && m.len() > 6 => {}
                 Some(m) => {
-                    return Err(format!(
-                        "dataset {}: depth {m:?} must be gt, edge-aware, background or model:SPEC",
-                        d.name
+                    return Err(dataset(
+                        d,
+                        format!("depth {m:?} must be gt, edge-aware, background or model:SPEC"),
                     ));
                 }
             }
@@ -291,29 +287,24 @@ impl BenchConfig {
                     .iter()
                     .any(|x| &x.name == c && x.fog.is_some())
                 {
-                    return Err(format!(
-                        "dataset {}: fog.{c} names no foggy [[condition]]",
-                        d.name
-                    ));
+                    return Err(dataset(d, format!("fog.{c} names no foggy [[condition]]")));
                 }
             }
         }
         for s in &self.sweeps {
             if s.visibility.is_empty() || s.visibility.iter().any(|v| v.is_nan() || *v <= 0.0) {
-                return Err(format!(
-                    "sweep {}: visibility must list positive metres",
-                    s.name
-                ));
+                return Err(sweep(s, "visibility must list positive metres".into()));
             }
             if s.fog.preset.is_some() || s.fog.beta.is_some() || s.fog.visibility.is_some() {
-                return Err(format!(
-                    "sweep {}: the sweep sets the density; leave preset, beta and visibility out of its fog",
-                    s.name
+                return Err(sweep(
+                    s,
+                    "the sweep sets the density; leave preset, beta and visibility out of its fog"
+                        .into(),
                 ));
             }
             for d in s.datasets.iter().flatten() {
                 if !self.datasets.iter().any(|x| &x.name == d) {
-                    return Err(format!("sweep {}: unknown dataset {d}", s.name));
+                    return Err(sweep(s, format!("unknown dataset {d}")));
                 }
             }
         }
@@ -321,16 +312,20 @@ impl BenchConfig {
             if let Some(v) = d.visibility
                 && (v.is_nan() || v <= 0.0)
             {
-                return Err(format!(
-                    "dataset {}: visibility {v} must be positive metres (inf for clear recordings)",
-                    d.name
+                return Err(dataset(
+                    d,
+                    format!("visibility {v} must be positive metres (inf for clear recordings)"),
                 ));
             }
         }
         let labels: Vec<String> = self.models.iter().map(ModelEntry::label).collect();
         for a in &self.tables.ablation {
             if !labels.contains(a) {
-                return Err(format!("tables.ablation: unknown model {a:?}"));
+                return Err(ConfigProblem::Unknown {
+                    key: "tables.ablation",
+                    what: "model",
+                    name: a.clone(),
+                });
             }
         }
         for m in &self.models {
@@ -339,21 +334,18 @@ impl BenchConfig {
                 seen.sort_unstable();
                 seen.dedup();
                 if seen.len() != t.seeds.len() {
-                    return Err(format!("model {}: train.seeds repeats a seed", m.label()));
+                    return Err(model(m, "train.seeds repeats a seed".into()));
                 }
                 if !t.seeds.is_empty() && t.set.iter().any(|s| s.trim_start().starts_with("seed="))
                 {
-                    return Err(format!(
-                        "model {}: train.seeds and a seed= in train.set conflict",
-                        m.label()
+                    return Err(model(
+                        m,
+                        "train.seeds and a seed= in train.set conflict".into(),
                     ));
                 }
             }
             if m.spec.contains("{weights}") && m.train.is_none() {
-                return Err(format!(
-                    "model {}: {{weights}} needs a [model.train] table",
-                    m.label()
-                ));
+                return Err(model(m, "{weights} needs a [model.train] table".into()));
             }
         }
         for q in &self.figures.qualitative {
@@ -361,15 +353,17 @@ impl BenchConfig {
                 .split_once('/')
                 .is_some_and(|(d, _)| self.datasets.iter().any(|x| x.name == d));
             if !ok {
-                return Err(format!(
-                    "figures.qualitative: {q:?} must be DATASET/SAMPLE_ID with a known dataset"
-                ));
+                return Err(ConfigProblem::Qualitative(q.clone()));
             }
         }
         if let Some(c) = &self.figures.condition
             && !self.condition_names().any(|n| &n == c)
         {
-            return Err(format!("figures.condition: unknown condition {c:?}"));
+            return Err(ConfigProblem::Unknown {
+                key: "figures.condition",
+                what: "condition",
+                name: c.clone(),
+            });
         }
         Ok(())
     }
@@ -391,17 +385,47 @@ pub fn sweep_condition_name(sweep: &str, v: f64) -> String {
     format!("{sweep}={v}m")
 }
 
-fn unique(what: &str, names: impl Iterator<Item = String>) -> std::result::Result<(), String> {
+fn unique(
+    what: &'static str,
+    names: impl Iterator<Item = String>,
+) -> std::result::Result<(), ConfigProblem> {
     let mut seen = std::collections::BTreeSet::new();
     for n in names {
         if n.is_empty() {
-            return Err(format!("a {what} has an empty name"));
+            return Err(ConfigProblem::EmptyName { what });
         }
         if !seen.insert(n.clone()) {
-            return Err(format!("two {what}s are named {n:?}"));
+            return Err(ConfigProblem::Duplicate { what, name: n });
         }
     }
     Ok(())
+}
+
+/// A rule that dataset `d` breaks.
+fn dataset(d: &DatasetEntry, rule: String) -> ConfigProblem {
+    ConfigProblem::Entry {
+        kind: "dataset",
+        name: d.name.clone(),
+        rule,
+    }
+}
+
+/// A rule that sweep `s` breaks.
+fn sweep(s: &SweepEntry, rule: String) -> ConfigProblem {
+    ConfigProblem::Entry {
+        kind: "sweep",
+        name: s.name.clone(),
+        rule,
+    }
+}
+
+/// A rule that model `m` breaks.
+fn model(m: &ModelEntry, rule: String) -> ConfigProblem {
+    ConfigProblem::Entry {
+        kind: "model",
+        name: m.label(),
+        rule,
+    }
 }
 
 pub fn hex(bytes: &[u8]) -> String {

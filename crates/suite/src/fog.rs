@@ -107,7 +107,9 @@ pub fn fog_all(
                 .clone()
                 .unwrap_or((DisparitySource::GroundTruth, String::new()));
             let seed = condition_seed(cfg.seed, &c.name);
-            let plan = spec.plan(seed).map_err(|e| fail(e.to_string()))?;
+            let plan = spec
+                .plan_for(seed, fogsynth::spec::camera_height(&d.data))
+                .map_err(|e| fail(e.to_string()))?;
             let mut spec_json = serde_json::to_string(spec).map_err(|e| fail(e.to_string()))?;
             // A fitted preset names a file: its content, not its path, decides the fog.
             if let Some(f) = spec

@@ -2,6 +2,7 @@
 //! left-view transmission (MAE, RMSE) and airlight (mean absolute error) against the fog the
 //! fog stage rendered, per dataset and foggy condition, per-image means (`metrics::fog`).
 
+use crate::error::SuiteError;
 use crate::fog::Fogged;
 use crate::prepare::{BenchDataset, Condition};
 use fogsynth::manifest;
@@ -42,25 +43,23 @@ pub fn score(
         else {
             continue; // the clean condition has no fog to compare with
         };
-        let cell = (|| -> Result<FogMeans, String> {
-            let rows = manifest::read_all(&dir).map_err(|e| e.to_string())?;
+        let cell = (|| -> Result<FogMeans, SuiteError> {
+            let rows = manifest::read_all(&dir)?;
             let mut m = FogMeans::default();
             for (id, [t_est, a_est]) in samples {
                 let row = rows
                     .get(id)
-                    .ok_or_else(|| format!("sample {id}: not in the fog manifest"))?;
+                    .ok_or_else(|| SuiteError::NotInManifest { id: id.to_string() })?;
                 let a_true = row
                     .airlight()
-                    .ok_or_else(|| format!("sample {id}: no airlight in the fog manifest"))?;
-                let read =
-                    |p: &PathBuf| stereo_io::read_disparity(p, None).map_err(|e| e.to_string());
+                    .ok_or_else(|| SuiteError::NoAirlight { id: id.to_string() })?;
+                let read = |p: &PathBuf| stereo_io::read_disparity(p, None);
                 let t = transmission_errors(
                     &read(t_est)?,
                     &read(&transmission_path(&dir, id, true))?,
                     &format!("sample {id}"),
-                )
-                .map_err(|e| e.to_string())?;
-                let a = stereo_io::fog_estimate::read_airlight(a_est).map_err(|e| e.to_string())?;
+                )?;
+                let a = stereo_io::fog_estimate::read_airlight(a_est)?;
                 m.add(t, airlight_error(a, a_true));
             }
             Ok(m.means())
@@ -69,7 +68,7 @@ pub fn score(
             (di, ci, mi),
             match cell {
                 Ok(m) => FogScore::Scored(m),
-                Err(e) => FogScore::Failed(e),
+                Err(e) => FogScore::Failed(e.to_string()),
             },
         );
     }

@@ -61,6 +61,12 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
         table_csv::per_sample_csv(r).as_bytes(),
         &mut files,
     )?;
+    put(
+        out,
+        "metrics.csv",
+        table_csv::metrics_csv(r).as_bytes(),
+        &mut files,
+    )?;
     if !r.fog_estimates.is_empty() {
         put(
             out,
@@ -69,9 +75,11 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
             &mut files,
         )?;
     }
-    let robust = plot::robustness(r, cfg.figures.robustness_metric.as_deref());
-    if let Some(png) = &robust {
-        put(out, "robustness.png", png, &mut files)?;
+    let robust = plot::robustness_figure(r, cfg.figures.robustness_metric.as_deref());
+    if let Some(fig) = &robust {
+        for (ext, bytes) in fig.outputs() {
+            put(out, &format!("robustness.{ext}"), &bytes, &mut files)?;
+        }
     }
     let fog_ci = match &cfg.figures.condition {
         Some(n) => r.conditions.iter().position(|c| &c.name == n),
@@ -95,11 +103,13 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
             grid_errors.push(format!("{q}: no foggy condition to show"));
             continue;
         };
-        match grid::grid(r, di, id, ci, clean_ci) {
-            Ok(png) => {
-                let name = format!("qualitative-{}-{}.png", slug(dname), slug(id));
-                put(out, &name, &png, &mut files)?;
-                grids.push((q.clone(), name));
+        match grid::grid_figure(r, di, id, ci, clean_ci) {
+            Ok(fig) => {
+                let stem = format!("qualitative-{}-{}", slug(dname), slug(id));
+                for (ext, bytes) in fig.outputs() {
+                    put(out, &format!("{stem}.{ext}"), &bytes, &mut files)?;
+                }
+                grids.push((q.clone(), format!("{stem}.png")));
             }
             Err(e) => grid_errors.push(format!("{q}: {e}")),
         }
@@ -151,7 +161,8 @@ fn report(
     let _ = writeln!(
         s,
         "Files: [table.md](table.md) · [table.csv](table.csv) · [table.tex](table.tex) · \
-         [per_sample.csv](per_sample.csv){}{}\n",
+         [per_sample.csv](per_sample.csv) · [metrics.csv](metrics.csv) (what each metric \
+         key means){}{}\n",
         if robust {
             " · [robustness.png](robustness.png)"
         } else {

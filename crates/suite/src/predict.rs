@@ -3,6 +3,7 @@
 //! images' bytes, so a rerun recomputes only what changed, whatever the config around it.
 
 use crate::config::hex;
+use crate::error::SuiteError;
 use crate::fog::{Fogged, pair_paths};
 use crate::prepare::{BenchDataset, BenchModel, file_hash};
 use matcher::StereoInput;
@@ -13,9 +14,9 @@ use std::sync::Mutex;
 use stereo_io::{read_image, write_disparity};
 
 /// One prediction: where it is, or why there is none.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Predicted {
-    pub path: std::result::Result<PathBuf, String>,
+    pub path: std::result::Result<PathBuf, SuiteError>,
     /// Seconds the model took (None when read from the cache or failed).
     pub seconds: Option<f64>,
     pub cached: bool,
@@ -28,11 +29,14 @@ pub struct Predicted {
 pub struct FileHashes(Mutex<HashMap<PathBuf, String>>);
 
 impl FileHashes {
-    pub fn get(&self, path: &Path) -> std::result::Result<String, String> {
+    pub fn get(&self, path: &Path) -> std::result::Result<String, SuiteError> {
         if let Some(h) = self.0.lock().expect("hash memo").get(path) {
             return Ok(h.clone());
         }
-        let h = file_hash(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let h = file_hash(path).map_err(|source| SuiteError::ReadInput {
+            path: path.to_path_buf(),
+            source,
+        })?;
         self.0
             .lock()
             .expect("hash memo")
@@ -47,7 +51,7 @@ pub fn cache_key(
     max_disp: Option<usize>,
     inputs: &[&Path],
     hashes: &FileHashes,
-) -> std::result::Result<String, String> {
+) -> std::result::Result<String, SuiteError> {
     let mut h = Sha256::new();
     h.update(b"fogbench prediction v1\n");
     h.update(model.identity.as_bytes());
@@ -68,18 +72,18 @@ pub fn predict_one(
     cache: &Path,
     hashes: &FileHashes,
 ) -> Predicted {
-    let failed = |reason: String| Predicted {
-        path: Err(reason),
+    let failed = |e: SuiteError| Predicted {
+        path: Err(e),
         seconds: None,
         cached: false,
         fog: None,
     };
     let m = match &model.matcher {
         Ok(m) => m,
-        Err(e) => return failed(e.clone()),
+        Err(e) => return failed(SuiteError::ModelNotBuilt(e.clone())),
     };
     if let Some(reason) = fogged.failed.get(&s.id) {
-        return failed(format!("fog: {reason}"));
+        return failed(SuiteError::FogFailed(reason.clone()));
     }
     let (left, right) = pair_paths(&d.data, s, fogged);
     let needs_clean = m.needs_clean_pair();
@@ -105,16 +109,10 @@ pub fn predict_one(
             fog,
         };
     }
-    let run = || -> std::result::Result<f64, String> {
-        let (l, r) = (
-            read_image(&left).map_err(|e| e.to_string())?,
-            read_image(&right).map_err(|e| e.to_string())?,
-        );
+    let run = || -> std::result::Result<f64, SuiteError> {
+        let (l, r) = (read_image(&left)?, read_image(&right)?);
         let clean = if needs_clean {
-            Some((
-                read_image(&s.left).map_err(|e| e.to_string())?,
-                read_image(&s.right).map_err(|e| e.to_string())?,
-            ))
+            Some((read_image(&s.left)?, read_image(&s.right)?))
         } else {
             None
         };
@@ -124,26 +122,27 @@ pub fn predict_one(
         input.clean = clean.as_ref().map(|(a, b)| (a, b));
         let t = std::time::Instant::now();
         let (disp, estimate) = if fog.is_some() {
-            m.predict_with_fog(&input).map_err(|e| e.to_string())?
+            m.predict_with_fog(&input)?
         } else {
-            (m.predict(&input).map_err(|e| e.to_string())?, None)
+            (m.predict(&input)?, None)
         };
         let secs = t.elapsed().as_secs_f64();
         if (disp.width, disp.height) != (l.width, l.height) {
-            return Err(format!(
-                "returned {}x{} for a {}x{} pair",
-                disp.width, disp.height, l.width, l.height
-            ));
+            return Err(SuiteError::WrongSize {
+                got: (disp.width, disp.height),
+                pair: (l.width, l.height),
+            });
         }
         if let Some([t_path, a_path]) = &fog {
-            let e = estimate.ok_or("the model returned no fog estimate")?;
-            let t = e.transmission.ok_or("the model returned no transmission")?;
-            let a = e.airlight.ok_or("the model returned no airlight")?;
-            write_disparity(t_path, &t, None).map_err(|e| e.to_string())?;
-            stereo_io::fog_estimate::write_airlight(a_path, a).map_err(|e| e.to_string())?;
+            let none = |what| SuiteError::NoEstimate { what };
+            let e = estimate.ok_or_else(|| none("fog estimate"))?;
+            let t = e.transmission.ok_or_else(|| none("transmission"))?;
+            let a = e.airlight.ok_or_else(|| none("airlight"))?;
+            write_disparity(t_path, &t, None)?;
+            stereo_io::fog_estimate::write_airlight(a_path, a)?;
         }
         // The disparity last: its presence marks the entry complete.
-        write_disparity(&path, &disp, None).map_err(|e| e.to_string())?;
+        write_disparity(&path, &disp, None)?;
         Ok(secs)
     };
     match run() {
@@ -194,7 +193,9 @@ mod tests {
             k,
             cache_key(&model("sgm file 00"), Some(64), &[&a, &c], &hs).unwrap()
         );
-        let e = cache_key(&m, None, &[&dir.path().join("missing.png")], &hs).unwrap_err();
+        let e = cache_key(&m, None, &[&dir.path().join("missing.png")], &hs)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("missing.png"), "{e}");
     }
 }

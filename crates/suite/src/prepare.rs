@@ -274,7 +274,7 @@ pub fn models(
             out.push(BenchModel {
                 label,
                 group: seed.map(|_| entry.clone()),
-                cacheable: !spec.starts_with("preds:"),
+                cacheable: matcher.as_ref().is_ok_and(|m| m.cacheable()),
                 spec,
                 matcher,
                 identity,

@@ -2,6 +2,7 @@
 //! `aod:W+`), PSNR and SSIM (`metrics::quality`, scikit-image's definitions) of its dehazed
 //! left views against the clean ones, per dataset and foggy condition, means over the samples.
 
+use crate::error::SuiteError;
 use crate::fog::{Fogged, pair_paths};
 use crate::prepare::{BenchDataset, BenchModel, Condition};
 use std::collections::BTreeMap;
@@ -30,7 +31,7 @@ pub fn dehazing(
         let dehaze = match models::dehazer(&m.spec) {
             Ok(Some(d)) => Ok(d),
             Ok(None) => continue,
-            Err(e) => Err(e.to_string()),
+            Err(e) => Err(e),
         };
         for (di, d) in datasets.iter().enumerate() {
             for (ci, c) in conditions.iter().enumerate() {
@@ -44,21 +45,20 @@ pub fn dehazing(
                 let dehaze = match &dehaze {
                     Ok(d) => d,
                     Err(e) => {
-                        out.insert((di, ci, mi), Quality::Failed(e.clone()));
+                        out.insert((di, ci, mi), Quality::Failed(e.to_string()));
                         continue;
                     }
                 };
                 let mut sum = (0.0, 0.0, 0usize);
                 let mut failed = None;
                 for s in &d.data.samples {
-                    let one = || -> Result<(f64, f64), String> {
+                    let one = || -> Result<(f64, f64), SuiteError> {
                         let (fl, _) = pair_paths(&d.data, s, f);
-                        let foggy = stereo_io::read_image(&fl).map_err(|e| e.to_string())?;
-                        let clean = s.read_left().map_err(|e| e.to_string())?;
+                        let foggy = stereo_io::read_image(&fl)?;
+                        let clean = s.read_left()?;
                         let img = dehaze(&foggy)?;
-                        let p = metrics::quality::psnr(&img, &clean).map_err(|e| e.to_string())?;
-                        let q = metrics::quality::ssim(&img, &clean, Default::default())
-                            .map_err(|e| e.to_string())?;
+                        let p = metrics::quality::psnr(&img, &clean)?;
+                        let q = metrics::quality::ssim(&img, &clean, Default::default())?;
                         Ok((p.min(metrics::quality::PSNR_CAP), q))
                     };
                     match one() {

@@ -221,7 +221,7 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
                         Err(e) => failures
                             .entry((di, ci, mi))
                             .or_default()
-                            .push((s.id.clone(), one_line(&e))),
+                            .push((s.id.clone(), one_line(&e.to_string()))),
                     }
                     (hooks.tick)(&format!("{} {}", m.label, s.id));
                 }

@@ -3,20 +3,123 @@
 
 use crate::run::{Cell, Results};
 use crate::tables::{Stat, Table, columns, stat};
+use serde::{Deserialize, Serialize};
 
-/// Seed groups add their standard deviation and count; `value` is then their mean.
+/// One line of `table.csv`. Seed groups add their standard deviation and count; `value` is
+/// then their mean. Numbers are kept as written (full precision, empty when absent).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableLine {
+    pub table: String,
+    pub dataset: String,
+    pub method: String,
+    pub condition: String,
+    pub metric: String,
+    pub value: String,
+    pub status: String,
+    pub std: String,
+    pub n: String,
+}
+
+pub const TABLE_HEADER: [&str; 9] = [
+    "table",
+    "dataset",
+    "method",
+    "condition",
+    "metric",
+    "value",
+    "status",
+    "std",
+    "n",
+];
+
+/// The leading columns of `per_sample.csv`; the metrics follow, one column each.
+pub const PER_SAMPLE_LEAD: [&str; 5] = ["dataset", "condition", "method", "sample_id", "status"];
+
+/// One line of `per_sample.csv`: a sample's metrics in the header's order (empty where the
+/// sample was not scored).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerSampleLine {
+    pub dataset: String,
+    pub condition: String,
+    pub method: String,
+    pub sample_id: String,
+    pub status: String,
+    pub metrics: Vec<String>,
+}
+
+/// One line of `metrics.csv`: what a metric key of `table.csv` and `per_sample.csv` means
+/// under a dataset's protocol (the metrics crate's [`metrics::MetricInfo`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MetricLine {
+    pub dataset: String,
+    pub protocol: String,
+    pub metric: String,
+    pub label: String,
+    /// pixels, metres, rate or ratio.
+    pub unit: String,
+    /// lower or higher.
+    pub better: String,
+    /// How the CSVs store a rate: `fraction` (0…1) or `percent` (×100); empty for the rest.
+    pub stored_as: String,
+}
+
+pub const METRICS_HEADER: [&str; 7] = [
+    "dataset",
+    "protocol",
+    "metric",
+    "label",
+    "unit",
+    "better",
+    "stored_as",
+];
+
+/// A unit enum's serde name (`pixels`, `lower`).
+fn word(v: &impl Serialize) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// `metrics.csv`: every metric key the run reports, per dataset, with its meaning.
+pub fn metrics_csv(r: &Results) -> String {
+    let mut lines: Vec<MetricLine> = Vec::new();
+    for ((di, _, _), c) in &r.cells {
+        let Cell::Scored(e) = c else { continue };
+        for (k, _) in &e.summary {
+            let dataset = &r.datasets[*di].name;
+            if lines
+                .iter()
+                .any(|l| &l.dataset == dataset && &l.metric == k)
+            {
+                continue;
+            }
+            let i = e.info(k);
+            lines.push(MetricLine {
+                dataset: dataset.clone(),
+                protocol: e.protocol.clone(),
+                metric: k.clone(),
+                label: i.label(),
+                unit: word(&i.unit),
+                better: word(&i.better),
+                stored_as: match (i.unit, i.stored_percent) {
+                    (metrics::Unit::Rate, false) => "fraction".into(),
+                    (_, true) => "percent".into(),
+                    _ => String::new(),
+                },
+            });
+        }
+    }
+    stereo_io::csv::write_rows(&METRICS_HEADER, lines)
+}
+
+/// `table.csv`'s text.
 pub fn csv(r: &Results, tables: &[Table]) -> String {
-    let mut s = stereo_io::csv::line(&[
-        "table",
-        "dataset",
-        "method",
-        "condition",
-        "metric",
-        "value",
-        "status",
-        "std",
-        "n",
-    ]);
+    stereo_io::csv::write_rows(&TABLE_HEADER, table_lines(r, tables))
+}
+
+fn table_lines(r: &Results, tables: &[Table]) -> Vec<TableLine> {
+    let mut out = Vec::new();
     for t in tables {
         for row in &t.rows {
             for (ci, k) in columns(t) {
@@ -43,26 +146,26 @@ pub fn csv(r: &Results, tables: &[Table]) -> String {
                         (String::new(), "ok".into(), String::new(), String::new())
                     }
                 };
-                s.push_str(&stereo_io::csv::line(&[
-                    t.kind.to_string(),
-                    r.datasets[ci.0].name.clone(),
-                    row.label.clone(),
-                    r.conditions[ci.1].name.clone(),
-                    k,
+                out.push(TableLine {
+                    table: t.kind.to_string(),
+                    dataset: r.datasets[ci.0].name.clone(),
+                    method: row.label.clone(),
+                    condition: r.conditions[ci.1].name.clone(),
+                    metric: k,
                     value,
                     status,
                     std,
                     n,
-                ]));
+                });
             }
         }
     }
-    s
+    out
 }
 
 /// Every sample's metrics: dataset, condition, method, sample id, status, then the metrics.
 pub fn per_sample_csv(r: &Results) -> String {
-    let mut s = String::new();
+    let mut lines = Vec::new();
     let mut keys: Vec<String> = Vec::new();
     for c in r.cells.values() {
         if let Cell::Scored(e) = c
@@ -75,36 +178,31 @@ pub fn per_sample_csv(r: &Results) -> String {
             }
         }
     }
-    let mut header: Vec<String> = ["dataset", "condition", "method", "sample_id", "status"]
-        .iter()
-        .map(|x| x.to_string())
-        .collect();
-    header.extend(keys.iter().cloned());
-    s.push_str(&stereo_io::csv::line(&header));
+    let mut header: Vec<&str> = PER_SAMPLE_LEAD.to_vec();
+    header.extend(keys.iter().map(String::as_str));
     for ((di, ci, mi), c) in &r.cells {
-        let lead = |id: &str, status: &str| {
-            vec![
-                r.datasets[*di].name.clone(),
-                r.conditions[*ci].name.clone(),
-                r.models[*mi].label.clone(),
-                id.to_string(),
-                status.to_string(),
-            ]
+        let lead = |id: &str, status: String, metrics: Vec<String>| PerSampleLine {
+            dataset: r.datasets[*di].name.clone(),
+            condition: r.conditions[*ci].name.clone(),
+            method: r.models[*mi].label.clone(),
+            sample_id: id.to_string(),
+            status,
+            metrics,
         };
         match c {
             Cell::Scored(e) => {
                 for ps in &e.per_sample {
-                    let mut row = lead(&ps.id, "ok");
-                    for k in &keys {
-                        row.push(
+                    let metrics = keys
+                        .iter()
+                        .map(|k| {
                             ps.metrics
                                 .iter()
                                 .find(|(n, _)| n == k)
                                 .map(|(_, v)| format!("{v}"))
-                                .unwrap_or_default(),
-                        );
-                    }
-                    s.push_str(&stereo_io::csv::line(&row));
+                                .unwrap_or_default()
+                        })
+                        .collect();
+                    lines.push(lead(&ps.id, "ok".into(), metrics));
                 }
             }
             Cell::Failed(why) => {
@@ -114,12 +212,10 @@ pub fn per_sample_csv(r: &Results) -> String {
                         .and_then(|f| f.iter().find(|(i, _)| i == id))
                         .map(|(_, w)| format!("failed: {w}"))
                         .unwrap_or_else(|| format!("not scored: {why}"));
-                    let mut row = lead(id, &reason);
-                    row.extend(keys.iter().map(|_| String::new()));
-                    s.push_str(&stereo_io::csv::line(&row));
+                    lines.push(lead(id, reason, vec![String::new(); keys.len()]));
                 }
             }
         }
     }
-    s
+    stereo_io::csv::write_rows(&header, lines)
 }

@@ -72,56 +72,18 @@ pub(crate) fn stat(r: &Results, col: Col, row: &Row, key: &str) -> Stat {
     }
 }
 
-fn higher_is_better(key: &str) -> bool {
-    key.starts_with("delta") || key.starts_with("density")
+/// What `key` means (label, unit, direction), as the metrics crate defines its keys.
+fn info(key: &str) -> metrics::MetricInfo {
+    metrics::MetricInfo::of::<&str>(key, &[])
 }
 
-fn is_rate(key: &str) -> bool {
-    ["bad", "d1", "p1", "density"]
-        .iter()
-        .any(|p| key.starts_with(p))
+fn higher_is_better(key: &str) -> bool {
+    info(key).higher_is_better()
 }
 
 /// Column label: `EPE`, `P1 (%)`, `δ3 (%)`, `EPE noc`, …
 pub fn metric_label(key: &str) -> String {
-    let upper = [
-        "epe", "rmse", "mae", "srd", "ard", "silog", "d1", "p1", "rms",
-    ];
-    let (head, tail) = key.split_once('_').unwrap_or((key, ""));
-    let mut s = if let Some(n) = head.strip_prefix("delta") {
-        format!("δ{n}")
-    } else if upper.contains(&head) {
-        head.to_uppercase()
-    } else {
-        head.to_string()
-    };
-    if !tail.is_empty() {
-        s.push(' ');
-        s.push_str(&tail.replace('_', " "));
-    }
-    if is_rate(key) || key.starts_with("delta") {
-        s.push_str(" (%)");
-    }
-    s
-}
-
-/// The factor from a report's value to the shown one: rates in percent unless already.
-fn scale(r: &metrics::EvalReport, key: &str) -> f64 {
-    let rate = is_rate(key) || key.starts_with("delta");
-    if rate && !r.percent_keys.iter().any(|k| k == key) {
-        100.0
-    } else {
-        1.0
-    }
-}
-
-/// Rates with 2 decimals, the rest with 3.
-fn decimals(key: &str) -> usize {
-    if is_rate(key) || key.starts_with("delta") {
-        2
-    } else {
-        3
-    }
+    info(key).label()
 }
 
 /// A value as the tables print it: rates in percent with 2 decimals, the rest with 3.
@@ -130,8 +92,9 @@ pub fn value(r: &metrics::EvalReport, key: &str) -> Option<(f64, String)> {
     if !v.is_finite() {
         return None;
     }
-    let shown = v * scale(r, key);
-    Some((shown, format!("{shown:.*}", decimals(key))))
+    let i = r.info(key);
+    let shown = v * i.scale();
+    Some((shown, format!("{shown:.*}", i.decimals())))
 }
 
 /// Every table of a run, in a fixed order.
@@ -290,10 +253,11 @@ fn cell_text(r: &Results, col: Col, row: &Row, key: &str) -> (String, Option<f64
         // The mark compares shown values, so a single row and a seed group's mean agree in unit.
         Stat::Value(v, None) => (
             value(e, key).map(|x| x.1).unwrap_or_default(),
-            Some(v * scale(e, key)),
+            Some(v * e.info(key).scale()),
         ),
         Stat::Value(v, Some((sd, _))) => {
-            let (k, d) = (scale(e, key), decimals(key));
+            let i = e.info(key);
+            let (k, d) = (i.scale(), i.decimals());
             (format!("{:.d$} ± {:.d$}", v * k, sd * k), Some(v * k))
         }
         Stat::Failed(_) => ("failed".into(), None),
@@ -348,7 +312,7 @@ pub fn markdown(r: &Results, tables: &[Table]) -> String {
         let _ = writeln!(s, "## {}\n", t.title);
         let mut header = vec!["Method".to_string()];
         header.extend(cols.iter().map(|(ci, k)| {
-            let arrow = if higher_is_better(k) { "↑" } else { "↓" };
+            let arrow = info(k).arrow();
             if is_sweep(t) {
                 group_label(r, t, *ci)
             } else {
@@ -443,7 +407,7 @@ pub fn latex(r: &Results, tables: &[Table]) -> String {
             if is_sweep(t) {
                 tex_escape(&group_label(r, t, *ci))
             } else {
-                let arrow = if higher_is_better(k) { "↑" } else { "↓" };
+                let arrow = info(k).arrow();
                 tex_escape(&format!("{}{arrow}", metric_label(k)))
             }
         }));

@@ -147,7 +147,8 @@ pub fn read_config(path: &Path, sets: &[String]) -> Result<ConfigText, TrainErro
         path: path.to_path_buf(),
         reason,
     };
-    let mut table: toml::Table = toml::from_str(&text).map_err(|e| fail(e.to_string()))?;
+    let mut table: toml::Table =
+        toml::from_str(&text).map_err(|e| TrainError::in_config(path, e))?;
     let mut hashed = text.clone();
     for set in sets {
         let (key, value) = set
@@ -183,18 +184,21 @@ pub fn split(table: &toml::Table) -> Result<(RunConfig, toml::Table), TrainError
             rest.insert(k.clone(), v.clone());
         }
     }
-    let run = RunConfig::deserialize(run).map_err(|e| TrainError::Config(e.to_string()))?;
+    let run = RunConfig::deserialize(run).map_err(TrainError::RunKeys)?;
     Ok((run, rest))
 }
 
 /// The `[model]` table of a network's keys: its `preset` (default: the `network` name) and the
 /// fields that override the preset's.
-pub fn model_preset(network: &str, model: &toml::Table) -> Result<(String, toml::Table), String> {
+pub fn model_preset(
+    network: &str,
+    model: &toml::Table,
+) -> Result<(String, toml::Table), TrainError> {
     let mut rest = model.clone();
     let preset = match rest.remove("preset") {
         None => network.to_string(),
         Some(toml::Value::String(s)) => s,
-        Some(v) => return Err(format!("model.preset = {v}: a string")),
+        Some(v) => return Err(TrainError::Config(format!("model.preset = {v}: a string"))),
     };
     Ok((preset, rest))
 }
@@ -204,8 +208,8 @@ pub fn model_preset(network: &str, model: &toml::Table) -> Result<(String, toml:
 pub fn override_fields<C: Serialize + serde::de::DeserializeOwned>(
     base: &C,
     overrides: toml::Table,
-) -> Result<C, String> {
-    let mut merged = toml::Table::try_from(base).map_err(|e| e.to_string())?;
+) -> Result<C, TrainError> {
+    let mut merged = toml::Table::try_from(base).map_err(TrainError::ConfigTable)?;
     merged.extend(overrides);
-    C::deserialize(merged).map_err(|e| format!("model: {e}"))
+    C::deserialize(merged).map_err(TrainError::ModelKeys)
 }

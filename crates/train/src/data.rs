@@ -111,14 +111,23 @@ pub struct Item {
 /// a large dataset is better cropped and rendered by `synth` first).
 pub struct Pool {
     pub items: Vec<Item>,
+    /// The cameras' height above the ground where the data has one (a height fog profile
+    /// without `camera_height=…` takes it): a dataset's, or FlyingShapes' at one size.
+    pub camera: Option<fogsynth::spec::CameraHeight>,
 }
 
-fn data_err(e: impl std::fmt::Display) -> TrainError {
-    TrainError::Data(e.to_string())
+fn data_err(reason: impl Into<String>) -> TrainError {
+    TrainError::Data(reason.into())
+}
+
+/// `Data` for an error value, kept as the source.
+fn data_source(e: impl std::error::Error + Send + Sync + 'static) -> TrainError {
+    TrainError::DataSource(Box::new(e))
 }
 
 impl Pool {
     pub fn load(cfg: &DataConfig) -> Result<Self, TrainError> {
+        let mut camera = None;
         let items = match cfg.source.as_str() {
             "flyingshapes" => {
                 if cfg.count == 0 {
@@ -138,7 +147,7 @@ impl Pool {
                 let mut pool = 0u64;
                 for (k, scene) in scenes.iter().enumerate() {
                     let n = cfg.count / scenes.len() + usize::from(k < cfg.count % scenes.len());
-                    flyingshapes::check(scene, n.max(1)).map_err(data_err)?;
+                    flyingshapes::check(scene, n.max(1)).map_err(data_source)?;
                     // The pool keeps every pair: two float RGB views and two disparities a scene.
                     pool = pool.saturating_add(
                         (n as u64).saturating_mul(scene.width as u64 * scene.height as u64 * 32),
@@ -148,6 +157,9 @@ impl Pool {
                     pool,
                     "the FlyingShapes training pool (data.count)",
                 )?;
+                if let [one] = scenes.as_slice() {
+                    camera = Some((one.camera_height(), 0.0));
+                }
                 let calibs: Vec<_> = scenes.iter().map(flyingshapes::calibration).collect();
                 (0..cfg.count)
                     .into_par_iter()
@@ -165,24 +177,30 @@ impl Pool {
                     })
                     .collect()
             }
-            "dataset" => load_dataset(cfg)?,
+            "dataset" => {
+                let (items, cam) = load_dataset(cfg)?;
+                camera = cam;
+                items
+            }
             other => {
                 return Err(data_err(format!(
                     "data.source = {other:?}: flyingshapes or dataset"
                 )));
             }
         };
-        Ok(Pool { items })
+        Ok(Pool { items, camera })
     }
 }
 
-fn load_dataset(cfg: &DataConfig) -> Result<Vec<Item>, TrainError> {
+type Loaded = (Vec<Item>, Option<fogsynth::spec::CameraHeight>);
+
+fn load_dataset(cfg: &DataConfig) -> Result<Loaded, TrainError> {
     let root = cfg
         .root
         .as_ref()
         .ok_or_else(|| data_err("data.source = \"dataset\" needs data.root"))?;
     let kind = match &cfg.layout {
-        Some(l) => Some(LayoutKind::parse(l).map_err(data_err)?),
+        Some(l) => Some(LayoutKind::parse(l).map_err(data_source)?),
         None => None,
     };
     let mut ds = layout::discover(root, kind, &LayoutOptions::default())?;
@@ -200,7 +218,9 @@ fn load_dataset(cfg: &DataConfig) -> Result<Vec<Item>, TrainError> {
         )?),
         None => None,
     };
-    ds.samples
+    let camera = fogsynth::spec::camera_height(&ds);
+    let items = ds
+        .samples
         .par_iter()
         .map(|s| {
             let clean = s.read_pair()?;
@@ -230,7 +250,8 @@ fn load_dataset(cfg: &DataConfig) -> Result<Vec<Item>, TrainError> {
                 disp_left,
             })
         })
-        .collect()
+        .collect::<Result<_, TrainError>>()?;
+    Ok((items, camera))
 }
 
 /// A batch on the host: images `[B, 3, H, W]` in 0…255 (8-bit values), disparity and mask
@@ -562,10 +583,14 @@ impl Sampler {
     }
 }
 
-/// The fog plan of a `[fog]` table, if any.
-pub fn fog_plan(spec: Option<&FogSpec>, seed: u64) -> Result<Option<FogPlan>, TrainError> {
+/// The fog plan of a `[fog]` table, if any, for data whose camera sits at `camera`.
+pub fn fog_plan(
+    spec: Option<&FogSpec>,
+    seed: u64,
+    camera: Option<fogsynth::spec::CameraHeight>,
+) -> Result<Option<FogPlan>, TrainError> {
     Ok(match spec {
-        Some(s) => Some(s.plan(seed)?),
+        Some(s) => Some(s.plan_for(seed, camera)?),
         None => None,
     })
 }
@@ -584,7 +609,7 @@ mod tests {
         let spec = FogSpec::visibility(30.0);
         Sampler {
             pool: Pool::load(&data).unwrap(),
-            fog: fog_plan(Some(&spec), 3).unwrap(),
+            fog: fog_plan(Some(&spec), 3, None).unwrap(),
             augment: AugmentConfig {
                 crop: [32, 48],
                 ..Default::default()

@@ -1,4 +1,4 @@
-//! A run's `log.csv` and `training.png`. One row per step: the learning rate, the total loss,
+//! A run's `log.csv` and its curves, `training.png` and `training.svg`. One row per step: the learning rate, the total loss,
 //! the network's own columns (its loss terms and a score on the batch), the validation scores
 //! where the step validated, and the step's time, last so that everything before it is
 //! deterministic.
@@ -7,6 +7,7 @@
 //! the curves draw one panel per measure.
 
 use crate::error::TrainError;
+use figures::Figure;
 use figures::lines::{Chart, Series, draw};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -187,6 +188,23 @@ fn smooth(points: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
 /// `training.png`: the total loss and the batch score `batch_metric` (window means, a panel
 /// each), then one panel per validation measure with a line per condition.
 pub fn curves_png(rows: &[Row], batch_metric: Option<&str>) -> Vec<u8> {
+    curves_figure(rows, batch_metric).png()
+}
+
+/// Writes the curves as `png` and, beside it with the same stem, as SVG; each atomically.
+pub fn write_curves(
+    png: &Path,
+    rows: &[Row],
+    batch_metric: Option<&str>,
+) -> Result<(), TrainError> {
+    for (ext, bytes) in curves_figure(rows, batch_metric).outputs() {
+        stereo_io::atomic::write_bytes_atomic(&png.with_extension(ext), &bytes)?;
+    }
+    Ok(())
+}
+
+/// The curves of [`curves_png`] as a figure, for its PNG and SVG.
+pub fn curves_figure(rows: &[Row], batch_metric: Option<&str>) -> Figure {
     let w = (rows.len() / 200).max(1);
     let pick = |name: &str, w: usize| {
         smooth(
@@ -255,7 +273,7 @@ pub fn curves_png(rows: &[Row], batch_metric: Option<&str>) -> Vec<u8> {
                 .collect(),
         });
     }
-    draw(&charts).png()
+    draw(&charts)
 }
 
 #[cfg(test)]
@@ -320,6 +338,29 @@ mod tests {
             (l.get("epe"), l.get("val_epe_fog"), l.get("dist")),
             (Some(3.0), Some(4.0), None)
         );
+    }
+
+    #[test]
+    fn the_curves_are_written_as_png_and_svg_with_the_same_stem() {
+        let text = "step,lr,total,epe,val_epe_clean,val_epe_fog,ms\n\
+                    1,0.1,4.0,3.0,,,1\n2,0.1,3.0,2.5,2.0,2.5,1\n4,0.1,2.0,2.0,1.5,2.0,1\n";
+        let r = rows(text);
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("training.png");
+        write_curves(&png, &r, Some("epe")).unwrap();
+        let svg = std::fs::read_to_string(dir.path().join("training.svg")).unwrap();
+        assert_eq!(std::fs::read(&png).unwrap(), curves_png(&r, Some("epe")));
+        for want in [
+            ">total loss (means of 1 steps)</text>",
+            ">validation epe</text>",
+            ">clean</text>",
+            ">fog</text>",
+            "<polyline ",
+        ] {
+            assert!(svg.contains(want), "{want} not in the SVG");
+        }
+        // Nothing but the two files (no temporaries left behind).
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }
 
     #[test]

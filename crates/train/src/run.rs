@@ -168,11 +168,14 @@ impl Run {
         sets: &[String],
     ) -> Result<(Run, toml::Table), TrainError> {
         let text = crate::read_config(config_path, sets)?;
-        let in_file = |e: TrainError| TrainError::ConfigFile {
-            path: config_path.to_path_buf(),
-            reason: match e {
-                TrainError::Config(reason) => reason,
-                other => other.to_string(),
+        let in_file = |e: TrainError| match e {
+            TrainError::RunKeys(source) => TrainError::in_config(config_path, source),
+            e => TrainError::ConfigFile {
+                path: config_path.to_path_buf(),
+                reason: match e {
+                    TrainError::Config(reason) => reason,
+                    other => other.to_string(),
+                },
             },
         };
         let (cfg, rest) = crate::split(&text.table).map_err(in_file)?;
@@ -223,6 +226,7 @@ impl Run {
             self.log_path(),
             self.best_path(),
             self.curves_path(),
+            self.curves_path().with_extension("svg"),
         ]
         .into_iter()
         .filter(|p| p.exists())
@@ -276,15 +280,13 @@ impl Run {
         }
     }
 
-    /// Redraws `training.png` from `log.csv`.
+    /// Redraws `training.png` and `training.svg` from `log.csv`.
     pub fn draw_curves(&self, batch_metric: Option<&str>) -> Result<(), TrainError> {
         let text = std::fs::read_to_string(self.log_path()).map_err(|e| TrainError::File {
             path: self.log_path(),
             source: e,
         })?;
-        let png = log::curves_png(&log::rows(&text), batch_metric);
-        stereo_io::atomic::write_bytes_atomic(&self.curves_path(), &png)?;
-        Ok(())
+        log::write_curves(&self.curves_path(), &log::rows(&text), batch_metric)
     }
 
     /// Trains `task`. `start` says whether to continue from `checkpoint.cfd`; `stop_after` ends
@@ -315,9 +317,10 @@ impl Run {
         for p in [&mut data.root, &mut data.fog_root].into_iter().flatten() {
             *p = self.resolve(p);
         }
+        let pool = Pool::load(&data)?;
         let sampler = Sampler {
-            pool: Pool::load(&data)?,
-            fog: fog_plan(self.cfg.fog.as_ref(), self.cfg.seed)?,
+            fog: fog_plan(self.cfg.fog.as_ref(), self.cfg.seed, pool.camera)?,
+            pool,
             augment: self.cfg.augment.clone(),
             batch: self.cfg.batch,
             seed: self.cfg.seed,

@@ -74,7 +74,7 @@ impl ValSet {
         let pool = Pool::load(&data)?;
         let plan = match cfg.fog.as_ref().or(run_fog) {
             // The fog's seed is the validation data's, so it never follows the training seed.
-            Some(s) => Some(s.plan(data.seed)?),
+            Some(s) => Some(s.plan_for(data.seed, pool.camera)?),
             None => None,
         };
         let mut items = Vec::with_capacity(pool.items.len());

@@ -5,6 +5,7 @@
 //! one). The two differ when images have very different numbers of valid pixels, which
 //! DrivingStereo's LiDAR maps do.
 
+use super::partial::Partial;
 use super::{Scored, TAUS};
 use crate::pixel::{Accum, accumulate};
 use crate::sample::EvalSample;
@@ -28,16 +29,16 @@ pub fn score(s: &EvalSample) -> Scored {
     Scored {
         metrics: metrics(&a, ""),
         valid_pixels: a.n as usize,
-        accs: vec![a],
+        partial: Partial::Pixels(a),
         ..Default::default()
     }
 }
 
 pub fn aggregate(scored: &[Scored]) -> Vec<(String, f64)> {
-    let mut total = Accum::new(TAUS.len());
-    for s in scored {
-        total.merge(&s.accs[0]);
-    }
+    let total = match Partial::total(scored.iter().map(|s| &s.partial)) {
+        Partial::Pixels(a) => a,
+        _ => Accum::new(TAUS.len()),
+    };
     let mut out = metrics(&total, "");
     // Images without a valid pixel have no per-image score.
     let per: Vec<&Scored> = scored.iter().filter(|s| s.valid_pixels > 0).collect();

@@ -5,6 +5,7 @@
 //! counts "_result" are restricted to pixels the original submission had.
 
 use super::Scored;
+use super::partial::{D1Counts, Kitti2015Counts, Partial};
 use crate::sample::EvalSample;
 
 /// The prediction the devkit scores (interpolated unless the MATLAB demo is emulated, which
@@ -33,10 +34,10 @@ fn submission(s: &EvalSample, interpolate: bool) -> (Vec<f32>, Vec<bool>) {
     (d, valid)
 }
 
-/// [err_bg, n_bg, err_bg_res, n_bg_res, err_fg, n_fg, err_fg_res, n_fg_res, err_all, n_all,
-/// err_all_res, n_all_res, sum|e|, n] for one GT map.
-fn counts_2015(gt: &[f32], est: &[f32], orig_valid: &[bool], fg: Option<&[bool]>) -> [f64; 14] {
-    let mut c = [0f64; 14];
+/// The devkit's counts on one GT map: outliers and pixels per region (over every valid GT
+/// pixel and over those the submission had), and the summed |e|.
+fn counts_2015(gt: &[f32], est: &[f32], orig_valid: &[bool], fg: Option<&[bool]>) -> D1Counts {
+    let mut c = D1Counts::default();
     for i in 0..gt.len() {
         let g = gt[i];
         if !(g.is_finite() && g >= 0.0) {
@@ -44,81 +45,85 @@ fn counts_2015(gt: &[f32], est: &[f32], orig_valid: &[bool], fg: Option<&[bool]>
         }
         let e = (g - est[i]).abs();
         let bad = (e > 3.0 && e / g.abs() > 0.05) as u8 as f64;
-        let base = if fg.is_some_and(|f| f[i]) { 4 } else { 0 };
-        for off in [base, 8] {
-            c[off] += bad;
-            c[off + 1] += 1.0;
+        let region = if fg.is_some_and(|f| f[i]) {
+            &mut c.fg
+        } else {
+            &mut c.bg
+        };
+        for r in [region, &mut c.all] {
+            r.err += bad;
+            r.n += 1.0;
             if orig_valid[i] {
-                c[off + 2] += bad;
-                c[off + 3] += 1.0;
+                r.err_result += bad;
+                r.n_result += 1.0;
             }
         }
-        c[12] += e as f64;
-        c[13] += 1.0;
+        c.abs_err_sum += e as f64;
+        c.n += 1.0;
     }
     c
 }
 
-fn d1_metrics(c: &[f64], suffix: &str, has_fg: bool) -> Vec<(String, f64)> {
+fn d1_metrics(c: &D1Counts, suffix: &str, has_fg: bool) -> Vec<(String, f64)> {
     let rate = |e: f64, n: f64| e / n.max(1.0);
     let nan_unless = |ok: bool, v: f64| if ok { v } else { f64::NAN };
     vec![
-        (format!("d1{suffix}"), rate(c[8], c[9])),
+        (format!("d1{suffix}"), rate(c.all.err, c.all.n)),
         (
             format!("d1_bg{suffix}"),
-            nan_unless(has_fg, rate(c[0], c[1])),
+            nan_unless(has_fg, rate(c.bg.err, c.bg.n)),
         ),
         (
             format!("d1_fg{suffix}"),
-            nan_unless(has_fg, rate(c[4], c[5])),
+            nan_unless(has_fg, rate(c.fg.err, c.fg.n)),
         ),
-        (format!("d1_result{suffix}"), rate(c[10], c[11])),
-        (format!("epe{suffix}"), c[12] / c[13]),
+        (
+            format!("d1_result{suffix}"),
+            rate(c.all.err_result, c.all.n_result),
+        ),
+        (format!("epe{suffix}"), c.abs_err_sum / c.n),
     ]
+}
+
+/// The share of valid GT pixels the submission itself had (before interpolation).
+fn density(c: &D1Counts) -> f64 {
+    c.all.n_result / c.all.n.max(1.0)
+}
+
+fn metrics_2015(k: &Kitti2015Counts) -> Vec<(String, f64)> {
+    let mut m = d1_metrics(&k.occ, "", k.has_fg);
+    m.push(("density".into(), density(&k.occ)));
+    if let Some(n) = &k.noc {
+        m.extend(d1_metrics(n, "_noc", k.has_fg));
+    }
+    m
 }
 
 pub fn score_2015(s: &EvalSample, interpolate: bool) -> Scored {
     let (est, orig) = submission(s, interpolate);
     let fg = s.foreground.as_deref();
-    let occ = counts_2015(&s.gt.data, &est, &orig, fg);
-    let noc = s
-        .gt_noc
-        .as_ref()
-        .map(|n| counts_2015(&n.data, &est, &orig, fg));
-    let mut metrics = d1_metrics(&occ, "", fg.is_some());
-    metrics.push(("density".into(), occ[11] / occ[9].max(1.0)));
-    let mut values = occ.to_vec();
-    if let Some(n) = &noc {
-        metrics.extend(d1_metrics(n, "_noc", fg.is_some()));
-        values.extend_from_slice(n);
-    }
-    values.push(fg.is_some() as u8 as f64);
+    let counts = Kitti2015Counts {
+        occ: counts_2015(&s.gt.data, &est, &orig, fg),
+        noc: s
+            .gt_noc
+            .as_ref()
+            .map(|n| counts_2015(&n.data, &est, &orig, fg)),
+        has_fg: fg.is_some(),
+    };
     Scored {
-        metrics,
-        values,
-        valid_pixels: occ[9] as usize,
+        metrics: metrics_2015(&counts),
+        valid_pixels: counts.occ.all.n as usize,
+        partial: Partial::Kitti2015(counts),
         ..Default::default()
     }
 }
 
 /// Counts pooled over all images, then divided once (the devkit's accumulators).
 pub fn aggregate_2015(scored: &[Scored]) -> Vec<(String, f64)> {
-    let has_fg = scored
-        .iter()
-        .all(|s| *s.values.last().expect("flag") == 1.0);
-    let has_noc = scored.iter().all(|s| s.values.len() == 29);
-    let sum = |range: std::ops::Range<usize>| -> Vec<f64> {
-        range
-            .map(|k| scored.iter().map(|s| s.values[k]).sum())
-            .collect()
-    };
-    let occ = sum(0..14);
-    let mut m = d1_metrics(&occ, "", has_fg);
-    m.push(("density".into(), occ[11] / occ[9].max(1.0)));
-    if has_noc {
-        m.extend(d1_metrics(&sum(14..28), "_noc", has_fg));
+    match Partial::total(scored.iter().map(|s| &s.partial)) {
+        Partial::Kitti2015(k) => metrics_2015(&k),
+        _ => vec![],
     }
-    m
 }
 
 /// Out (|e| > τ, τ = 1…5) and Avg (mean |e|) on one GT map, plus density, per image.

@@ -5,14 +5,15 @@ mod depth_protocols;
 mod drivingstereo;
 mod kitti;
 mod middlebury;
+pub mod partial;
 mod raft;
 mod sceneflow;
 
 use crate::depth::Binning;
 use crate::error::{MetricsError, Result};
-use crate::pixel::Accum;
 use crate::report::EvalReport;
 use crate::sample::EvalSample;
+pub use partial::Partial;
 use rayon::prelude::*;
 use stereo_io::LayoutKind;
 
@@ -57,8 +58,8 @@ pub enum Protocol {
 pub struct Scored {
     pub id: String,
     pub metrics: Vec<(String, f64)>,
-    pub accs: Vec<Accum>,
-    pub values: Vec<f64>,
+    /// What the protocol's aggregate pools of this sample.
+    pub partial: Partial,
     pub valid_pixels: usize,
 }
 
@@ -87,6 +88,14 @@ impl Protocol {
         "drivingstereo",
     ];
 
+    /// The error for a name no protocol has.
+    fn unknown_name(s: &str) -> MetricsError {
+        MetricsError::UnknownProtocol {
+            name: s.to_string(),
+            known: &Protocol::NAMES,
+        }
+    }
+
     /// Parses a protocol name; `raft-stereo` picks the validator of `layout`; `dssmd:batch=N`
     /// and `all:max=D` take a parameter.
     pub fn parse(s: &str, layout: Option<LayoutKind>) -> Result<Self> {
@@ -102,7 +111,7 @@ impl Protocol {
                         .strip_prefix(&format!("{key}="))
                         .and_then(|v| v.parse::<f64>().ok())
                         .filter(|v| *v > 0.0)
-                        .ok_or_else(|| MetricsError::UnknownProtocol(s.to_string()))?;
+                        .ok_or_else(|| Self::unknown_name(s))?;
                     Ok(Some(v))
                 }
             }
@@ -138,7 +147,7 @@ impl Protocol {
             "all" => Protocol::All {
                 max_disp: num("max")?.map(|v| v as f32),
             },
-            _ => return Err(MetricsError::UnknownProtocol(s.to_string())),
+            _ => return Err(Self::unknown_name(s)),
         })
     }
 

@@ -4,6 +4,7 @@
 //! Middlebury (τ = 2, every finite GT pixel: its nocc mask has no effect) and ETH3D (τ = 1,
 //! gt < 512).
 
+use super::partial::Partial;
 use super::{RaftSet, Scored};
 use crate::pixel::accumulate;
 use crate::sample::EvalSample;
@@ -25,7 +26,7 @@ pub fn score(s: &EvalSample, set: RaftSet) -> Scored {
     Scored {
         metrics: vec![("epe".into(), a.epe()), (key.into(), a.bad_rate(0))],
         valid_pixels: a.n as usize,
-        accs: vec![a],
+        partial: Partial::Pixels(a),
         ..Default::default()
     }
 }
@@ -35,10 +36,10 @@ pub fn aggregate(scored: &[Scored], set: RaftSet) -> Vec<(String, f64)> {
     let epe = scored.iter().map(|s| s.metrics[0].1).sum::<f64>() / scored.len() as f64;
     let out = match set {
         RaftSet::Kitti | RaftSet::Things => {
-            let (bad, n) = scored.iter().fold((0.0, 0.0), |(b, n), s| {
-                (b + s.accs[0].bad[0], n + s.accs[0].n)
-            });
-            bad / n
+            match Partial::total(scored.iter().map(|s| &s.partial)) {
+                Partial::Pixels(a) => a.bad[0] / a.n,
+                _ => f64::NAN,
+            }
         }
         RaftSet::Middlebury | RaftSet::Eth3d => {
             scored.iter().map(|s| s.metrics[1].1).sum::<f64>() / scored.len() as f64

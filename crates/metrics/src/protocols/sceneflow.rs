@@ -1,5 +1,6 @@
 //! Pooled disparity metrics (SceneFlow protocol and `all`), and the first author's DSSMD code.
 
+use super::partial::{DssmdCounts, Partial};
 use super::{Scored, TAUS};
 use crate::pixel::{Accum, accumulate, scored};
 use crate::sample::EvalSample;
@@ -22,17 +23,16 @@ pub fn score_pooled(s: &EvalSample, keep: impl Fn(f32) -> bool + Sync) -> Scored
     Scored {
         metrics: pooled_metrics(&a),
         valid_pixels: a.n as usize,
-        accs: vec![a],
+        partial: Partial::Pixels(a),
         ..Default::default()
     }
 }
 
 pub fn aggregate_pooled(scored: &[Scored]) -> Vec<(String, f64)> {
-    let mut total = Accum::new(TAUS.len());
-    for s in scored {
-        total.merge(&s.accs[0]);
+    match Partial::total(scored.iter().map(|s| &s.partial)) {
+        Partial::Pixels(total) => pooled_metrics(&total),
+        _ => pooled_metrics(&Accum::new(TAUS.len())),
     }
-    pooled_metrics(&total)
 }
 
 /// The DSSMD validation metrics on one image, as partial sums:
@@ -72,7 +72,15 @@ pub fn score_dssmd(s: &EvalSample, max_disp: f32) -> Scored {
             ("p1_value".into(), p1v / (n_gt + EPS)),
             ("d1".into(), d1 / (n_gt + EPS)),
         ],
-        values: vec![epe_sum, epe_n, p1_all, all, p1v, n_gt, d1],
+        partial: Partial::Dssmd(DssmdCounts {
+            epe_sum,
+            epe_n,
+            p1_all,
+            all,
+            p1_valid: p1v,
+            d1,
+            n_gt,
+        }),
         valid_pixels: epe_n as usize,
         ..Default::default()
     }
@@ -85,12 +93,14 @@ pub fn aggregate_dssmd(scored: &[Scored], batch: usize) -> Vec<(String, f64)> {
     let mut acc = [0f64; 4];
     let mut weight = 0f64;
     for chunk in scored.chunks(batch) {
-        let sum = |k: usize| chunk.iter().map(|s| s.values[k]).sum::<f64>();
+        let Partial::Dssmd(c) = Partial::total(chunk.iter().map(|s| &s.partial)) else {
+            continue;
+        };
         let vals = [
-            sum(0) / (sum(1) + EPS),
-            sum(2) / sum(3),
-            sum(4) / (sum(5) + EPS),
-            sum(6) / (sum(5) + EPS),
+            c.epe_sum / (c.epe_n + EPS),
+            c.p1_all / c.all,
+            c.p1_valid / (c.n_gt + EPS),
+            c.d1 / (c.n_gt + EPS),
         ];
         for (a, v) in acc.iter_mut().zip(vals) {
             *a += v * chunk.len() as f64;

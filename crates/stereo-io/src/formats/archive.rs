@@ -24,7 +24,8 @@ pub fn read_entry(
             "declares {declared} bytes from {compressed} compressed ones (a decompression bomb)"
         )));
     }
-    crate::memory::ensure_fits(declared, "a zip entry").map_err(|e| bomb(e.to_string()))?;
+    crate::memory::ensure_fits(declared, "a zip entry")
+        .map_err(|e| Error::new(ErrorKind::InvalidData, e))?;
     let mut out = Vec::with_capacity(declared as usize);
     entry.take(declared + 1).read_to_end(&mut out)?;
     if out.len() as u64 != declared {

@@ -4,6 +4,13 @@ use crate::error::{IoError, Result};
 use exr::prelude::*;
 use std::path::Path;
 
+fn decode_err(path: &Path, source: exr::error::Error) -> IoError {
+    IoError::ExrDecode {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
 fn bad(path: &Path, reason: impl Into<String>) -> IoError {
     IoError::Exr {
         path: path.to_path_buf(),
@@ -21,8 +28,7 @@ fn check_sizes(path: &Path) -> Result<()> {
     let file_len = std::fs::metadata(path)
         .map_err(|e| IoError::open(path, e))?
         .len();
-    let meta =
-        exr::meta::MetaData::read_from_file(path, false).map_err(|e| bad(path, e.to_string()))?;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| decode_err(path, e))?;
     let mut total: u64 = 0;
     for h in &meta.headers {
         let (w, hh) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
@@ -57,7 +63,7 @@ pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| bad(path, e.to_string()))?;
+        .map_err(|e| decode_err(path, e))?;
     let layer = image.layer_data;
     let size = layer.size;
     let list = &layer.channel_data.list;
@@ -90,6 +96,6 @@ pub fn encode(path: &Path, width: usize, height: usize, data: &[f32]) -> Result<
     let mut buf = std::io::Cursor::new(Vec::new());
     img.write()
         .to_buffered(&mut buf)
-        .map_err(|e| bad(path, e.to_string()))?;
+        .map_err(|e| decode_err(path, e))?;
     Ok(buf.into_inner())
 }

@@ -76,13 +76,16 @@ impl LayoutKind {
         }
     }
 
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+    pub fn parse(s: &str) -> std::result::Result<Self, crate::error::ParseError> {
         LayoutKind::ALL
             .into_iter()
             .find(|l| l.name() == s)
             .ok_or_else(|| {
                 let names: Vec<&str> = LayoutKind::ALL.iter().map(|l| l.name()).collect();
-                format!("unknown layout {s:?}; known: {}", names.join(", "))
+                crate::error::ParseError::UnknownLayout {
+                    got: s.to_string(),
+                    known: names.join(", "),
+                }
             })
     }
 }

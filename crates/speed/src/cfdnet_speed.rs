@@ -3,6 +3,7 @@
 //! disparity, the sequence loss, backward, an AdamW update), for `fogbench bench-cfdnet`.
 //! One configuration per process, so the peak memory is that configuration's.
 
+use crate::dehaze_speed::read_back;
 use crate::error::{BenchError, Result};
 use crate::net_speed::NetTiming;
 use burn::optim::{AdamWConfig, GradientsParams};
@@ -17,13 +18,23 @@ pub enum Phase {
     TrainStep,
 }
 
+impl Phase {
+    /// The phase's name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Inference => "inference",
+            Phase::TrainStep => "train-step",
+        }
+    }
+}
+
 impl std::str::FromStr for Phase {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = BenchError;
+    fn from_str(s: &str) -> Result<Self> {
         match s {
             "inference" => Ok(Phase::Inference),
             "train-step" => Ok(Phase::TrainStep),
-            _ => Err(format!("phase {s:?}: inference or train-step")),
+            _ => Err(BenchError::UnknownPhase(s.to_string())),
         }
     }
 }
@@ -49,15 +60,27 @@ pub fn measure(
     iters: usize,
     reps: usize,
 ) -> Result<NetTiming> {
-    let cfg = RaftStereoConfig::preset(preset)
-        .ok_or_else(|| BenchError::Other(format!("unknown preset {preset:?}")))?;
+    let cfg = RaftStereoConfig::preset(preset).ok_or_else(|| BenchError::UnknownPreset {
+        kind: "cfdnet",
+        preset: preset.to_string(),
+        known: cfdnet::config::PRESETS.to_vec(),
+    })?;
     let f = 32.max(cfg.factor() * 8);
     if h % f != 0 || w % f != 0 {
-        return Err(BenchError::Other(format!(
-            "size {w}x{h} must be a multiple of {f} for {preset}"
-        )));
+        return Err(BenchError::Size {
+            network: preset.to_string(),
+            h,
+            w,
+            multiple: f,
+        });
     }
-    let dev = cfdnet::device::device("cpu").map_err(|e| BenchError::Other(e.to_string()))?;
+    if iters == 0 {
+        return Err(BenchError::Config {
+            network: preset.to_string(),
+            reason: "0 iterations".into(),
+        });
+    }
+    let dev = cfdnet::device::device("cpu")?;
     dev.seed(0);
     let mut times = Vec::new();
     match phase {
@@ -70,8 +93,9 @@ pub fn measure(
             for k in 0..=reps.max(1) {
                 let t = std::time::Instant::now();
                 let out = net.forward(l.clone(), r.clone(), iters, true);
-                let d = out.disparities.last().cloned().expect("iterations > 0");
-                let _: Vec<f32> = d.into_data().try_to_vec().unwrap_or_default();
+                if let Some(d) = out.disparities.last().cloned() {
+                    read_back(d)?;
+                }
                 if k > 0 {
                     times.push(t.elapsed().as_secs_f64());
                 }

@@ -25,7 +25,7 @@ pub(crate) fn read_back(t: Tensor<4>) -> Result<()> {
     t.into_data()
         .try_to_vec::<f32>()
         .map(|_| ())
-        .map_err(|e| BenchError::Other(format!("{e:?}")))
+        .map_err(BenchError::Tensor)
 }
 
 /// Seconds of each of `reps` runs of `f` after one warm-up run.
@@ -49,7 +49,10 @@ pub fn time(
     batch: usize,
     reps: usize,
 ) -> Result<NetTiming> {
-    cfg.validate().map_err(BenchError::Other)?;
+    cfg.validate().map_err(|source| BenchError::InvalidConfig {
+        network: cfg.name().into(),
+        source,
+    })?;
     let dev = Device::flex();
     dev.seed(0);
     let times = match mode {

@@ -15,7 +15,7 @@ pub fn time_frame(protocol: &Protocol, pred: &Path, gt: &Path, reps: usize) -> R
             let scored = protocol.score(&sample)?;
             Ok::<_, metrics::MetricsError>(protocol.aggregate(std::slice::from_ref(&scored)))
         });
-        r.map_err(|e| BenchError::Other(e.to_string()))?;
+        r?;
         t.push(s);
     }
     Ok(median(&t))
@@ -23,12 +23,11 @@ pub fn time_frame(protocol: &Protocol, pred: &Path, gt: &Path, reps: usize) -> R
 
 /// Median seconds to score an already loaded frame (no file reading).
 pub fn time_score_only(protocol: &Protocol, pred: &Path, gt: &Path, reps: usize) -> Result<f64> {
-    let sample = from_files("frame", pred, gt, None, None, None)
-        .map_err(|e| BenchError::Other(e.to_string()))?;
+    let sample = from_files("frame", pred, gt, None, None, None)?;
     let mut t = Vec::new();
     for _ in 0..reps {
         let (s, r) = time(|| protocol.score(&sample));
-        r.map_err(|e| BenchError::Other(e.to_string()))?;
+        r?;
         t.push(s);
     }
     Ok(median(&t))
@@ -39,7 +38,7 @@ pub fn time_folder(protocol: &Protocol, dir: &Path, n: usize, threads: usize) ->
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| BenchError::Other(e.to_string()))?;
+        .map_err(|source| BenchError::Threads { threads, source })?;
     let ids: Vec<String> = (0..n).map(|i| format!("{i:06}")).collect();
     let load = |id: &str| {
         from_files(
@@ -53,6 +52,6 @@ pub fn time_folder(protocol: &Protocol, dir: &Path, n: usize, threads: usize) ->
         .map(Some)
     };
     let (t, r) = time(|| pool.install(|| evaluate(protocol, &ids, &load, &|| {})));
-    r.map_err(|e| BenchError::Other(e.to_string()))?;
+    r?;
     Ok(t)
 }

@@ -2,6 +2,7 @@
 
 use crate::error::{BenchError, Result};
 use crate::perf::{median, time};
+use crate::process::{field, run_script};
 use matcher::{Matcher, StereoInput};
 use std::path::Path;
 use stereo_io::{DisparityMap, Image};
@@ -16,13 +17,11 @@ pub fn time_model(
 ) -> Result<(f64, DisparityMap)> {
     let mut input = StereoInput::new(left, right);
     input.max_disp = Some(max_disp);
-    let mut last = m
-        .predict(&input)
-        .map_err(|e| BenchError::Other(e.to_string()))?;
+    let mut last = m.predict(&input)?;
     let mut t = Vec::new();
     for _ in 0..reps {
         let (s, r) = time(|| m.predict(&input));
-        last = r.map_err(|e| BenchError::Other(e.to_string()))?;
+        last = r?;
         t.push(s);
     }
     Ok((median(&t), last))
@@ -45,8 +44,7 @@ pub fn model_memory(
     let mut input = StereoInput::new(left, right);
     input.max_disp = Some(max_disp);
     let before = crate::net_speed::rss_mb().unwrap_or(f64::NAN);
-    m.predict(&input)
-        .map_err(|e| BenchError::Other(e.to_string()))?;
+    m.predict(&input)?;
     let peak = crate::net_speed::peak_rss_mb().unwrap_or(f64::NAN);
     Ok(Memory {
         peak_mb: peak,
@@ -54,50 +52,36 @@ pub fn model_memory(
     })
 }
 
-/// Runs `benches/sgm_opencv.py` (OpenCV StereoSGBM) on the pair; returns the median seconds,
-/// its disparity and its memory.
+/// Runs `benches/sgm_opencv.py` of `base` (OpenCV StereoSGBM in `mode`, `sgbm` or `3way`) under
+/// `python` on the pair; returns the median seconds, its disparity and its memory.
 pub fn time_opencv(
     python: &str,
-    repo: &Path,
+    base: &Path,
     left: &Path,
     right: &Path,
     max_disp: usize,
     mode: &str,
     reps: usize,
 ) -> Result<(f64, DisparityMap, Memory)> {
-    let dir = tempfile::tempdir().map_err(|e| BenchError::Other(e.to_string()))?;
+    let dir = tempfile::tempdir().map_err(BenchError::Scratch)?;
     let out = dir.path().join("cv.pfm");
-    let o = std::process::Command::new(python)
-        .arg(repo.join("benches/sgm_opencv.py"))
-        .args([
-            left.display().to_string(),
-            right.display().to_string(),
-            max_disp.to_string(),
-            mode.to_string(),
-            reps.to_string(),
-            out.display().to_string(),
-        ])
-        .output()
-        .map_err(|e| BenchError::Other(format!("{python}: {e}")))?;
-    if !o.status.success() {
-        return Err(BenchError::Other(format!(
-            "OpenCV script failed: {}",
-            String::from_utf8_lossy(&o.stderr)
-                .lines()
-                .last()
-                .unwrap_or("")
-        )));
-    }
-    let text = String::from_utf8_lossy(&o.stdout).into_owned();
-    let field = |key: &str| -> Option<f64> {
-        text.split_whitespace()
-            .find_map(|t| t.strip_prefix(key))
-            .and_then(|v| v.parse().ok())
-    };
-    let t = field("median=").ok_or_else(|| BenchError::Other(format!("no timing in {text:?}")))?;
+    let script = base.join("benches/sgm_opencv.py");
+    let mut cmd = std::process::Command::new(python);
+    cmd.arg(&script).args([
+        left.display().to_string(),
+        right.display().to_string(),
+        max_disp.to_string(),
+        mode.to_string(),
+        reps.to_string(),
+        out.display().to_string(),
+    ]);
+    let text = run_script(cmd, &script)?;
+    let what = script.display().to_string();
+    let t = field(&what, &text, "median=")?;
+    let optional = |key: &str| field(&what, &text, key).unwrap_or(f64::NAN);
     let mem = Memory {
-        peak_mb: field("peak_mb=").unwrap_or(f64::NAN),
-        work_mb: field("work_mb=").unwrap_or(f64::NAN),
+        peak_mb: optional("peak_mb="),
+        work_mb: optional("work_mb="),
     };
     Ok((t, stereo_io::read_disparity(&out, None)?, mem))
 }

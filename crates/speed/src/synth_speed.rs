@@ -51,8 +51,9 @@ pub fn time_pair(
             Ok::<_, stereo_io::IoError>((l?, r?, dl?, dr?))
         });
         let (l, r, dl, dr) = r?;
-        let dl =
-            dl.ok_or_else(|| BenchError::Other(format!("sample {} has no left disparity", s.id)))?;
+        let dl = dl.ok_or_else(|| BenchError::NoGroundTruth {
+            sample: s.id.clone(),
+        })?;
         let (tf, fogged) = time(|| {
             fog_pair(
                 &PairInput {
@@ -80,7 +81,7 @@ pub fn time_pair(
                 .map_err(std::io::Error::other)?;
             Ok::<_, std::io::Error>(())
         });
-        w.map_err(|e| BenchError::Other(format!("writing to {}: {e}", scratch.display())))?;
+        w.map_err(BenchError::file(scratch))?;
         d.push(td);
         f.push(tf);
         e.push(te);
@@ -107,10 +108,10 @@ pub fn folder_throughput(ds: &Dataset, threads: usize, reps: usize) -> Result<f6
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| BenchError::Other(e.to_string()))?;
+        .map_err(|source| BenchError::Threads { threads, source })?;
     let mut rates = Vec::new();
     for _ in 0..reps {
-        let out = tempfile::tempdir().map_err(|e| BenchError::Other(e.to_string()))?;
+        let out = tempfile::tempdir().map_err(BenchError::Scratch)?;
         let job = SynthJob {
             dataset: ds,
             out: out.path(),

@@ -18,13 +18,19 @@ pub fn time(
     batch: usize,
     reps: usize,
 ) -> Result<NetTiming> {
-    cfg.validate().map_err(BenchError::Other)?;
+    let network = || cfg.name().to_string();
+    cfg.validate().map_err(|source| BenchError::InvalidConfig {
+        network: network(),
+        source,
+    })?;
     let m = cfg.multiple();
     if h % m != 0 || w % m != 0 {
-        return Err(BenchError::Other(format!(
-            "size {h}x{w}: {} needs multiples of {m}",
-            cfg.name()
-        )));
+        return Err(BenchError::Size {
+            network: network(),
+            h,
+            w,
+            multiple: m,
+        });
     }
     let dev = Device::flex();
     dev.seed(0);
@@ -35,13 +41,20 @@ pub fn time(
             let (l, r) = (uniform(shape, &dev), uniform(shape, &dev));
             timed_reps(reps, || {
                 let out = net.forward(l.clone(), r.clone());
-                read_back(out.disparities.last().cloned().expect("a disparity"))
+                match out.disparities.last().cloned() {
+                    Some(d) => read_back(d),
+                    None => Ok(()),
+                }
             })?
         }
         Mode::TrainStep => {
             let ad = dev.clone().autodiff();
             let mut net = JointNet::new(cfg, &dev).fork(&ad).train();
-            let losses = Losses::parse(cfg, toml::Table::new()).map_err(BenchError::Other)?;
+            let losses =
+                Losses::parse(cfg, toml::Table::new()).map_err(|source| BenchError::Joint {
+                    network: network(),
+                    source: Box::new(source),
+                })?;
             let mut optim = AdamWConfig::new().init();
             let one = |c: usize, v: f32| Tensor::<4>::full([batch, c, h, w], v, &ad);
             let b = JointBatch {
@@ -55,7 +68,10 @@ pub fn time(
             };
             timed_reps(reps, || {
                 let (loss, _, _) =
-                    batch_loss(&net, &losses, b.clone()).map_err(BenchError::Other)?;
+                    batch_loss(&net, &losses, b.clone()).map_err(|source| BenchError::Loss {
+                        network: network(),
+                        source: Box::new(source),
+                    })?;
                 let grads = GradientsParams::from_grads(loss.backward(), &net);
                 net = optim.step(1e-4, net.clone(), grads);
                 Ok(())
