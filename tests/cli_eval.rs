@@ -72,7 +72,7 @@ fn cross_check(root: &Path, id: &str, gt: &Path, protocols: &[&str], extra: &[St
         ]);
         let mut args: Vec<PathBuf> = vec!["score".into(), p.into(), pred.clone(), gt.to_path_buf()];
         args.extend(extra.iter().map(PathBuf::from));
-        let refs: Vec<&Path> = args.iter().map(|a| a.as_path()).collect();
+        let refs: Vec<&Path> = args.iter().map(std::path::PathBuf::as_path).collect();
         let theirs: serde_json::Value =
             serde_json::from_str(&run_reference("metrics.py", &refs).unwrap()).unwrap();
         for (k, v) in theirs.as_object().unwrap() {

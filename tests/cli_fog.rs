@@ -368,10 +368,10 @@ fn densify_makes_kitti_dense_and_synth_uses_it() {
     for (d, g) in dl.data.iter().zip(&gt.data) {
         if g.is_finite() {
             n += 1;
-            close += ((d - g).abs() < 1.0) as usize;
+            close += usize::from((d - g).abs() < 1.0);
         }
     }
-    assert!(close as f64 / n as f64 > 0.95);
+    assert!(close as f64 / f64::from(n) > 0.95);
     let bg = dir.path().join("bg");
     ok(&[
         "densify",
@@ -451,7 +451,7 @@ fn numpy_agrees(files: [&Path; 3], fog: [&str; 6]) {
 
 fn run_reference_args(script: &str, args: &[&str]) -> Option<String> {
     let paths: Vec<PathBuf> = args.iter().map(PathBuf::from).collect();
-    let refs: Vec<&Path> = paths.iter().map(|p| p.as_path()).collect();
+    let refs: Vec<&Path> = paths.iter().map(std::path::PathBuf::as_path).collect();
     run_reference(script, &refs)
 }
 

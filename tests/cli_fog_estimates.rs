@@ -46,9 +46,9 @@ fn synth_writes_the_transmission_of_both_views_and_never_a_stale_one() {
             let d = stereo_io::read_disparity(&data.join(format!("{gt}/{id}.pfm")), None).unwrap();
             assert_eq!((t.width, t.height), (96, 64));
             for (t, d) in t.data.iter().zip(&d.data).filter(|(_, d)| **d > 0.0) {
-                let want = (-beta * fb / *d as f64).exp();
+                let want = (-beta * fb / f64::from(*d)).exp();
                 assert!(
-                    (*t as f64 - want).abs() < 1e-5,
+                    (f64::from(*t) - want).abs() < 1e-5,
                     "{side} {id}: {t} vs {want}"
                 );
             }

@@ -796,7 +796,7 @@ fn zip_entry(name: &[u8], payload: &[u8], method: u16, declared: u32) -> Vec<u8>
 fn crc32(b: &[u8]) -> u32 {
     let mut c = !0u32;
     for &x in b {
-        c ^= x as u32;
+        c ^= u32::from(x);
         for _ in 0..8 {
             c = if c & 1 != 0 {
                 (c >> 1) ^ 0xedb8_8320

@@ -83,8 +83,7 @@ fn git_commit(dir: &Path) -> Option<String> {
 fn default_cache(out: &Path) -> PathBuf {
     out.parent()
         .filter(|p| !p.as_os_str().is_empty())
-        .map(|p| p.join("cache"))
-        .unwrap_or_else(|| PathBuf::from("cache"))
+        .map_or_else(|| PathBuf::from("cache"), |p| p.join("cache"))
 }
 
 fn execute(
@@ -106,7 +105,7 @@ fn execute(
         total: &|n| pb.set_length(n),
         tick: &|what| {
             pb.set_message(what.to_string());
-            pb.inc(1)
+            pb.inc(1);
         },
         training: &mut training,
     };
@@ -142,8 +141,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let stem = a
         .config
         .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "bench".into());
+        .map_or_else(|| "bench".into(), |s| s.to_string_lossy().into_owned());
     let out = a.out.unwrap_or_else(|| Path::new("results").join(&stem));
     stereo_io::ensure_not_input(&out, &[&a.config])?;
     let cache = a.cache.unwrap_or_else(|| default_cache(&out));
@@ -167,7 +165,7 @@ fn run_shard(cfg: &BenchConfig, cache: &Path, shard: (usize, usize)) -> anyhow::
         total: &|n| pb.set_length(n),
         tick: &|what| {
             pb.set_message(what.to_string());
-            pb.inc(1)
+            pb.inc(1);
         },
         training: &mut no_training,
     };

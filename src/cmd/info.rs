@@ -42,7 +42,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&info)?);
         return Ok(());
     }
-    let fmt = |v: Option<f32>| v.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
+    let fmt = |v: Option<f32>| v.map_or_else(|| "-".into(), |v| format!("{v:.3}"));
     println!("root            {}", info.root);
     println!("layout          {}", info.layout);
     println!("samples         {}", info.samples);
@@ -72,8 +72,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!(
         "valid fraction  {}",
         info.valid_fraction
-            .map(|v| format!("{v:.4}"))
-            .unwrap_or_else(|| "-".into())
+            .map_or_else(|| "-".into(), |v| format!("{v:.4}"))
     );
     Ok(())
 }

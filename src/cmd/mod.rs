@@ -187,7 +187,7 @@ pub fn check_threads(flag: &str, n: usize) -> anyhow::Result<()> {
     anyhow::ensure!(
         (1..=MAX_THREADS).contains(&n),
         "{flag} {n}: give 1 to {MAX_THREADS} threads (this machine has {})",
-        std::thread::available_parallelism().map_or(1, |n| n.get())
+        std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
     );
     Ok(())
 }

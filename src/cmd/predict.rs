@@ -131,9 +131,7 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
     let producer = format!(
         "predict {} max_disp={} format={}",
         ::models::identity(&a.model, Some(model.as_ref())),
-        max_disp
-            .map(|d| d.to_string())
-            .unwrap_or_else(|| "model".into()),
+        max_disp.map_or_else(|| "model".into(), |d| d.to_string()),
         a.format.extension()
     );
     let ledger = Ledger::open(&a.out)?;

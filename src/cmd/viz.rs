@@ -47,7 +47,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         } => {
             stereo_io::ensure_not_input(&output, &[&input])?;
             let d = read_disparity(&input, format)?;
-            let max = max_disp.unwrap_or_else(|| d.range().map(|r| r.1).unwrap_or(1.0).max(1.0));
+            let max = max_disp.unwrap_or_else(|| d.range().map_or(1.0, |r| r.1).max(1.0));
             let rgb = disparity_rgb(&d.data, max, colormap);
             stereo_io::image::write_rgb8_png(&output, d.width, d.height, &rgb)?;
             println!(

@@ -55,8 +55,7 @@ pub fn python_with_numpy() -> Option<Command> {
     let ok = Command::new("python3")
         .args(["-c", "import numpy"])
         .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
+        .is_ok_and(|o| o.status.success());
     if ok {
         return Some(Command::new("python3"));
     }

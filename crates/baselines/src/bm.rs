@@ -67,7 +67,7 @@ impl BlockMatching {
                                 let i = y * w + x;
                                 c[(y - h0) * w + x] = match &codes {
                                     Some((cl, cr)) => (cl[i] ^ cr[i - k]).count_ones() as f32,
-                                    None => (l[i] as f32 - r[i - k] as f32).abs(),
+                                    None => (f32::from(l[i]) - f32::from(r[i - k])).abs(),
                                 };
                             }
                         }

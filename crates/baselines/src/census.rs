@@ -29,7 +29,7 @@ pub fn census(gray: &[u8], w: usize, h: usize, ww: usize, wh: usize) -> Vec<u64>
                 }
                 let shifted = &padded[dx..dx + w];
                 for ((code, &c), &v) in row.iter_mut().zip(center).zip(shifted) {
-                    *code = (*code << 1) | (v < c) as u64;
+                    *code = (*code << 1) | u64::from(v < c);
                 }
             }
         }

@@ -26,7 +26,10 @@ fn accuracy(pred: &[f32], p: &flyingshapes::Pair) -> (f64, f64) {
             }
         }
     }
-    (bad as f64 / valid as f64, valid as f64 / n as f64)
+    (
+        f64::from(bad) / f64::from(valid),
+        f64::from(valid) / f64::from(n),
+    )
 }
 
 #[test]
@@ -90,10 +93,10 @@ fn left_right_check_marks_occlusions() {
             // Skip the left border, where nothing can match.
             if o == occ && i % 256 >= 64 {
                 n += 1;
-                inv += d.data[i].is_nan() as usize;
+                inv += usize::from(d.data[i].is_nan());
             }
         }
-        inv as f64 / n as f64
+        inv as f64 / f64::from(n)
     };
     let (occluded, visible) = (frac(true), frac(false));
     assert!(

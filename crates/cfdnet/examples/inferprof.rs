@@ -7,7 +7,7 @@ use std::time::Instant;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let preset = args.get(1).map(String::as_str).unwrap_or("raft-stereo");
+    let preset = args.get(1).map_or("raft-stereo", String::as_str);
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(12);
     // A third argument picks the 3×3 convolution: burn, f2 (the default) or f4.
     use netcore::conv::{CpuConv, set_cpu_conv};

@@ -21,7 +21,7 @@ fn ms(d: Duration) -> f64 {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let preset = args.get(1).map(String::as_str).unwrap_or("raft-stereo");
+    let preset = args.get(1).map_or("raft-stereo", String::as_str);
     let train = args.get(2).map(String::as_str) == Some("train");
     let (h, w) = args
         .get(3)

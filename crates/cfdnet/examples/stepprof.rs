@@ -7,7 +7,7 @@ use std::time::Instant;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let preset = args.get(1).map(String::as_str).unwrap_or("tiny");
+    let preset = args.get(1).map_or("tiny", String::as_str);
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(8);
     // A third argument `burn` times burn's own convolutions (the kernels' baseline).
     if args.get(3).map(String::as_str) == Some("burn") {

@@ -113,10 +113,10 @@ struct HasGrad<'a> {
 
 impl ModuleVisitor for HasGrad<'_> {
     fn enter_module(&mut self, name: &str, container_type: &str) {
-        self.path.enter(name, container_type)
+        self.path.enter(name, container_type);
     }
     fn exit_module(&mut self, _: &str, container_type: &str) {
-        self.path.exit(container_type)
+        self.path.exit(container_type);
     }
     fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
         let name = self.path.path();

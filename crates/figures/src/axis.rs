@@ -77,7 +77,7 @@ mod tests {
             assert!(
                 (a - c).abs() < 1e-12 && (b - d).abs() < 1e-12,
                 "{a},{b} vs {c},{d}"
-            )
+            );
         };
         near(nice_axis(4.3), (5.0, 1.0));
         near(nice_axis(23.0), (25.0, 5.0));

@@ -200,7 +200,7 @@ impl Figure {
                     }
                 }
                 Item::Polygon { points, fill } => {
-                    c.convex(&points.iter().map(sc).collect::<Vec<_>>(), *fill)
+                    c.convex(&points.iter().map(sc).collect::<Vec<_>>(), *fill);
                 }
                 Item::Circle { c: ctr, r, fill } => c.disc(sc(ctr), r * s, *fill),
                 Item::Text {
@@ -220,7 +220,7 @@ impl Figure {
                     c.text(x0 * s, y * s, text, size * s, *color);
                 }
                 Item::Image { x, y, w, h, rgb } => {
-                    c.paste(x * k as i64, y * k as i64, rgb, *w, *h, k)
+                    c.paste(x * k as i64, y * k as i64, rgb, *w, *h, k);
                 }
             }
         }

@@ -61,11 +61,11 @@ pub fn marker(f: &mut Figure, m: Marker, (x, y): (f64, f64), r: f64, fill: Rgb) 
         Marker::Circle => f.circle((x, y), r, fill),
         Marker::Square => {
             let h = r * 0.9;
-            f.rect(x - h, y - h, 2.0 * h, 2.0 * h, fill)
+            f.rect(x - h, y - h, 2.0 * h, 2.0 * h, fill);
         }
         Marker::Diamond => {
             let h = r * 1.25;
-            f.polygon(vec![(x, y - h), (x + h, y), (x, y + h), (x - h, y)], fill)
+            f.polygon(vec![(x, y - h), (x + h, y), (x, y + h), (x - h, y)], fill);
         }
         Marker::TriangleUp | Marker::TriangleDown => {
             let s = if m == Marker::TriangleUp { 1.0 } else { -1.0 };
@@ -77,7 +77,7 @@ pub fn marker(f: &mut Figure, m: Marker, (x, y): (f64, f64), r: f64, fill: Rgb) 
                     (x - h * 0.866, y + s * h * 0.5),
                 ],
                 fill,
-            )
+            );
         }
     }
 }

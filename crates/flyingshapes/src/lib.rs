@@ -168,9 +168,7 @@ fn claim_folder(out: &Path, manifest: &Manifest) -> Result<Manifest, GenerateErr
             }
         },
         Err(_) => {
-            let non_empty = std::fs::read_dir(out)
-                .map(|mut d| d.next().is_some())
-                .unwrap_or(false);
+            let non_empty = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_some());
             if non_empty {
                 return Err(GenerateError::Config(format!(
                     "{} exists and is not a FlyingShapes set; choose an empty or new --out",

@@ -127,7 +127,7 @@ mod tests {
     fn noise_is_continuous_and_bounded() {
         let mut prev = value_noise(0.0, 0.3, 1);
         for i in 1..1000 {
-            let v = value_noise(i as f64 * 0.01, 0.3, 1);
+            let v = value_noise(f64::from(i) * 0.01, 0.3, 1);
             assert!((0.0..=1.0).contains(&v));
             assert!((v - prev).abs() < 0.05, "jump at {i}");
             prev = v;
@@ -147,7 +147,7 @@ mod tests {
         };
         let spread = |footprint: f64| {
             let v: Vec<f64> = (0..400)
-                .map(|i| t.color(i as f64 * 0.037, 0.3, footprint)[0])
+                .map(|i| t.color(f64::from(i) * 0.037, 0.3, footprint)[0])
                 .collect();
             let m = v.iter().sum::<f64>() / v.len() as f64;
             (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()

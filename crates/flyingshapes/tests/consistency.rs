@@ -88,7 +88,7 @@ fn occluded_pixels_really_are_hidden() {
     }
     assert!(checked > 100);
     assert!(
-        consistent as f64 / checked as f64 > 0.97,
+        f64::from(consistent) / f64::from(checked) > 0.97,
         "{consistent}/{checked}"
     );
 }

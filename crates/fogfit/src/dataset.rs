@@ -98,7 +98,7 @@ fn fit_sample(s: &Sample, clean: Option<&Sample>, opts: &FitOptions) -> Result<F
         (false, Some(c)) => distance(c)?,
         _ => distance(s)?,
     };
-    let j = clean.map(|c| c.read_left()).transpose()?;
+    let j = clean.map(stereo_io::Sample::read_left).transpose()?;
     let fail = |reason: String| FitError::Sample {
         id: s.id.clone(),
         reason,

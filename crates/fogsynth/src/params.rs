@@ -303,7 +303,7 @@ impl FogOptions {
                 Distance::Planar => "planar",
                 Distance::Ray => "ray",
             },
-            self.linear as u8,
+            u8::from(self.linear),
             self.profile
         )
     }

@@ -49,7 +49,7 @@ pub fn preset(name: &str) -> Option<Preset> {
         // filenames/SceneFlow_Fog_Val.list: β ∈ {0.02, …, 0.30}, A ∈ {0.8, 0.9, 1.0}, f = 1050, b = 0.1.
         "dssmd-sceneflow" => Some(Preset {
             name: "dssmd-sceneflow",
-            beta: BetaSource::Set((2..=30).map(|k| k as f64 / 100.0).collect()),
+            beta: BetaSource::Set((2..=30).map(|k| f64::from(k) / 100.0).collect()),
             airlight: AirlightSource::Set(vec![0.8, 0.9, 1.0]),
             calib: Some((1050.0, 0.1)),
             sky: SkyPolicy::Clamp(0.1),
@@ -58,7 +58,7 @@ pub fn preset(name: &str) -> Option<Preset> {
         // step 0.01, f = 721.277, b = 0.54; pseudo disparity ≤ 0 is set to 0.1 px.
         "dssmd-kitti" => Some(Preset {
             name: "dssmd-kitti",
-            beta: BetaSource::Set((8..=60).map(|k| k as f64 / 1000.0).collect()),
+            beta: BetaSource::Set((8..=60).map(|k| f64::from(k) / 1000.0).collect()),
             airlight: AirlightSource::Set((85..=100).map(|k| k as f32 / 100.0).collect()),
             calib: Some((721.277, 0.54)),
             sky: SkyPolicy::Clamp(0.1),
@@ -242,7 +242,9 @@ impl FogPlan {
         };
         let airlight = match &self.airlight {
             AirlightSource::Fixed(a) => *a,
-            AirlightSource::Range(lo, hi) => [rng.uniform(*lo as f64, *hi as f64) as f32; 3],
+            AirlightSource::Range(lo, hi) => {
+                [rng.uniform(f64::from(*lo), f64::from(*hi)) as f32; 3]
+            }
             AirlightSource::Set(v) => [*rng.choose(v); 3],
             AirlightSource::Fitted => fitted_airlight,
         };

@@ -119,7 +119,7 @@ pub fn fog_view_homogeneous_u8(
     let kernel = OnePass::new(channels, disp, geo, beta, a, sky, distance);
     // `v as f32 / 255.0` is how the readers build their table: the same float, and a division
     // vectorises where a table lookup does not.
-    kernel.run(src, |v| v as f32 / 255.0, stereo_io::image::quantize8)
+    kernel.run(src, |v| f32::from(v) / 255.0, stereo_io::image::quantize8)
 }
 
 /// One view's one-pass fog, generic over how clean pixels are read and fogged ones written.

@@ -164,7 +164,7 @@ impl FogSpec {
                 return Err(bad(format!("calibration {o:?}: preset or dataset")));
             }
         };
-        let default_sky = p.as_ref().map(|p| p.sky).unwrap_or(SkyPolicy::Infinite);
+        let default_sky = p.as_ref().map_or(SkyPolicy::Infinite, |p| p.sky);
         let mut opts = FogOptions {
             sky: match &self.sky {
                 Some(s) => s.parse::<SkyPolicy>()?,

@@ -307,11 +307,8 @@ impl SynthJob<'_> {
         if old.sha256_inputs != inputs {
             return false;
         }
-        let matches = |path: &Path, sha: &str| {
-            std::fs::read(path)
-                .map(|b| sha256_hex(&b) == sha)
-                .unwrap_or(false)
-        };
+        let matches =
+            |path: &Path, sha: &str| std::fs::read(path).is_ok_and(|b| sha256_hex(&b) == sha);
         let transmission = !self.write_transmission
             || [true, false]
                 .iter()

@@ -130,7 +130,8 @@ fn value_noise3(p: [f64; 3], salt: u64) -> f64 {
 pub fn fbm3(p: [f64; 3], octaves: u32, salt: u64) -> f64 {
     let (mut sum, mut norm, mut amp, mut freq) = (0.0, 0.0, 1.0, 1.0);
     for o in 0..octaves {
-        sum += amp * (2.0 * value_noise3(p.map(|v| v * freq), salt.wrapping_add(o as u64)) - 1.0);
+        sum +=
+            amp * (2.0 * value_noise3(p.map(|v| v * freq), salt.wrapping_add(u64::from(o))) - 1.0);
         norm += amp;
         amp *= 0.5;
         freq *= 2.0;
@@ -161,7 +162,7 @@ pub fn transmission(
     let mut t = vec![0f32; w * h];
     t.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, out) in row.iter_mut().enumerate() {
-            let zz = z[y * w + x] as f64;
+            let zz = f64::from(z[y * w + x]);
             let d = geo.dir(x, y);
             let dlen = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             // Path length per unit of depth for the chosen distance.
@@ -257,12 +258,12 @@ mod tests {
         let z = vec![10.0f32; 9];
         let mut o = FogOptions::default();
         let t = transmission(&z, &g, 0.05, &o, 0);
-        assert!((t[4] as f64 - (-0.5f64).exp()).abs() < 1e-7);
+        assert!((f64::from(t[4]) - (-0.5f64).exp()).abs() < 1e-7);
         assert_eq!(t[0], t[4], "planar depth: same T across the image");
         o.distance = Distance::Ray;
         let t = transmission(&z, &g, 0.05, &o, 0);
         let l = 10.0 * (1.0f64 + 2.0 / 1e4).sqrt();
-        assert!((t[0] as f64 - (-0.05 * l).exp()).abs() < 1e-7);
+        assert!((f64::from(t[0]) - (-0.05 * l).exp()).abs() < 1e-7);
     }
 
     #[test]
@@ -283,12 +284,12 @@ mod tests {
         let n = 100_000;
         let tau: f64 = (0..n)
             .map(|i| {
-                let zz = 10.0 * (i as f64 + 0.5) / n as f64;
-                0.1 * (-(1.5 - zz / 100.0) / 2.0).exp() * 10.0 / n as f64
+                let zz = 10.0 * (f64::from(i) + 0.5) / f64::from(n);
+                0.1 * (-(1.5 - zz / 100.0) / 2.0).exp() * 10.0 / f64::from(n)
             })
             .sum();
         assert!(
-            (t[7] as f64 - (-tau).exp()).abs() < 1e-6,
+            (f64::from(t[7]) - (-tau).exp()).abs() < 1e-6,
             "{} vs {}",
             t[7],
             (-tau).exp()
@@ -297,7 +298,7 @@ mod tests {
         let inf = vec![f32::INFINITY; 9];
         let t = transmission(&inf, &g, 0.1, &o, 0);
         let expect = (-(0.1 * (-0.75f64).exp() * 2.0 / 0.01)).exp();
-        assert!((t[1] as f64 - expect).abs() < 1e-6);
+        assert!((f64::from(t[1]) - expect).abs() < 1e-6);
         assert_eq!(t[4], 0.0, "horizontal ray to infinity: opaque");
     }
 
@@ -315,7 +316,7 @@ mod tests {
             ..Default::default()
         };
         let t = transmission(&z, &g, 0.01, &o, 7);
-        let tau = -(t[4] as f64).ln();
+        let tau = -f64::from(t[4]).ln();
         assert!((tau - 4.0).abs() < 0.4, "{tau}");
         assert!(fbm3([0.3, 0.7, 1.1], 3, 1).abs() <= 1.0);
     }

@@ -40,9 +40,9 @@ fn one_pixel_by_hand() {
     .unwrap();
     let t = (-0.5f64).exp();
     let want = 0.4 * t + 0.9 * (1.0 - t); // 0.596735…
-    assert!((out.left.data[0] as f64 - want).abs() < 1e-6);
+    assert!((f64::from(out.left.data[0]) - want).abs() < 1e-6);
     assert_eq!(quantize8(out.left.data[0]), 152);
-    assert!((out.t_left[5] as f64 - t).abs() < 1e-7);
+    assert!((f64::from(out.t_left[5]) - t).abs() < 1e-7);
 }
 
 #[test]
@@ -413,7 +413,7 @@ fn eight_bit_pairs_match_the_float_path() {
                 .collect(),
         );
         let float =
-            |b: &[u8]| Image::from_vec(w, h, c, b.iter().map(|&v| v as f32 / 255.0).collect());
+            |b: &[u8]| Image::from_vec(w, h, c, b.iter().map(|&v| f32::from(v) / 255.0).collect());
         let (fl, fr) = (float(&bytes), float(&right));
         for (sky, distance, given) in [
             (SkyPolicy::Infinite, Distance::Planar, false),

@@ -12,7 +12,7 @@ pub fn box_mean(src: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
         let s = &src[y * w..(y + 1) * w];
         let mut prefix = vec![0f64; w + 1];
         for x in 0..w {
-            prefix[x + 1] = prefix[x] + s[x] as f64;
+            prefix[x + 1] = prefix[x] + f64::from(s[x]);
         }
         for (x, out) in row.iter_mut().enumerate() {
             let lo = x.saturating_sub(r);

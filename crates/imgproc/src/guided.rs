@@ -59,11 +59,15 @@ pub fn guided_filter_color(
     let mut coef = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
     let mut b = vec![0f32; n];
     for k in 0..n {
-        let m = [mean[0][k] as f64, mean[1][k] as f64, mean[2][k] as f64];
+        let m = [
+            f64::from(mean[0][k]),
+            f64::from(mean[1][k]),
+            f64::from(mean[2][k]),
+        ];
         let cov_ip: [f64; 3] =
-            std::array::from_fn(|c| mean_ip[c][k] as f64 - m[c] * mean_p[k] as f64);
-        let s = |idx: usize, a: usize, bb: usize| corr[idx][k] as f64 - m[a] * m[bb];
-        let e = eps as f64;
+            std::array::from_fn(|c| f64::from(mean_ip[c][k]) - m[c] * f64::from(mean_p[k]));
+        let s = |idx: usize, a: usize, bb: usize| f64::from(corr[idx][k]) - m[a] * m[bb];
+        let e = f64::from(eps);
         let (rr, rg, rb, gg, gb, bbv) = (
             s(0, 0, 0) + e,
             s(1, 0, 1),
@@ -90,7 +94,7 @@ pub fn guided_filter_color(
         for c in 0..3 {
             coef[c][k] = a[c] as f32;
         }
-        b[k] = (mean_p[k] as f64 - a[0] * m[0] - a[1] * m[1] - a[2] * m[2]) as f32;
+        b[k] = (f64::from(mean_p[k]) - a[0] * m[0] - a[1] * m[1] - a[2] * m[2]) as f32;
     }
     let ma: Vec<Vec<f32>> = coef.iter().map(|c| box_mean(c, w, h, r)).collect();
     let mb = box_mean(&b, w, h, r);

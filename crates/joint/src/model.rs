@@ -69,7 +69,7 @@ mod tests {
                 &dev,
             );
             let o = net.forward(x.clone(), x);
-            let dims: Vec<[usize; 4]> = o.disparities.iter().map(|d| d.dims()).collect();
+            let dims: Vec<[usize; 4]> = o.disparities.iter().map(burn::Tensor::dims).collect();
             assert_eq!(
                 dims,
                 vec![
@@ -103,7 +103,7 @@ mod tests {
             &dev,
         );
         let o = net.forward(x.clone(), x);
-        let dims: Vec<[usize; 4]> = o.disparities.iter().map(|d| d.dims()).collect();
+        let dims: Vec<[usize; 4]> = o.disparities.iter().map(burn::Tensor::dims).collect();
         assert_eq!(dims, vec![[2, 1, 64, 96]]);
         assert_eq!(o.transmission.dims(), [2, 1, 64, 96]);
         assert_eq!(o.airlight.dims(), [2, 1]);

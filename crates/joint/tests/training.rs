@@ -42,7 +42,9 @@ static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// One 64×128 scene under fixed fog: the full-resolution EPE of the last 10 steps falls below
 /// 1 px, and the fog term `fog` (a column of the log) below `ratio` of its start.
 fn overfit(network: &str, fog: &str, ratio: f32) {
-    let _serial = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _serial = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let dir = tempfile::tempdir().unwrap();
     let text = ONE_PAIR.replace("sdnet", network);
     let cfg = write(dir.path(), "o.toml", &text);

@@ -27,7 +27,7 @@ pub fn conv_same(
         for o in 0..out_channels {
             for i in 0..h {
                 for j in 0..w {
-                    let mut s = bias.map_or(0.0, |bb| bb[o] as f64);
+                    let mut s = bias.map_or(0.0, |bb| f64::from(bb[o]));
                     for ci in 0..c {
                         for ki in 0..k {
                             let yy = i as isize + ki as isize - p;
@@ -41,7 +41,7 @@ pub fn conv_same(
                                 }
                                 let xv = x[((b * c + ci) * h + yy as usize) * w + xx as usize];
                                 let wv = weight[((o * c + ci) * k + ki) * k + kj];
-                                s += xv as f64 * wv as f64;
+                                s += f64::from(xv) * f64::from(wv);
                             }
                         }
                     }
@@ -90,7 +90,8 @@ pub fn conv_same_grads(
                                 if inside(yy, h) && inside(xx, w) {
                                     let g = dy[((b * out_channels + o) * h + yy as usize) * w
                                         + xx as usize];
-                                    s += g as f64 * weight[((o * c + ci) * k + ki) * k + kj] as f64;
+                                    s += f64::from(g)
+                                        * f64::from(weight[((o * c + ci) * k + ki) * k + kj]);
                                 }
                             }
                         }
@@ -114,8 +115,8 @@ pub fn conv_same_grads(
                                 let xx = j as isize + kj as isize - p;
                                 if inside(yy, h) && inside(xx, w) {
                                     let xv = x[((b * c + ci) * h + yy as usize) * w + xx as usize];
-                                    s += dy[((b * out_channels + o) * h + i) * w + j] as f64
-                                        * xv as f64;
+                                    s += f64::from(dy[((b * out_channels + o) * h + i) * w + j])
+                                        * f64::from(xv);
                                 }
                             }
                         }

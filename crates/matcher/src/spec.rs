@@ -132,7 +132,7 @@ impl ModelSpec {
             None => (s_trim, None),
         };
         let mut parts: Vec<String> = head.split('+').map(|p| p.trim().to_string()).collect();
-        if parts.iter().any(|p| p.is_empty()) {
+        if parts.iter().any(std::string::String::is_empty) {
             return Err(err("empty stage in a '+' composition"));
         }
         let name = parts.pop().expect("split yields at least one part");

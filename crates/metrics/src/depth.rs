@@ -69,8 +69,8 @@ pub fn calc_metrics(pred: &[f32], gt: &[f32], clip: (f32, f32)) -> Option<DepthM
         .filter(|(o, g)| **g > 0.0 && **o > 0.0)
         .map(|(&o, &g)| {
             (
-                o.clamp(clip.0, clip.1) as f64,
-                g.clamp(clip.0, clip.1) as f64,
+                f64::from(o.clamp(clip.0, clip.1)),
+                f64::from(g.clamp(clip.0, clip.1)),
             )
         })
         .collect();
@@ -154,10 +154,12 @@ pub fn binned_metrics(
     binning: Binning,
 ) -> (Vec<Option<DepthMetrics>>, [f64; 11]) {
     let edges: Vec<f64> = (0..=nb_bins)
-        .map(|i| clip.0 as f64 + (clip.1 as f64 - clip.0 as f64) * i as f64 / nb_bins as f64)
+        .map(|i| {
+            f64::from(clip.0) + (f64::from(clip.1) - f64::from(clip.0)) * i as f64 / nb_bins as f64
+        })
         .collect();
     // numpy.digitize: index i with edges[i-1] <= x < edges[i]; 0 below, len above.
-    let digitize = |g: f32| -> usize { edges.partition_point(|&e| e <= g as f64) };
+    let digitize = |g: f32| -> usize { edges.partition_point(|&e| e <= f64::from(g)) };
     let wanted = |k: usize| match binning {
         Binning::Anchor => k,
         Binning::Corrected => k + 1,
@@ -233,7 +235,7 @@ mod tests {
         );
         // Fewer than 7 pixels in a bin: NaN, as in the benchmark.
         let (few, _) = binned_metrics(&pred[..5], &gt[..5], (0.001, 28.0), 14, Binning::Corrected);
-        assert!(few.iter().all(|b| b.is_none()));
+        assert!(few.iter().all(std::option::Option::is_none));
     }
 
     #[test]

@@ -33,7 +33,7 @@ pub fn transmission_errors(
     let (mut abs, mut sq, mut n) = (0.0f64, 0.0f64, 0usize);
     for (e, t) in estimate.data.iter().zip(&truth.data) {
         if e.is_finite() && t.is_finite() {
-            let d = (*e as f64) - (*t as f64);
+            let d = f64::from(*e) - f64::from(*t);
             abs += d.abs();
             sq += d * d;
             n += 1;
@@ -56,7 +56,7 @@ pub fn airlight_error(estimate: [f32; 3], truth: [f32; 3]) -> f64 {
     estimate
         .iter()
         .zip(&truth)
-        .map(|(e, t)| ((*e as f64) - (*t as f64)).abs())
+        .map(|(e, t)| (f64::from(*e) - f64::from(*t)).abs())
         .sum::<f64>()
         / 3.0
 }

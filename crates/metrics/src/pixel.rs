@@ -30,8 +30,8 @@ impl Accum {
     pub fn add(&mut self, pred: f32, gt: f32, thresholds: &[f32]) {
         let e = (pred - gt).abs();
         self.n += 1.0;
-        self.sum_abs += e as f64;
-        self.sum_sq += (e as f64) * (e as f64);
+        self.sum_abs += f64::from(e);
+        self.sum_sq += f64::from(e) * f64::from(e);
         for (b, &t) in self.bad.iter_mut().zip(thresholds) {
             if e > t {
                 *b += 1.0;
@@ -100,13 +100,13 @@ pub fn accumulate(
                 }
                 let e = (scored(p) - g).abs();
                 n += 1;
-                let ed = e as f64;
+                let ed = f64::from(e);
                 sum_abs += ed;
                 sum_sq += ed * ed;
                 for (b, &t) in bad.iter_mut().zip(&thresholds[..nt]) {
-                    *b += (e > t) as u64;
+                    *b += u64::from(e > t);
                 }
-                d1 += (e > 3.0 && e / g.abs() > 0.05) as u64;
+                d1 += u64::from(e > 3.0 && e / g.abs() > 0.05);
             }
             let mut a = Accum::new(thresholds.len());
             a.n = n as f64;

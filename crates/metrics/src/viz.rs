@@ -172,10 +172,9 @@ pub fn error_rgb(pred: &[f32], gt: &[f32], noc: Option<&[bool]>, w: usize, h: us
             let mut c = LOG_COLORS
                 .iter()
                 .find(|(lo, hi, _)| n >= *lo && n < *hi)
-                .map(|x| x.2)
-                .unwrap_or([0; 3]);
+                .map_or([0; 3], |x| x.2);
             if noc.is_some_and(|m| !m[i]) {
-                c = c.map(|x| (x as f32 * 0.5) as u8);
+                c = c.map(|x| (f32::from(x) * 0.5) as u8);
             }
             for v2 in v - 1..=v + 1 {
                 for u2 in u - 1..=u + 1 {

@@ -50,8 +50,7 @@ fn bits(r: &[(String, f64)]) -> Vec<(String, u64)> {
 fn get(r: &[(String, f64)], k: &str) -> f64 {
     r.iter()
         .find(|(n, _)| n == k)
-        .map(|x| x.1)
-        .unwrap_or_else(|| panic!("no {k} in {r:?}"))
+        .map_or_else(|| panic!("no {k} in {r:?}"), |x| x.1)
 }
 
 proptest! {
@@ -66,7 +65,7 @@ proptest! {
             .iter()
             .flat_map(|(_, p, g)| p.iter().zip(g))
             .filter(|(_, g)| g.is_finite())
-            .map(|(p, g)| (((p - g) as f64).abs(), *g as f64))
+            .map(|(p, g)| (f64::from(p - g).abs(), f64::from(*g)))
             .collect();
         let n = errs.len() as f64;
         let epe = errs.iter().map(|e| e.0).sum::<f64>() / n;

@@ -294,8 +294,8 @@ fn pixelaccurate_crops_fills_and_bins() {
     s.depth_gt = Some(gt);
     s.pred_is_depth = true;
     let r = run(&Protocol::PixelAccurate(None), vec![s.clone()]);
-    let rows_10 = (600 - 270) as f64;
-    let rows_27 = (1024 - 20 - 600) as f64;
+    let rows_10 = f64::from(600 - 270);
+    let rows_27 = f64::from(1024 - 20 - 600);
     let mae = (rows_10 * 1.0 + rows_27 * 16.0) / (rows_10 + rows_27);
     assert!(
         (get(&r, "mae") - mae).abs() < 1e-6,

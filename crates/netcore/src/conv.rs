@@ -115,7 +115,7 @@ impl Conv {
 
     /// `[B, Cin, H, W] → [B, Cout, ⌊(H + 2p − k)/s⌋ + 1, …]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let b = self.bias.as_ref().map(|b| b.val());
+        let b = self.bias.as_ref().map(burn::module::Param::val);
         self.apply(x, self.weight.val(), b)
     }
 
@@ -275,7 +275,7 @@ mod tests {
             );
             assert!(c.winograd_tile(&x, &c.weight.val()).is_some());
             let got = c.forward(x.clone());
-            let b = c.bias.as_ref().map(|b| b.val());
+            let b = c.bias.as_ref().map(burn::module::Param::val);
             let want = conv2d(
                 x,
                 c.weight.val(),
@@ -343,7 +343,7 @@ mod tests {
         let probe: Tensor<4> = Tensor::random([2, 40, 5, 7], normal, &dev);
         assert_eq!(c.path(&x, &c.weight.val()), Path::Matmul);
         let ours = c.forward(x.clone());
-        let b = c.bias.as_ref().map(|b| b.val());
+        let b = c.bias.as_ref().map(burn::module::Param::val);
         let opts = ConvOptions::new([1, 1], [0, 0], [1, 1], 1);
         let want = conv2d(x.clone(), c.weight.val(), b, opts);
         let e: f32 = (ours.clone() - want.clone()).abs().max().into_scalar();
@@ -376,7 +376,7 @@ mod tests {
             let got = im2col_conv(
                 x,
                 c.weight.val(),
-                c.bias.as_ref().map(|b| b.val()),
+                c.bias.as_ref().map(burn::module::Param::val),
                 s,
                 k / 2,
             );

@@ -117,10 +117,8 @@ pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, Recor
         let Value::Str(name) = k else {
             return Err(err(path, "a state-dict key is not a string"));
         };
-        let t = match v {
-            Value::Tensor(t) => t,
-            _ => continue, // non-tensor entries (e.g. `_metadata`) carry no weights
-        };
+        // Non-tensor entries (e.g. `_metadata`) carry no weights.
+        let Value::Tensor(t) = v else { continue };
         if !storages.contains_key(&t.key) {
             let entry = format!("{prefix}data/{}", t.key);
             let bytes =
@@ -178,18 +176,18 @@ fn decode(b: &[u8], dtype: &str) -> f32 {
         "DoubleStorage" => f64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as f32,
         "IntStorage" => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
         "LongStorage" => i64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as f32,
-        "ShortStorage" => i16::from_le_bytes([b[0], b[1]]) as f32,
+        "ShortStorage" => f32::from(i16::from_le_bytes([b[0], b[1]])),
         "HalfStorage" => half_to_f32(u16::from_le_bytes([b[0], b[1]])),
-        "BFloat16Storage" => f32::from_bits((u16::from_le_bytes([b[0], b[1]]) as u32) << 16),
-        "CharStorage" => b[0] as i8 as f32,
-        _ => b[0] as f32,
+        "BFloat16Storage" => f32::from_bits(u32::from(u16::from_le_bytes([b[0], b[1]])) << 16),
+        "CharStorage" => f32::from(b[0] as i8),
+        _ => f32::from(b[0]),
     }
 }
 
 fn half_to_f32(h: u16) -> f32 {
     let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = ((h >> 10) & 0x1f) as i32;
-    let man = (h & 0x3ff) as f32;
+    let exp = i32::from((h >> 10) & 0x1f);
+    let man = f32::from(h & 0x3ff);
     sign * match exp {
         0 => man * 2f32.powi(-24),
         31 if man == 0.0 => f32::INFINITY,
@@ -301,29 +299,29 @@ impl<'a> Unpickler<'a> {
                 0x88 => self.stack.push(Value::Bool(true)),
                 0x89 => self.stack.push(Value::Bool(false)),
                 b'K' => {
-                    let v = self.u8()? as i64;
-                    self.stack.push(Value::Int(v))
+                    let v = i64::from(self.u8()?);
+                    self.stack.push(Value::Int(v));
                 }
                 b'M' => {
                     let b = self.take(2)?;
                     self.stack
-                        .push(Value::Int(u16::from_le_bytes([b[0], b[1]]) as i64))
+                        .push(Value::Int(i64::from(u16::from_le_bytes([b[0], b[1]]))));
                 }
                 b'J' => {
-                    let v = self.u32()? as i32 as i64;
-                    self.stack.push(Value::Int(v))
+                    let v = i64::from(self.u32()? as i32);
+                    self.stack.push(Value::Int(v));
                 }
                 0x8a => {
                     let n = self.u8()? as usize;
                     let b = self.take(n)?;
                     let mut v: i64 = 0;
                     for (i, &x) in b.iter().enumerate().take(8) {
-                        v |= (x as i64) << (8 * i);
+                        v |= i64::from(x) << (8 * i);
                     }
                     if n > 0 && n < 8 && b[n - 1] & 0x80 != 0 {
                         v -= 1i64 << (8 * n);
                     }
-                    self.stack.push(Value::Int(v))
+                    self.stack.push(Value::Int(v));
                 }
                 b'G' => {
                     let b = self.take(8)?;
@@ -331,7 +329,7 @@ impl<'a> Unpickler<'a> {
                         b.try_into()
                             .map_err(|_| PickleError::Malformed("bad float"))?,
                     );
-                    self.stack.push(Value::Float(v))
+                    self.stack.push(Value::Float(v));
                 }
                 b'X' | 0x8c | 0x8d => {
                     let n = match op {
@@ -346,7 +344,7 @@ impl<'a> Unpickler<'a> {
                         }
                     };
                     let s = String::from_utf8_lossy(self.take(n)?).into_owned();
-                    self.stack.push(Value::Str(s))
+                    self.stack.push(Value::Str(s));
                 }
                 b'U' | b'T' | b'C' | b'B' => {
                     let n = if matches!(op, b'U' | b'C') {
@@ -359,10 +357,10 @@ impl<'a> Unpickler<'a> {
                         Value::Str(String::from_utf8_lossy(&b).into_owned())
                     } else {
                         Value::Bytes(b)
-                    })
+                    });
                 }
                 b'q' => {
-                    let k = self.u8()? as u32;
+                    let k = u32::from(self.u8()?);
                     let v = self.top()?.clone();
                     self.memo.insert(k, v);
                 }
@@ -378,17 +376,17 @@ impl<'a> Unpickler<'a> {
                 }
                 b'h' | b'j' => {
                     let k = if op == b'h' {
-                        self.u8()? as u32
+                        u32::from(self.u8()?)
                     } else {
                         self.u32()?
                     };
                     let v = self.memo.get(&k).cloned().ok_or(PickleError::MemoMiss)?;
-                    self.stack.push(v)
+                    self.stack.push(v);
                 }
                 b'c' => {
                     let module = self.line()?;
                     let name = self.line()?;
-                    self.stack.push(Value::Global(module, name))
+                    self.stack.push(Value::Global(module, name));
                 }
                 0x93 => {
                     let name = self.pop()?;
@@ -400,7 +398,7 @@ impl<'a> Unpickler<'a> {
                 }
                 b't' => {
                     let items = self.pop_mark()?;
-                    self.stack.push(Value::Tuple(items))
+                    self.stack.push(Value::Tuple(items));
                 }
                 0x85..=0x87 => {
                     let n = (op - 0x84) as usize;
@@ -410,25 +408,25 @@ impl<'a> Unpickler<'a> {
                         .checked_sub(n)
                         .ok_or(PickleError::StackUnderflow)?;
                     let items = self.stack.split_off(at);
-                    self.stack.push(Value::Tuple(items))
+                    self.stack.push(Value::Tuple(items));
                 }
                 b'a' => {
                     let v = self.pop()?;
                     if let Value::List(l) = self.top()? {
-                        l.push(v)
+                        l.push(v);
                     }
                 }
                 b'e' => {
                     let items = self.pop_mark()?;
                     if let Value::List(l) = self.top()? {
-                        l.extend(items)
+                        l.extend(items);
                     }
                 }
                 b's' => {
                     let v = self.pop()?;
                     let k = self.pop()?;
                     if let Value::Dict(d) = self.top()? {
-                        d.push((k, v))
+                        d.push((k, v));
                     }
                 }
                 b'u' => {
@@ -442,12 +440,12 @@ impl<'a> Unpickler<'a> {
                 }
                 b'Q' => {
                     let pid = self.pop()?;
-                    self.stack.push(persistent(pid)?)
+                    self.stack.push(persistent(pid)?);
                 }
                 b'R' => {
                     let args = self.pop()?;
                     let f = self.pop()?;
-                    self.stack.push(reduce(f, args)?)
+                    self.stack.push(reduce(f, args)?);
                 }
                 b'b' => {
                     // BUILD sets an object's state; state dicts only use it for `_metadata`.

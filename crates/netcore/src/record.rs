@@ -134,10 +134,10 @@ struct Ids(PathStack);
 
 impl ModuleMapper for Ids {
     fn enter_module(&mut self, name: &str, container_type: &str) {
-        self.0.enter(name, container_type)
+        self.0.enter(name, container_type);
     }
     fn exit_module(&mut self, _: &str, container_type: &str) {
-        self.0.exit(container_type)
+        self.0.exit(container_type);
     }
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
         let digest = Sha256::digest(self.0.path().as_bytes());
@@ -160,10 +160,10 @@ struct Collect {
 
 impl ModuleVisitor for Collect {
     fn enter_module(&mut self, name: &str, container_type: &str) {
-        self.path.enter(name, container_type)
+        self.path.enter(name, container_type);
     }
     fn exit_module(&mut self, _: &str, container_type: &str) {
-        self.path.exit(container_type)
+        self.path.exit(container_type);
     }
     fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
         let t = param.val();
@@ -249,10 +249,10 @@ struct Apply<'a> {
 
 impl ModuleMapper for Apply<'_> {
     fn enter_module(&mut self, name: &str, container_type: &str) {
-        self.path.enter(name, container_type)
+        self.path.enter(name, container_type);
     }
     fn exit_module(&mut self, _: &str, container_type: &str) {
-        self.path.exit(container_type)
+        self.path.exit(container_type);
     }
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
         let p = self.path.path();

@@ -170,7 +170,7 @@ impl<'a> ImageView<'a> {
                 let lut: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
                 par_map(&p.values(), |v| lut[v as usize])
             }
-            Pixels::U16(p) => par_map(&p.values(), |v| v as f32 / 65535.0),
+            Pixels::U16(p) => par_map(&p.values(), |v| f32::from(v) / 65535.0),
             Pixels::F32(p) => {
                 let v = p.values().into_owned();
                 if let Some(bad) = v.iter().find(|v| !v.is_finite()) {
@@ -282,14 +282,12 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
         let dtype = a
             .dtype()
             .str()
-            .map(|s| s.to_string())
-            .unwrap_or_else(|_| "?".into());
+            .map_or_else(|_| "?".into(), |s| s.to_string());
         return format!("an array of dtype {dtype} and shape {:?}", a.shape());
     }
     obj.get_type()
         .name()
-        .map(|n| format!("a {n}"))
-        .unwrap_or_else(|_| "an object".into())
+        .map_or_else(|_| "an object".into(), |n| format!("a {n}"))
 }
 
 /// An image back to numpy, in the sample type and rank it came in.

@@ -436,7 +436,7 @@ impl FogSampler {
         let a = d
             .params
             .airlight
-            .map(|v| format!("{v}").parse::<f64>().unwrap_or(v as f64));
+            .map(|v| format!("{v}").parse::<f64>().unwrap_or(f64::from(v)));
         out.set_item("airlight", (a[0], a[1], a[2]))?;
         out.set_item("salt", d.salt)?;
         Ok(out)

@@ -178,7 +178,7 @@ fn pytorch_cells(
         &o.reps.to_string(),
     ]
     .iter()
-    .map(|s| s.to_string())
+    .map(std::string::ToString::to_string)
     .collect();
     match (
         ours,

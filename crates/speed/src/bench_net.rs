@@ -92,7 +92,7 @@ fn max_abs_diff(ours: &Path, theirs: &Path) -> Option<f64> {
         a.data
             .iter()
             .zip(&b.data)
-            .map(|(x, y)| (x - y).abs() as f64)
+            .map(|(x, y)| f64::from((x - y).abs()))
             .fold(0.0, f64::max)
     })
 }
@@ -169,8 +169,7 @@ pub fn run(base: &Path, o: &Options, child: &dyn Fn() -> Command) -> Result<Tabl
                     format!("{:.0}", t.peak_rss_mb),
                     format!("{:.2}×", ours.median_s / t.median_s),
                     format!("{:.2}×", ours.peak_rss_mb / t.peak_rss_mb),
-                    diff.map(|d| format!("{d:.1e}"))
-                        .unwrap_or_else(|| "-".into()),
+                    diff.map_or_else(|| "-".into(), |d| format!("{d:.1e}")),
                 ]),
                 Some(Err(e)) => row.push(format!("PyTorch failed: {}", e.with_causes())),
                 None => {}

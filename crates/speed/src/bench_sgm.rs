@@ -205,7 +205,7 @@ pub fn run(base: &Path, o: &Options, child: &dyn Fn() -> Command) -> Result<Repo
                 for mode in ["sgbm", "3way"] {
                     match time_opencv(python, base, lp, rp, case.max_disp, mode, o.reps) {
                         Ok((t, d, mem)) => {
-                            rows.push(row(cond, format!("OpenCV {mode}"), t, &d, mem)?)
+                            rows.push(row(cond, format!("OpenCV {mode}"), t, &d, mem)?);
                         }
                         Err(e) => report
                             .warnings

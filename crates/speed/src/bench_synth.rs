@@ -158,8 +158,7 @@ fn python_pair(
                 .to_string(),
             s.disp_right
                 .as_ref()
-                .map(|p| p.display().to_string())
-                .unwrap_or_else(|| "-".into()),
+                .map_or_else(|| "-".into(), |p| p.display().to_string()),
         ),
     };
     let script = base.join("benches/synth_numpy.py");

@@ -87,7 +87,7 @@ fn errors_have_kinds() {
     };
     match speed::bench_dehaze::run(&dehaze) {
         Err(BenchError::UnknownPreset { kind, preset, .. }) => {
-            assert_eq!((kind, preset.as_str()), ("dehaze", "nope"))
+            assert_eq!((kind, preset.as_str()), ("dehaze", "nope"));
         }
         Err(e) => panic!("{e:?}"),
         Ok(_) => panic!("an unknown preset ran"),

@@ -86,7 +86,7 @@ pub fn sweep_stale_temps(dir: &Path) -> usize {
 
 fn sweep_once(dir: &Path) {
     let key = dir.to_path_buf();
-    let first = SWEPT.lock().map(|mut s| s.insert(key)).unwrap_or(false);
+    let first = SWEPT.lock().is_ok_and(|mut s| s.insert(key));
     if first {
         sweep_stale_temps(dir);
     }
@@ -95,8 +95,7 @@ fn sweep_once(dir: &Path) {
 fn temp_name(path: &Path) -> PathBuf {
     let name = path
         .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     path.with_file_name(format!(
         ".{name}.tmp{}-{n}-{}",
@@ -121,7 +120,8 @@ where
         let file = fs::File::create(&tmp)?;
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
-        w.into_inner().map_err(|e| e.into_error())?;
+        w.into_inner()
+            .map_err(std::io::IntoInnerError::into_error)?;
         fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
@@ -159,9 +159,7 @@ pub fn canonical_or_self(p: &Path) -> PathBuf {
         (Some(parent), Some(name)) if !parent.as_os_str().is_empty() => {
             canonical_or_self(parent).join(name)
         }
-        _ => std::env::current_dir()
-            .map(|d| d.join(p))
-            .unwrap_or_else(|_| p.to_path_buf()),
+        _ => std::env::current_dir().map_or_else(|_| p.to_path_buf(), |d| d.join(p)),
     }
 }
 

@@ -37,7 +37,7 @@ impl Calibration {
 
     /// Depth of disparity `d`: `f·B / (d + doffs)`; non-positive denominators give +inf.
     pub fn depth(&self, d: f32) -> f32 {
-        let den = d as f64 + self.doffs;
+        let den = f64::from(d) + self.doffs;
         if den > 0.0 {
             (self.focal * self.baseline / den) as f32
         } else {
@@ -47,7 +47,7 @@ impl Calibration {
 
     /// Disparity of depth `z`: `f·B / z − doffs`.
     pub fn disparity(&self, z: f32) -> f32 {
-        (self.focal * self.baseline / z as f64 - self.doffs) as f32
+        (self.focal * self.baseline / f64::from(z) - self.doffs) as f32
     }
 
     /// Rejects zero, negative or non-finite focal length and baseline.
@@ -97,7 +97,7 @@ fn kitti_matrix(path: &Path, text: &str, key: &str) -> Result<Option<[f64; 12]>>
         }
         let vals: Vec<f64> = rest
             .split_whitespace()
-            .map(|t| t.parse::<f64>())
+            .map(str::parse::<f64>)
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad(path, format!("{key} has a non-numeric entry")))?;
         if vals.len() != 12 {
@@ -194,7 +194,7 @@ fn parse_cam(path: &Path, key: &str, v: &str) -> Result<[f64; 9]> {
         .trim_end_matches(']')
         .split([' ', ';', ','])
         .filter(|t| !t.is_empty())
-        .map(|t| t.parse::<f64>())
+        .map(str::parse::<f64>)
         .collect::<std::result::Result<_, _>>()
         .map_err(|_| bad(path, format!("{key} has a non-numeric entry")))?;
     if nums.len() != 9 {

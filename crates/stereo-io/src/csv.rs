@@ -61,8 +61,8 @@ fn string_records(
         .from_reader(bytes)
         .into_records()
         .map(|r| match r {
-            Ok(rec) => Ok((rec.position().map(|p| p.line()).unwrap_or(0), rec)),
-            Err(e) => Err((e.position().map(|p| p.line()).unwrap_or(0), e.to_string())),
+            Ok(rec) => Ok((rec.position().map_or(0, csv::Position::line), rec)),
+            Err(e) => Err((e.position().map_or(0, csv::Position::line), e.to_string())),
         })
 }
 
@@ -102,7 +102,10 @@ mod tests {
         let back: Vec<_> = records(l.as_bytes()).collect();
         assert_eq!(
             back,
-            vec![Ok((1, f.iter().map(|s| s.to_string()).collect()))]
+            vec![Ok((
+                1,
+                f.iter().map(std::string::ToString::to_string).collect()
+            ))]
         );
         let nl = ["a\nb", "c"];
         let two = format!("{}{}", line(&nl), line(&["d", "e"]));

@@ -227,7 +227,13 @@ pub fn read_disparity(path: &Path, format: Option<DispFormat>) -> Result<Dispari
             }
             let data = vals
                 .into_iter()
-                .map(|v| if v == 0 { f32::NAN } else { v as f32 / scale })
+                .map(|v| {
+                    if v == 0 {
+                        f32::NAN
+                    } else {
+                        f32::from(v) / scale
+                    }
+                })
                 .collect();
             Ok(DisparityMap::from_vec(w, h, data))
         }
@@ -235,7 +241,13 @@ pub fn read_disparity(path: &Path, format: Option<DispFormat>) -> Result<Dispari
             let (w, h, vals, _) = read_png_u16(path)?;
             let data = vals
                 .into_iter()
-                .map(|v| if v == 0 { f32::NAN } else { v as f32 / scale })
+                .map(|v| {
+                    if v == 0 {
+                        f32::NAN
+                    } else {
+                        f32::from(v) / scale
+                    }
+                })
                 .collect();
             Ok(DisparityMap::from_vec(w, h, data))
         }

@@ -48,7 +48,7 @@ pub fn read_airlight(path: &Path) -> Result<[f32; 3]> {
         .ok_or_else(|| bad("no \"airlight\" array".into()))?;
     let vals: Vec<f32> = a
         .iter()
-        .filter_map(|x| x.as_f64())
+        .filter_map(serde_json::Value::as_f64)
         .map(|x| x as f32)
         .filter(|x| x.is_finite())
         .collect();

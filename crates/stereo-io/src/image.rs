@@ -153,7 +153,7 @@ pub(crate) fn check_announced_size(path: &Path, bytes: &[u8]) -> Result<()> {
         // The decoder itself will say what is wrong.
         return Ok(());
     };
-    let pixels = w as u64 * h as u64;
+    let pixels = u64::from(w) * u64::from(h);
     let limit = (bytes.len() as u64)
         .saturating_mul(MAX_PIXELS_PER_BYTE)
         .saturating_add(1 << 20);
@@ -200,7 +200,7 @@ fn from_dynamic(img: DynamicImage) -> Image {
     // reference implementation computes; the 8-bit case goes through a table.
     let lut: [f32; 256] = std::array::from_fn(|i| i as f32 / 255.0);
     let s8 = |v: u8| lut[v as usize];
-    let s16 = |v: u16| v as f32 / 65535.0;
+    let s16 = |v: u16| f32::from(v) / 65535.0;
     let (channels, bit_depth, data): (usize, BitDepth, Vec<f32>) = match img {
         DynamicImage::ImageLuma8(b) => (
             1,
@@ -315,7 +315,7 @@ pub fn encode_image(img: &Image, format: ImageFormat) -> std::io::Result<Vec<u8>
                 ImageFormat::Jpeg => {
                     image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 95)
                         .write_image(&bytes, w, h, ct)
-                        .map_err(err)?
+                        .map_err(err)?;
                 }
                 ImageFormat::WebpLossless => {
                     let rgb;
@@ -328,7 +328,7 @@ pub fn encode_image(img: &Image, format: ImageFormat) -> std::io::Result<Vec<u8>
                     };
                     image::codecs::webp::WebPEncoder::new_lossless(&mut out)
                         .write_image(buf, w, h, ct)
-                        .map_err(err)?
+                        .map_err(err)?;
                 }
             }
         }

@@ -136,7 +136,9 @@ impl Ledger {
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<String, Entry>> {
-        self.entries.lock().unwrap_or_else(|p| p.into_inner())
+        self.entries
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
     /// What to do with output `file` (its name relative to the folder is `rel`) for `producer`
@@ -169,7 +171,10 @@ impl Ledger {
         };
         let line = crate::csv::line(&[rel, producer, inputs, output]);
         {
-            let mut f = self.file.lock().unwrap_or_else(|p| p.into_inner());
+            let mut f = self
+                .file
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
             f.write_all(line.as_bytes())
                 .and_then(|_| f.flush())
                 .map_err(|err| IoError::write(&self.path, err))?;

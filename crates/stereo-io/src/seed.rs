@@ -60,7 +60,7 @@ impl Rng {
     pub fn below(&mut self, n: u64) -> u64 {
         assert!(n > 0);
         // Lemire's multiply-shift; the tiny bias is irrelevant here and keeps it branch-free.
-        ((self.next_u64() as u128 * n as u128) >> 64) as u64
+        ((u128::from(self.next_u64()) * u128::from(n)) >> 64) as u64
     }
 
     /// Standard normal (Box–Muller).

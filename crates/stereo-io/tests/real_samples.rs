@@ -32,7 +32,7 @@ fn photometric_error(l: &Image, r: &Image, d: Option<&DisparityMap>) -> f64 {
                 continue;
             }
             let i = y * l.width + x;
-            sum += (gl[i] - gr[y * l.width + xr as usize]).abs() as f64 * 255.0;
+            sum += f64::from((gl[i] - gr[y * l.width + xr as usize]).abs()) * 255.0;
             n += 1;
         }
     }
@@ -64,7 +64,7 @@ fn kitti2015_sample_matches_source_md() {
     );
     let (lo, hi) = d.range().unwrap();
     assert!(
-        close(lo as f64, 4.871, 1e-3) && close(hi as f64, 65.738, 1e-3),
+        close(f64::from(lo), 4.871, 1e-3) && close(f64::from(hi), 65.738, 1e-3),
         "{lo} {hi}"
     );
     let c = s.calibration().unwrap();
@@ -88,7 +88,7 @@ fn kitti2015_devkit_maps_match_source_md() {
     assert!(close(gt.valid_fraction(), 0.2390, 5e-5));
     let (lo, hi) = gt.range().unwrap();
     assert!(
-        close(lo as f64, 4.738, 1e-3) && close(hi as f64, 115.934, 1e-3),
+        close(f64::from(lo), 4.738, 1e-3) && close(f64::from(hi), 115.934, 1e-3),
         "{lo} {hi}"
     );
     let est = read_disparity(&dir.join("disp_est.png"), None).unwrap();
@@ -119,8 +119,8 @@ fn kitti2012_sample_matches_source_md() {
     let occ = s.read_disp_left(None).unwrap().unwrap();
     let noc = s.read_disp_left_noc(None).unwrap().unwrap();
     assert!(close(occ.valid_fraction(), 0.3023, 5e-5) && close(noc.valid_fraction(), 0.2965, 5e-5));
-    assert!(close(occ.range().unwrap().1 as f64, 117.05, 5e-3));
-    assert!(close(noc.range().unwrap().1 as f64, 99.61, 5e-3));
+    assert!(close(f64::from(occ.range().unwrap().1), 117.05, 5e-3));
+    assert!(close(f64::from(noc.range().unwrap().1), 99.61, 5e-3));
     // Every non-occluded GT pixel is also in the all-pixels map.
     assert!(
         noc.data
@@ -156,7 +156,7 @@ fn middlebury_sample_matches_source_md() {
         "the +inf pixels"
     );
     let (lo, hi) = d.range().unwrap();
-    assert!(close(lo as f64, 9.178, 1e-3) && close(hi as f64, 62.877, 1e-3));
+    assert!(close(f64::from(lo), 9.178, 1e-3) && close(f64::from(hi), 62.877, 1e-3));
     let noc = s.read_noc_mask_left().unwrap().unwrap();
     let frac = noc.iter().filter(|&&b| b).count() as f64 / noc.len() as f64;
     assert!(close(frac, 0.8664, 5e-5), "{frac}");
@@ -187,8 +187,8 @@ fn sceneflow_sample_matches_source_md() {
     let dr = s.read_disp_right(Some((960, 540))).unwrap().unwrap();
     assert_eq!(dl.valid_fraction(), 1.0);
     let (lo, hi) = dl.range().unwrap();
-    assert!(close(lo as f64, 1.206, 1e-3) && close(hi as f64, 130.365, 1e-3));
-    assert!(close(dr.range().unwrap().0 as f64, 1.233, 1e-3));
+    assert!(close(f64::from(lo), 1.206, 1e-3) && close(f64::from(hi), 130.365, 1e-3));
+    assert!(close(f64::from(dr.range().unwrap().0), 1.233, 1e-3));
     let occ = s.read_noc_mask_left().unwrap().unwrap();
     let occluded = occ.iter().filter(|&&v| !v).count() as f64 / occ.len() as f64;
     assert!(close(occluded, 0.1503, 5e-5), "{occluded}");

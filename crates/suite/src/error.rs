@@ -31,6 +31,22 @@ pub enum SuiteError {
         condition: String,
         reason: String,
     },
+    /// Fogging a condition failed in fogsynth (its cause kept).
+    #[error("fog condition {condition} on dataset {dataset}: {source}")]
+    Fogging {
+        dataset: String,
+        condition: String,
+        #[source]
+        source: Box<fogsynth::FogError>,
+    },
+    /// Densifying a dataset's depth failed in fogsynth (its cause kept).
+    #[error("dataset {name}: depth {method}: {source}")]
+    Densify {
+        name: String,
+        method: String,
+        #[source]
+        source: Box<fogsynth::FogError>,
+    },
     #[error("shard {i}/{n}: needs 1 ≤ I ≤ N")]
     Shard { i: usize, n: usize },
     #[error("training model {model}: {reason}")]

@@ -68,8 +68,13 @@ fn depth_source(
         .join("dense")
         .join(format!("{}-{}", crate::config::slug(&d.name), &h[..16]));
     let keep_gt = matches!(method, DensifyMethod::Model(_));
-    densify_dataset(&d.data, &dir, &method, &identity, keep_gt, &|| {})
-        .map_err(|e| fail(e.to_string()))?;
+    densify_dataset(&d.data, &dir, &method, &identity, keep_gt, &|| {}).map_err(|source| {
+        SuiteError::Densify {
+            name: d.name.clone(),
+            method: method_name.to_string(),
+            source: Box::new(source),
+        }
+    })?;
     Ok((DisparitySource::Dense(dir), key))
 }
 
@@ -103,13 +108,18 @@ pub fn fog_all(
             if depth.is_none() {
                 depth = Some(depth_source(entry, d, cache)?);
             }
+            let fogging = |source: fogsynth::FogError| SuiteError::Fogging {
+                dataset: d.name.clone(),
+                condition: c.name.clone(),
+                source: Box::new(source),
+            };
             let (source, depth_key) = depth
                 .clone()
                 .unwrap_or((DisparitySource::GroundTruth, String::new()));
             let seed = condition_seed(cfg.seed, &c.name);
             let plan = spec
                 .plan_for(seed, fogsynth::spec::camera_height(&d.data))
-                .map_err(|e| fail(e.to_string()))?;
+                .map_err(fogging)?;
             let mut spec_json = serde_json::to_string(spec).map_err(|e| fail(e.to_string()))?;
             // A fitted preset names a file: its content, not its path, decides the fog.
             if let Some(f) = spec
@@ -141,8 +151,7 @@ pub fn fog_all(
                 params_list: None,
                 write_transmission: transmission,
             };
-            let report =
-                run_synth(&job, &|_| progress(&c.name)).map_err(|e| fail(e.to_string()))?;
+            let report = run_synth(&job, &|_| progress(&c.name)).map_err(fogging)?;
             out.insert(
                 key,
                 Fogged {

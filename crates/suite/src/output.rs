@@ -89,7 +89,10 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
             .position(|c| !c.is_clean() && c.sweep.is_none())
             .or_else(|| r.conditions.iter().position(|c| !c.is_clean())),
     };
-    let clean_ci = r.conditions.iter().position(|c| c.is_clean());
+    let clean_ci = r
+        .conditions
+        .iter()
+        .position(super::prepare::Condition::is_clean);
     let mut grids = Vec::new();
     let mut grid_errors = Vec::new();
     for q in &cfg.figures.qualitative {
@@ -175,7 +178,7 @@ fn report(
         }
     );
     // The tables themselves, without their top heading.
-    let body = table_md.split_once('\n').map(|x| x.1).unwrap_or(table_md);
+    let body = table_md.split_once('\n').map_or(table_md, |x| x.1);
     s.push_str(body.trim_start());
     s.push('\n');
     s.push_str(&dehazing_md(r));
@@ -217,9 +220,7 @@ fn report(
             d.name,
             d.source,
             d.protocol,
-            d.max_disp
-                .map(|m| m.to_string())
-                .unwrap_or_else(|| "-".into())
+            d.max_disp.map_or_else(|| "-".into(), |m| m.to_string())
         );
     }
     s.push_str("\nConditions:\n\n");
@@ -249,12 +250,9 @@ fn report(
             m.spec,
             m.seconds.len(),
             m.cached,
-            median(&m.seconds)
-                .map(|v| format!("{v:.3}"))
-                .unwrap_or_else(|| "-".into()),
+            median(&m.seconds).map_or_else(|| "-".into(), |v| format!("{v:.3}")),
             m.train_seconds
-                .map(|v| format!("{v:.0}"))
-                .unwrap_or_else(|| "-".into()),
+                .map_or_else(|| "-".into(), |v| format!("{v:.0}")),
         );
     }
     s.push_str("\nWall time per stage:\n\n");
@@ -329,7 +327,7 @@ pub fn fog_estimates_csv(r: &Results) -> String {
             &r.conditions[*ci].name,
             &r.models[*mi].label,
         ];
-        let mut fields: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        let mut fields: Vec<String> = names.iter().map(|n| (*n).clone()).collect();
         match f {
             FogScore::Scored(m) => fields.extend([
                 m.samples.to_string(),

@@ -42,7 +42,10 @@ pub fn robustness_figure(r: &Results, metric: Option<&str>) -> Option<Figure> {
             .map(str::to_string)
             .or_else(|| d.metrics.first().cloned())
             .unwrap_or_else(|| "epe".into());
-        let clean_ci = r.conditions.iter().position(|c| c.is_clean());
+        let clean_ci = r
+            .conditions
+            .iter()
+            .position(super::prepare::Condition::is_clean);
         let mut curves = Vec::new();
         for mi in 0..r.models.len() {
             let mut points = Vec::new();
@@ -119,7 +122,10 @@ fn real_panel(r: &Results, metric: Option<&str>) -> Option<(String, String, Vec<
         .map(str::to_string)
         .or_else(|| r.datasets[first].metrics.first().cloned())
         .unwrap_or_else(|| "epe".into());
-    let ci = r.conditions.iter().position(|c| c.is_clean())?;
+    let ci = r
+        .conditions
+        .iter()
+        .position(super::prepare::Condition::is_clean)?;
     let score = |di: usize, mi: usize| match r.cells.get(&(di, ci, mi)) {
         Some(Cell::Scored(e)) => value(e, &key).map(|x| x.0),
         _ => None,

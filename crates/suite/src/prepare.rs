@@ -270,7 +270,10 @@ pub fn models(
             };
             let spec = spec.replace("{base}", &base.to_string_lossy());
             let matcher = models::build_str(&spec).map_err(|e| e.with_causes());
-            let identity = models::identity(&spec, matcher.as_ref().ok().map(|m| m.as_ref()));
+            let identity = models::identity(
+                &spec,
+                matcher.as_ref().ok().map(std::convert::AsRef::as_ref),
+            );
             out.push(BenchModel {
                 label,
                 group: seed.map(|_| entry.clone()),

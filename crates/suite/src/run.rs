@@ -97,7 +97,7 @@ pub fn default_metrics(protocol: &str, available: &[String]) -> Vec<String> {
     let picked: Vec<String> = want
         .iter()
         .filter(|k| available.iter().any(|a| a == *k))
-        .map(|k| k.to_string())
+        .map(std::string::ToString::to_string)
         .collect();
     if picked.is_empty() {
         available.iter().take(2).cloned().collect()
@@ -210,7 +210,7 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
                     if let Some(secs) = r.seconds {
                         infos[mi].seconds.push(secs);
                     }
-                    infos[mi].cached += r.cached as usize;
+                    infos[mi].cached += usize::from(r.cached);
                     match r.path {
                         Ok(path) => {
                             preds.insert((di, ci, mi, s.id.clone()), path);

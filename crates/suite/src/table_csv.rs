@@ -210,8 +210,10 @@ pub fn per_sample_csv(r: &Results) -> String {
                 for id in &r.datasets[*di].ids {
                     let reason = failed
                         .and_then(|f| f.iter().find(|(i, _)| i == id))
-                        .map(|(_, w)| format!("failed: {w}"))
-                        .unwrap_or_else(|| format!("not scored: {why}"));
+                        .map_or_else(
+                            || format!("not scored: {why}"),
+                            |(_, w)| format!("failed: {w}"),
+                        );
                     lines.push(lead(id, reason, vec![String::new(); keys.len()]));
                 }
             }

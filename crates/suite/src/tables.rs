@@ -153,7 +153,7 @@ pub fn tables(r: &Results, ablation: &[String]) -> Vec<Table> {
             }
             let depth: Vec<String> = ["rmse", "mae", "srd", "ard", "silog", "delta3"]
                 .iter()
-                .map(|s| s.to_string())
+                .map(std::string::ToString::to_string)
                 .filter(|k| {
                     r.cells.iter().any(|((cd, _, _), c)| {
                         *cd == di
@@ -211,8 +211,12 @@ fn real_visibility(r: &Results, rows: &[Row]) -> Vec<Table> {
         .collect();
     let vis = |di: usize| r.datasets[di].visibility.unwrap_or(f64::INFINITY);
     real.sort_by(|&a, &b| vis(a).total_cmp(&vis(b)).then(a.cmp(&b)));
-    let (Some(&first), Some(ci)) = (real.first(), r.conditions.iter().position(|c| c.is_clean()))
-    else {
+    let (Some(&first), Some(ci)) = (
+        real.first(),
+        r.conditions
+            .iter()
+            .position(super::prepare::Condition::is_clean),
+    ) else {
         return vec![];
     };
     if real.len() < 2 {
@@ -443,7 +447,10 @@ mod tests {
             per_sample: Vec::new(),
             missing: Vec::new(),
             valid_pixels: 1,
-            percent_keys: percent.iter().map(|k| k.to_string()).collect(),
+            percent_keys: percent
+                .iter()
+                .map(std::string::ToString::to_string)
+                .collect(),
         }
     }
 

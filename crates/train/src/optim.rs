@@ -142,8 +142,7 @@ pub fn clip_global_norm<M: Module>(model: &M, grads: &mut GradientsParams, max: 
     model.visit(&mut v);
     let norm = v
         .total
-        .map(|t| f64::from(t.into_scalar::<f32>()).sqrt())
-        .unwrap_or(0.0);
+        .map_or(0.0, |t| f64::from(t.into_scalar::<f32>()).sqrt());
     if max > 0.0 && norm > max {
         model.visit(&mut Scale {
             grads,

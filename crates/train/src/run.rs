@@ -428,7 +428,11 @@ impl Run {
                     let why = payload
                         .downcast_ref::<String>()
                         .cloned()
-                        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .or_else(|| {
+                            payload
+                                .downcast_ref::<&str>()
+                                .map(std::string::ToString::to_string)
+                        })
                         .unwrap_or_else(|| "unknown panic".into());
                     return Err(TrainError::Device(
                         self.cfg.device.as_str().into(),

@@ -24,7 +24,7 @@ impl Penalties {
     #[inline(always)]
     pub(super) fn p2_at(&self, a: u8, b: u8) -> u16 {
         if self.adaptive_p2 {
-            let di = (a as i32 - b as i32).unsigned_abs() as u16;
+            let di = (i32::from(a) - i32::from(b)).unsigned_abs() as u16;
             (self.p2 / (di + 1)).max(self.p1 + 1)
         } else {
             self.p2
@@ -81,7 +81,7 @@ fn step_impl(
         let mut v = [0u16; LANES];
         for j in 0..LANES {
             let nb = lo[j].min(hi[j]).saturating_add(p1);
-            v[j] = mid[j].min(nb).min(big) - prev_min + cc[j] as u16;
+            v[j] = mid[j].min(nb).min(big) - prev_min + u16::from(cc[j]);
             m[j] = m[j].min(v[j]);
         }
         emit(&v, b, out, acc, first);
@@ -97,7 +97,7 @@ fn start_impl(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16
     for c in 0..n / LANES {
         let b = c * LANES;
         let cc: &[u8; LANES] = cost[b..b + LANES].try_into().expect("chunk");
-        let v: [u16; LANES] = std::array::from_fn(|j| cc[j] as u16);
+        let v: [u16; LANES] = std::array::from_fn(|j| u16::from(cc[j]));
         for j in 0..LANES {
             m[j] = m[j].min(v[j]);
         }
@@ -337,13 +337,13 @@ fn run_row_group(
     if std::arch::is_x86_feature_detected!("avx2") {
         return row_group(Avx2(()), g, y, paths, pen, acc, overwrite);
     }
-    row_group(Plain, g, y, paths, pen, acc, overwrite)
+    row_group(Plain, g, y, paths, pen, acc, overwrite);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn add_row_avx2(row: &mut [u16], b: &[u16]) {
-    add_row_plain(row, b)
+    add_row_plain(row, b);
 }
 
 #[inline(always)]
@@ -359,7 +359,7 @@ fn add_row(row: &mut [u16], b: &[u16]) {
         // SAFETY: the CPU supports AVX2 (checked just above).
         return unsafe { add_row_avx2(row, b) };
     }
-    add_row_plain(row, b)
+    add_row_plain(row, b);
 }
 
 /// Runs a path group forward then backward over the image into `acc`, which the forward

@@ -24,7 +24,7 @@ pub fn max_cost(kind: CostKind, window: (usize, usize)) -> u8 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "popcnt,avx2")]
 unsafe fn census_row_hw(cl: &[u64], cr: &[u64], x: usize, out: &mut [u8]) {
-    census_row(cl, cr, x, out)
+    census_row(cl, cr, x, out);
 }
 
 #[inline(always)]
@@ -40,7 +40,7 @@ fn census_row(cl: &[u64], cr: &[u64], x: usize, out: &mut [u8]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vpopcntdq,avx512vl,avx512bw,popcnt,avx2")]
 unsafe fn census_row_avx512(cl: &[u64], cr: &[u64], x: usize, out: &mut [u8]) {
-    census_row(cl, cr, x, out)
+    census_row(cl, cr, x, out);
 }
 
 /// The popcount the CPU offers: 0 software, 1 POPCNT + AVX2, 2 AVX-512 VPOPCNTQ.
@@ -57,7 +57,7 @@ fn census_costs(cl: &[u64], cr: &[u64], x: usize, out: &mut [u8], hw: Popcount) 
         1 => return unsafe { census_row_hw(cl, cr, x, out) },
         _ => {}
     }
-    census_row(cl, cr, x, out)
+    census_row(cl, cr, x, out);
 }
 
 pub(crate) fn has_popcnt() -> Popcount {
@@ -154,7 +154,7 @@ impl RowCost {
                     let c = cl[x];
                     for (k, o) in out[..reach].iter_mut().enumerate() {
                         let hc = (c ^ cr[x - k]).count_ones() as f32;
-                        let ad = (gl[x] as f32 - gr[x - k] as f32).abs();
+                        let ad = (f32::from(gl[x]) - f32::from(gr[x - k])).abs();
                         let v = 2.0 - (-hc / lambda_census).exp() - (-ad / lambda_ad).exp();
                         *o = (v * 32.0).round() as u8;
                     }

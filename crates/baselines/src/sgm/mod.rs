@@ -168,7 +168,7 @@ impl Matcher for Sgm {
             "sgm:cost={cost},disp={},lr={},median={},p1={},p2={},paths={},speckle={},uniq={},window={}x{}",
             p.max_disp,
             p.lr_max_diff,
-            p.median as u8,
+            u8::from(p.median),
             p.p1,
             p.p2,
             p.paths,

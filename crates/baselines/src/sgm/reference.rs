@@ -29,7 +29,7 @@ pub(super) fn reference(
                 let p = (y * w + x) * d;
                 if px < 0 || py < 0 || px >= w as i32 || py >= h as i32 {
                     for k in 0..d {
-                        l[p + k] = cost[p + k] as u32;
+                        l[p + k] = u32::from(cost[p + k]);
                     }
                     continue;
                 }
@@ -43,7 +43,7 @@ pub(super) fn reference(
                     if k + 1 < d {
                         v = v.min(l[q + k + 1] + p1);
                     }
-                    l[p + k] = cost[p + k] as u32 + v - mn;
+                    l[p + k] = u32::from(cost[p + k]) + v - mn;
                 }
             }
         }

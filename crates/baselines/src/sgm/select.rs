@@ -32,10 +32,9 @@ fn wta(s: &[u16], uniqueness: u32) -> (usize, bool) {
         .unwrap_or(u16::MAX);
     let hi = s
         .get(best + 2..)
-        .map(|r| r.iter().copied().min().unwrap_or(u16::MAX))
-        .unwrap_or(u16::MAX);
+        .map_or(u16::MAX, |r| r.iter().copied().min().unwrap_or(u16::MAX));
     let far = lo.min(hi);
-    let unique = far == u16::MAX || (bv as u32) * 100 <= (far as u32) * (100 - uniqueness);
+    let unique = far == u16::MAX || u32::from(bv) * 100 <= u32::from(far) * (100 - uniqueness);
     (best, unique)
 }
 
@@ -44,7 +43,11 @@ fn parabola(s: &[u16], best: usize) -> f32 {
     if best == 0 || best + 1 >= s.len() {
         return best as f32;
     }
-    let (a, b, c) = (s[best - 1] as f32, s[best] as f32, s[best + 1] as f32);
+    let (a, b, c) = (
+        f32::from(s[best - 1]),
+        f32::from(s[best]),
+        f32::from(s[best + 1]),
+    );
     let den = a - 2.0 * b + c;
     if den <= 0.0 {
         best as f32
@@ -60,13 +63,13 @@ pub fn select_row(row: &[u16], w: usize, d: usize, p: SelectParams, out: &mut [f
         // SAFETY: the CPU supports AVX2 (checked just above).
         return unsafe { select_row_avx2(row, w, d, p, out) };
     }
-    select_row_impl(row, w, d, p, out)
+    select_row_impl(row, w, d, p, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn select_row_avx2(row: &[u16], w: usize, d: usize, p: SelectParams, out: &mut [f32]) {
-    select_row_impl(row, w, d, p, out)
+    select_row_impl(row, w, d, p, out);
 }
 
 #[inline(always)]
@@ -110,7 +113,7 @@ fn select_row_impl(row: &[u16], w: usize, d: usize, p: SelectParams, out: &mut [
             continue;
         }
         let xr = x as f32 - l.round();
-        if xr < 0.0 || (best_d[xr as usize] as f32 - l.round()).abs() > p.lr_max_diff {
+        if xr < 0.0 || (f32::from(best_d[xr as usize]) - l.round()).abs() > p.lr_max_diff {
             *l = f32::NAN;
         }
     }

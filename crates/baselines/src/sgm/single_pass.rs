@@ -128,7 +128,7 @@ fn run_row(
             acc,
         );
     }
-    row(Plain, cost, gray, y, top, size, pen, st, acc)
+    row(Plain, cost, gray, y, top, size, pen, st, acc);
 }
 
 /// Left disparities (NaN where rejected) of grey images `l`, `r` (w×h), `d` disparities of

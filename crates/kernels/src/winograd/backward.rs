@@ -143,7 +143,7 @@ fn weight_grad<V: Variant>(x: &[f32], shape: Nchw, dy: &[f32], o_n: usize) -> Ve
         .enumerate()
         .for_each(|(o, kernels)| {
             for (c, g) in kernels.chunks_exact_mut(9).enumerate() {
-                let at = |i: usize, j: usize| du[((i * alpha + j) * cp + c) * op + o] as f64;
+                let at = |i: usize, j: usize| f64::from(du[((i * alpha + j) * cp + c) * op + o]);
                 let mut t = [[0f64; 3]; MAX_ALPHA];
                 for (i, ti) in t.iter_mut().enumerate().take(alpha) {
                     *ti = V::weight_adjoint_1d(std::array::from_fn(|j| {
@@ -179,7 +179,7 @@ impl<V: Variant> Grid<V> {
             return unsafe { self.transform_output_grad_avx2(gt, first, count, nb, m) };
         }
         let _ = avx2;
-        self.transform_output_grad_body(gt, first, count, nb, m)
+        self.transform_output_grad_body(gt, first, count, nb, m);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -192,7 +192,7 @@ impl<V: Variant> Grid<V> {
         nb: usize,
         m: &mut [f32],
     ) {
-        self.transform_output_grad_body(gt, first, count, nb, m)
+        self.transform_output_grad_body(gt, first, count, nb, m);
     }
 
     #[inline(always)]

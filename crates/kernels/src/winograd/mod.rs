@@ -412,7 +412,7 @@ impl<V: Variant> Grid<V> {
                     return unsafe { self.channels_last_row_avx2(x, row, dst) };
                 }
                 let _ = avx2;
-                self.channels_last_row(x, row, dst)
+                self.channels_last_row(x, row, dst);
             });
         xt
     }
@@ -420,7 +420,7 @@ impl<V: Variant> Grid<V> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn channels_last_row_avx2(&self, x: &[f32], row: usize, dst: &mut [f32]) {
-        self.channels_last_row(x, row, dst)
+        self.channels_last_row(x, row, dst);
     }
 
     /// One image row, transposed in 8×8 blocks of channels × pixels.
@@ -470,7 +470,7 @@ impl<V: Variant> Grid<V> {
             return unsafe { self.transform_input_avx2(xt, first, count, nb, v) };
         }
         let _ = avx2;
-        self.transform_input_body(xt, first, count, nb, v)
+        self.transform_input_body(xt, first, count, nb, v);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -483,7 +483,7 @@ impl<V: Variant> Grid<V> {
         nb: usize,
         v: &mut [f32],
     ) {
-        self.transform_input_body(xt, first, count, nb, v)
+        self.transform_input_body(xt, first, count, nb, v);
     }
 
     #[inline(always)]
@@ -593,7 +593,7 @@ impl<V: Variant> Grid<V> {
             return unsafe { self.transform_output_avx2(filter, m, first, count, nb, out) };
         }
         let _ = avx2;
-        self.transform_output_body(filter, m, first, count, nb, out)
+        self.transform_output_body(filter, m, first, count, nb, out);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -607,7 +607,7 @@ impl<V: Variant> Grid<V> {
         nb: usize,
         out: Out,
     ) {
-        self.transform_output_body(filter, m, first, count, nb, out)
+        self.transform_output_body(filter, m, first, count, nb, out);
     }
 
     #[inline(always)]

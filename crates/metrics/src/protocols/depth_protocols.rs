@@ -111,8 +111,8 @@ pub fn score_depth(s: &EvalSample) -> Result<Scored> {
         .collect();
     let m = calc_metrics(&pred, &gt, (0.001, f32::MAX));
     Ok(Scored {
-        metrics: metrics_row(m.map(|m| m.values()).unwrap_or([f64::NAN; 11])),
-        valid_pixels: m.map(|m| m.pixels).unwrap_or(0),
+        metrics: metrics_row(m.map_or([f64::NAN; 11], |m| m.values())),
+        valid_pixels: m.map_or(0, |m| m.pixels),
         ..Default::default()
     })
 }

@@ -44,7 +44,7 @@ fn counts_2015(gt: &[f32], est: &[f32], orig_valid: &[bool], fg: Option<&[bool]>
             continue;
         }
         let e = (g - est[i]).abs();
-        let bad = (e > 3.0 && e / g.abs() > 0.05) as u8 as f64;
+        let bad = f64::from(u8::from(e > 3.0 && e / g.abs() > 0.05));
         let region = if fg.is_some_and(|f| f[i]) {
             &mut c.fg
         } else {
@@ -58,7 +58,7 @@ fn counts_2015(gt: &[f32], est: &[f32], orig_valid: &[bool], fg: Option<&[bool]>
                 r.n_result += 1.0;
             }
         }
-        c.abs_err_sum += e as f64;
+        c.abs_err_sum += f64::from(e);
         c.n += 1.0;
     }
     c
@@ -142,7 +142,7 @@ fn metrics_2012(gt: &[f32], est: &[f32], orig: &[bool], suffix: &str) -> Vec<(St
             }
         }
         n += 1.0;
-        sum += e as f64;
+        sum += f64::from(e);
         if orig[i] {
             n_res += 1.0;
         }

@@ -120,7 +120,7 @@ impl Protocol {
             "sceneflow" => Protocol::SceneFlow,
             "dssmd" | "dssmd-kitti" => Protocol::Dssmd {
                 kitti: name == "dssmd-kitti",
-                batch: num("batch")?.map(|v| v as usize).unwrap_or(1).max(1),
+                batch: num("batch")?.map_or(1, |v| v as usize).max(1),
             },
             "kitti2015" => Protocol::Kitti2015 { interpolate: true },
             "kitti2015-matlab" => Protocol::Kitti2015 { interpolate: false },
@@ -368,7 +368,7 @@ impl Accumulator {
                 .protocol
                 .percent_keys()
                 .iter()
-                .map(|s| s.to_string())
+                .map(std::string::ToString::to_string)
                 .collect(),
         })
     }

@@ -59,7 +59,7 @@ pub fn score_dssmd(s: &EvalSample, max_disp: f32) -> Scored {
                 d1 += 1.0;
             }
             if g < max_disp {
-                epe_sum += e as f64;
+                epe_sum += f64::from(e);
                 epe_n += 1.0;
             }
         }

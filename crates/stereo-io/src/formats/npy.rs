@@ -86,7 +86,7 @@ fn decode_checked(
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse::<usize>())
+        .map(str::parse::<usize>)
         .collect::<std::result::Result<_, _>>()
         .map_err(|_| bad(path, format!("bad shape {shape_s}")))?;
     check(&dims)?;
@@ -126,9 +126,9 @@ fn decode_checked(
                     f64::from_be_bytes(a)
                 }) as f32
             }
-            ("u1", _) => c[0] as f32,
-            (_, true) => u16::from_le_bytes([c[0], c[1]]) as f32,
-            (_, false) => u16::from_be_bytes([c[0], c[1]]) as f32,
+            ("u1", _) => f32::from(c[0]),
+            (_, true) => f32::from(u16::from_le_bytes([c[0], c[1]])),
+            (_, false) => f32::from(u16::from_be_bytes([c[0], c[1]])),
         })
         .collect();
     let data = if fortran {

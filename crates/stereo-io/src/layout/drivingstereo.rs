@@ -189,8 +189,7 @@ pub fn weather(root: &Path) -> Vec<Sample> {
     if sets.is_empty() && has_sizes(root) {
         let name = root
             .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "weather".into());
+            .map_or_else(|| "weather".into(), |n| n.to_string_lossy().into_owned());
         sets.push((name, root.to_path_buf()));
     }
     let calib = calib_dirs(root, None);

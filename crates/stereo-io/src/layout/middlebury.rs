@@ -30,8 +30,7 @@ fn scene_id(root: &Path, dir: &Path) -> String {
     if rel.as_os_str().is_empty() {
         return dir
             .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "scene".into());
+            .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned());
     }
     rel.components()
         .map(|c| c.as_os_str().to_string_lossy().into_owned())
@@ -84,7 +83,10 @@ pub fn eth3d(root: &Path) -> Result<Vec<Sample>> {
         .into_iter()
         .filter(|d| is_eth3d(root, d))
         .map(|d| {
-            let name = d.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+            let name = d
+                .file_name()
+                .map(std::ffi::OsStr::to_os_string)
+                .unwrap_or_default();
             let gt_dir = d
                 .parent()
                 .and_then(|p| {

@@ -461,8 +461,7 @@ pub(crate) fn list_dir(dir: &Path) -> Vec<PathBuf> {
 
 pub(crate) fn has_ext(p: &Path, exts: &[&str]) -> bool {
     p.extension()
-        .map(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
-        .unwrap_or(false)
+        .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
 }
 
 pub(crate) fn stem(p: &Path) -> String {
