@@ -5,6 +5,8 @@
 //! named by their content hash, so concurrent runs and different versions never mix. It is not
 //! a download manager: nothing is fetched, and datasets beyond the samples are the user's.
 
+#![warn(missing_docs)]
+
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -13,17 +15,25 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 }
 
+/// Why embedded data could not be read or unpacked.
 #[derive(Debug, thiserror::Error)]
 pub enum AssetError {
+    /// Writing the files into the cache folder failed.
     #[error(
         "cannot unpack fogbench's embedded data into {dir} (set FOGBENCH_ASSETS to a writable folder): {source}"
     )]
     Unpack {
+        /// The folder being unpacked into.
         dir: PathBuf,
+        /// The filesystem error.
         source: std::io::Error,
     },
+    /// No embedded file has that path.
     #[error("{name}: no such embedded file")]
-    Unknown { name: String },
+    Unknown {
+        /// The path asked for, relative to [`base`].
+        name: String,
+    },
 }
 
 /// A model trained and shipped with fogbench: what `--model NAME` alone means.
@@ -33,6 +43,7 @@ pub struct Shipped {
     pub spec: &'static str,
     /// The weights, relative to [`base`].
     pub file: &'static str,
+    /// One line for `fogbench models`: the network, its training data and what it is for.
     pub what: &'static str,
 }
 

@@ -22,7 +22,9 @@ pub enum CleanSource {
 
 /// One sample's fit, or why it has none.
 pub struct Row {
+    /// The sample's id in its dataset.
     pub id: String,
+    /// The fitted fog, or why the sample could not be fitted.
     pub fit: Result<Fit>,
 }
 

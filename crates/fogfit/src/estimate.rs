@@ -15,7 +15,9 @@ use fogsynth::render::srgb_to_linear;
 
 /// A foggy image and the distance of its pixels.
 pub struct Observation<'a> {
+    /// Image width in pixels.
     pub width: usize,
+    /// Image height in pixels.
     pub height: usize,
     /// 1 or 3, interleaved.
     pub channels: usize,
@@ -27,6 +29,7 @@ pub struct Observation<'a> {
     pub distance: &'a [f32],
 }
 
+/// How to fit: the colour space and how many pixels to use.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
     /// Fit in linear light (sRGB decoded), for fog rendered that way.
@@ -44,6 +47,7 @@ impl Default for FitOptions {
     }
 }
 
+/// Which estimator gave a fit: with the clean image or from the foggy one alone.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
@@ -54,7 +58,8 @@ pub enum Method {
 }
 
 impl Method {
-    pub fn name(self) -> &'static str {
+    /// The manifest's `method` column: `with-clean` or `foggy-only`.
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Method::WithClean => "with-clean",
             Method::FoggyOnly => "foggy-only",
@@ -65,6 +70,7 @@ impl Method {
 /// One image's fitted fog.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Fit {
+    /// Extinction coefficient β, per metre.
     pub beta: f64,
     /// Standard error of β from the fit's residuals (its confidence).
     pub beta_se: f64,
@@ -74,6 +80,7 @@ pub struct Fit {
     pub pixels: usize,
     /// Root-mean-square residual of the fitted model (intensity, or ln-intensity without J).
     pub rms: f64,
+    /// The estimator that gave this fit.
     pub method: Method,
 }
 

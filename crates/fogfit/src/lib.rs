@@ -7,8 +7,10 @@
 //! It renders no fog (that is `fogsynth`) and removes none (that is `dehaze`); depth comes
 //! from the data.
 
+#![warn(missing_docs)]
+
 pub mod dataset;
-pub mod error;
+pub(crate) mod error;
 pub mod estimate;
 
 pub use dataset::{CleanSource, Row, fit_dataset, manifest_csv, summary_json};

@@ -9,24 +9,32 @@
 //! `netcore::winograd` moves tensors to and from these slices and wires the gradients into
 //! burn's autodiff.
 
+#![warn(missing_docs)]
+
 pub mod reference;
 pub mod winograd;
 
 /// An NCHW activation's dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Nchw {
+    /// Images in the batch (N).
     pub batch: usize,
+    /// Channels per image (C).
     pub channels: usize,
+    /// Rows, in pixels (H).
     pub height: usize,
+    /// Columns, in pixels (W).
     pub width: usize,
 }
 
 impl Nchw {
-    pub fn len(&self) -> usize {
+    /// Values in the tensor: N·C·H·W.
+    pub(crate) fn len(&self) -> usize {
         self.batch * self.channels * self.height * self.width
     }
 
-    pub fn is_empty(&self) -> bool {
+    /// Whether any dimension is zero.
+    pub(crate) fn is_empty(&self) -> bool {
         self.len() == 0
     }
 }

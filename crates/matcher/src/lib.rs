@@ -8,6 +8,8 @@
 //! baselines. The registry that turns names into models is the `models` crate; this crate holds
 //! no model.
 
+#![warn(missing_docs)]
+
 mod spec;
 
 pub use spec::{LEARNED_STAGES, ModelSpec, SpecError};
@@ -17,7 +19,9 @@ use stereo_io::{DisparityMap, Image, IoError};
 /// One stereo pair to match, with what the model may need besides the two views.
 #[derive(Clone, Copy, Debug)]
 pub struct StereoInput<'a> {
+    /// The view disparity is predicted for.
     pub left: &'a Image,
+    /// The other view, shifted left by the disparity.
     pub right: &'a Image,
     /// The clean pair behind a foggy one, for models that need both (the CFDNet teacher).
     pub clean: Option<(&'a Image, &'a Image)>,
@@ -28,6 +32,7 @@ pub struct StereoInput<'a> {
 }
 
 impl<'a> StereoInput<'a> {
+    /// A bare pair: no clean pair, id or disparity bound.
     pub fn new(left: &'a Image, right: &'a Image) -> Self {
         StereoInput {
             left,
@@ -53,24 +58,46 @@ impl<'a> StereoInput<'a> {
 /// Why a model could not produce a disparity map.
 #[derive(Debug, thiserror::Error)]
 pub enum MatchError {
+    /// The two views differ in size.
     #[error("left image is {}x{} but right image is {}x{}", left.0, left.1, right.0, right.1)]
     SizeMismatch {
+        /// Left view's (width, height) in pixels.
         left: (usize, usize),
+        /// Right view's (width, height) in pixels.
         right: (usize, usize),
     },
+    /// The image is not wider than the disparity range the model searches.
     #[error("image width {width} is too narrow for a disparity range of {max_disp}")]
-    TooNarrow { width: usize, max_disp: usize },
+    TooNarrow {
+        /// Image width in pixels.
+        width: usize,
+        /// Disparity range searched, in pixels.
+        max_disp: usize,
+    },
+    /// The model (the CFDNet teacher) was given no clean pair.
     #[error("model {model} needs the clean pair as well as the foggy one")]
-    NeedsCleanPair { model: String },
+    NeedsCleanPair {
+        /// The model's name.
+        model: String,
+    },
+    /// A model that failed for a reason it states in words.
     #[error("model {model}: {reason}")]
-    Model { model: String, reason: String },
+    Model {
+        /// The model's name.
+        model: String,
+        /// What went wrong.
+        reason: String,
+    },
     /// A model that failed with an error of its own (a network's, a dehazer's).
     #[error("model {model}: {source}")]
     Failed {
+        /// The model's name.
         model: String,
+        /// The model's own error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// Reading an input or writing an output failed.
     #[error(transparent)]
     Io(#[from] IoError),
 }

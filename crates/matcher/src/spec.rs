@@ -4,22 +4,26 @@
 
 use std::collections::BTreeMap;
 
+/// A parsed model name: `[pre+…]NAME[:arg][:k=v,…]`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ModelSpec {
     /// Pre-processing stages applied to both views first (`dcp` in `dcp+sgm`).
     pub stages: Vec<String>,
+    /// The model's kind, the last stage of the composition (`sgm`, `cfdnet`, `cmd`).
     pub name: String,
+    /// The `k=v` parameters, by key, values as written.
     pub params: BTreeMap<String, String>,
     /// The verbatim argument of `preds:` / `cmd:` (and of `cfdnet:WEIGHTS`, `raft-stereo:PATH`):
     /// the text after the colon up to the first `,key=value`.
     pub arg: Option<String>,
 }
 
+/// A model name that does not parse.
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[error("bad model name {spec:?}: {reason}")]
 pub struct SpecError {
-    pub spec: String,
-    pub reason: String,
+    pub(crate) spec: String,
+    pub(crate) reason: String,
 }
 
 /// Kinds whose argument is a free-form string (a path or a command) rather than `k=v` pairs.
@@ -30,6 +34,7 @@ const VERBATIM: [&str; 2] = ["preds", "cmd"];
 pub const LEARNED_STAGES: [&str; 2] = ["aod", "ffa"];
 
 impl ModelSpec {
+    /// Parses a model name such as `sgm:paths=8` or `dcp+sgm`.
     pub fn parse(s: &str) -> Result<Self, SpecError> {
         let err = |reason: &str| SpecError {
             spec: s.to_string(),

@@ -50,6 +50,7 @@ fn check_size(
 /// `preds:DIR`: predictions made by any program, found by sample id as `DIR/<id>.{pfm,png,npy,exr}`
 /// (ids may contain `/`, i.e. sub-folders).
 pub struct Predictions {
+    /// The folder holding one file per sample id.
     pub dir: PathBuf,
 }
 
@@ -95,8 +96,8 @@ impl Matcher for Predictions {
 /// `{out}` (where the command must write the disparity, `.pfm` by default) substituted, under a
 /// timeout; its output must be a readable map of the left image's size.
 pub struct CommandModel {
-    pub template: String,
-    pub timeout: Duration,
+    pub(crate) template: String,
+    pub(crate) timeout: Duration,
     /// Extension of `{out}`: pfm, npy, png (KITTI) or exr.
     pub out_ext: String,
     /// What the command reads that its words do not name (`cmd[files=model.pt,lib.py]:…`):

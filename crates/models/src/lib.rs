@@ -9,6 +9,8 @@
 //! `assets` crate). A model's identity for caches is its name plus the bytes of the files the
 //! model itself reports ([`Matcher::files`]), never a guess from the spec's text.
 
+#![warn(missing_docs)]
+
 mod external;
 mod identity;
 mod registry;

@@ -8,25 +8,41 @@ use matcher::{Matcher, ModelSpec, SpecError};
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// Why a model spec did not give a model.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelsError {
+    /// The name does not parse.
     #[error(transparent)]
     Spec(#[from] SpecError),
+    /// The name parses but names no model the registry knows.
     #[error("unknown model {name:?}; known: {}", MODEL_NAMES.join(", "))]
-    Unknown { name: String },
+    Unknown {
+        /// The model's name as parsed.
+        name: String,
+    },
+    /// A parameter is unknown, malformed or out of range.
     #[error("model {model}: {reason}")]
-    Build { model: String, reason: String },
+    Build {
+        /// The canonical spec.
+        model: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A learned dehazing stage whose weights could not be opened as the dehazer it names.
     #[error("model {model}: {source}")]
     Dehazer {
+        /// The canonical spec.
         model: String,
+        /// The dehazer's error.
         #[source]
         source: Box<dehaze::DehazeError>,
     },
     /// The model's files could not be loaded (the source says why: a missing file, a bad header).
     #[error("model {model}")]
     Load {
+        /// The canonical spec.
         model: String,
+        /// The loader's error.
         source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
@@ -116,6 +132,7 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
     ]
 }
 
+/// Parses `s` as a [`ModelSpec`] and builds it ([`build`]).
 pub fn build_str(s: &str) -> Result<Box<dyn Matcher>, ModelsError> {
     build(&ModelSpec::parse(s)?)
 }
@@ -352,6 +369,7 @@ pub fn dehazer(spec: &str) -> Result<Option<DehazeFn>, ModelsError> {
     Ok(Some(Box::new(move |img: &stereo_io::Image| d.dehaze(img))))
 }
 
+/// The model `spec` names, with its stages in front, ready to match.
 pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     if let Some((first, rest)) = spec.stages.split_first() {
         let inner = ModelSpec {

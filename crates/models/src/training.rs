@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+/// Any error a network's trainer reports, boxed so each crate keeps its own type.
 pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
 /// The networks `fogbench train` knows.

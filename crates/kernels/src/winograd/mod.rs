@@ -245,14 +245,17 @@ impl Filter {
         }
     }
 
+    /// The algorithm the weights were transformed for.
     pub fn tile(&self) -> Tile {
         self.tile
     }
 
+    /// Output channels, unpadded.
     pub fn out_channels(&self) -> usize {
         self.out_channels
     }
 
+    /// Input channels, unpadded.
     pub fn in_channels(&self) -> usize {
         self.in_channels
     }
