@@ -7,18 +7,26 @@ use matcher::{MatchError, Matcher, StereoInput};
 use rayon::prelude::*;
 use stereo_io::DisparityMap;
 
+/// Per-pixel matching cost summed over the window.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BmCost {
+    /// Absolute difference of grey values (0…255).
     Sad,
+    /// Hamming distance of 5×5 census codes.
     Census,
 }
 
+/// Knobs of block matching; the defaults are what `fogbench predict --model bm` uses.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BmParams {
+    /// Disparities searched: 0 … max_disp − 1, in pixels.
     pub max_disp: usize,
     /// Window radius: the window is (2r+1)².
     pub radius: usize,
+    /// Which per-pixel cost is summed over the window.
     pub cost: BmCost,
+    /// Uniqueness ratio in percent: a pixel is NaN when a cost more than 1 px from the best is
+    /// within this margin of it (0 disables).
     pub uniqueness: u32,
 }
 
@@ -33,8 +41,10 @@ impl Default for BmParams {
     }
 }
 
+/// The block-matching matcher (`bm`).
 #[derive(Clone, Debug, Default)]
 pub struct BlockMatching {
+    /// Window, disparity range, cost and uniqueness.
     pub params: BmParams,
 }
 

@@ -9,14 +9,21 @@
 use matcher::{MatchError, Matcher, StereoInput};
 use stereo_io::{DisparityMap, Image};
 
+/// Knobs of the dark-channel-prior dehazer; the defaults are He et al.'s.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DcpParams {
+    /// Side in pixels of the square patch the dark channel takes its minimum over.
     pub patch: usize,
+    /// ω: the fraction of haze removed, t̃ = 1 − ω·dark(I/A); below 1 keeps a little haze so
+    /// distant objects still look distant.
     pub omega: f32,
+    /// Lower bound t0 of the transmission in the recovery J = (I − A)/max(t, t0) + A.
     pub t0: f32,
     /// Fraction of the darkest-channel pixels the airlight is chosen among.
     pub top: f32,
+    /// Radius in pixels of the guided filter that refines the transmission on the grey image.
     pub guided_radius: usize,
+    /// Regularisation ε of the guided filter (intensities in 0…1).
     pub guided_eps: f32,
 }
 
@@ -35,8 +42,11 @@ impl Default for DcpParams {
 
 /// A dehazed image with the estimates behind it.
 pub struct Dehazed {
+    /// The haze-free estimate J, same size and channels as the input, clamped to 0…1.
     pub image: Image,
+    /// Airlight A per channel (RGB, 0…1; a grey input repeats its one value).
     pub airlight: [f32; 3],
+    /// Refined transmission t per pixel, row-major w×h, in 0…1 (before the t0 floor).
     pub transmission: Vec<f32>,
 }
 
@@ -108,7 +118,9 @@ pub fn dehaze(img: &Image, p: &DcpParams) -> Dehazed {
 
 /// `dcp+MODEL`: dehazes both views with the left view's airlight, then runs `inner`.
 pub struct Dehazer {
+    /// DCP settings used for both views.
     pub params: DcpParams,
+    /// The matcher run on the dehazed pair.
     pub inner: Box<dyn Matcher>,
 }
 

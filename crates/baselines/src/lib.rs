@@ -5,6 +5,8 @@
 //! Every model implements [`matcher::Matcher`]; the registry that names them lives in the
 //! `models` crate. Nothing here reads files or knows datasets.
 
+#![warn(missing_docs)]
+
 pub mod bm;
 pub mod census;
 pub mod dcp;

@@ -6,13 +6,14 @@ use burn::prelude::*;
 use burn::tensor::activation::relu;
 use netcore::conv::Conv;
 
+/// AOD-Net: the K-estimation convolutions `conv1`–`conv5` of Fig. 3, each 3 output channels.
 #[derive(Module, Debug)]
 pub struct AodNet {
-    pub conv1: Conv,
-    pub conv2: Conv,
-    pub conv3: Conv,
-    pub conv4: Conv,
-    pub conv5: Conv,
+    pub(crate) conv1: Conv,
+    pub(crate) conv2: Conv,
+    pub(crate) conv3: Conv,
+    pub(crate) conv4: Conv,
+    pub(crate) conv5: Conv,
 }
 
 impl AodNet {

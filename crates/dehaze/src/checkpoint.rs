@@ -10,7 +10,7 @@ use burn::prelude::*;
 use netcore::family::{Family, TrainedMeta};
 use std::path::Path;
 
-pub const FORMAT: u32 = 1;
+pub(crate) const FORMAT: u32 = 1;
 
 const FAMILY: Family = Family {
     magic: b"FOGBENCH-DEHAZE\n",
@@ -18,7 +18,9 @@ const FAMILY: Family = Family {
     not_ours: "not a fogbench dehazer weight file (trained by `fogbench train` with network = \"aod-net\" or \"ffa-net\")",
 };
 
+/// What a dehazer file records besides the weights: configuration, step, seed, config hash.
 pub type Meta = TrainedMeta<DehazeConfig>;
+/// A read dehazer file: its [`Meta`], the network built from it, and any optimizer state.
 pub type Loaded = netcore::family::Loaded<DehazeConfig, DehazeNet>;
 
 /// Writes `network` with `meta` and, for resumable checkpoints, the optimizer state.

@@ -9,8 +9,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FfaConfig {
+    /// Groups of basic blocks whose outputs the fusion attention weighs (3, the only valid count).
     #[serde(default = "default_groups")]
     pub groups: usize,
+    /// Basic blocks in each group (19).
     #[serde(default = "default_blocks")]
     pub blocks: usize,
     /// Channels of every block (64).
@@ -37,13 +39,16 @@ fn default_true() -> bool {
 
 /// The official pipeline's `Normalize(mean, std)` of the hazy input.
 pub const FFA_MEAN: [f32; 3] = [0.64, 0.6, 0.58];
+/// The std of that normalisation, per RGB channel (see [`FFA_MEAN`]).
 pub const FFA_STD: [f32; 3] = [0.14, 0.15, 0.152];
 
 /// Which dehazer.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "network", rename_all = "kebab-case")]
 pub enum DehazeConfig {
+    /// AOD-Net, which has no options (`network = "aod-net"`).
     AodNet,
+    /// FFA-Net of the given shape (`network = "ffa-net"`).
     FfaNet(FfaConfig),
 }
 
@@ -51,6 +56,7 @@ pub enum DehazeConfig {
 pub const PRESETS: [&str; 3] = ["aod-net", "ffa-net", "ffa-tiny"];
 
 impl DehazeConfig {
+    /// The configuration a [`PRESETS`] name stands for; `None` for any other name.
     pub fn preset(name: &str) -> Option<Self> {
         let ffa = |blocks, dim| {
             DehazeConfig::FfaNet(FfaConfig {
@@ -96,6 +102,7 @@ impl DehazeConfig {
         }
     }
 
+    /// The `network` key this configuration is trained under: `aod-net` or `ffa-net`.
     pub fn name(&self) -> &'static str {
         match self {
             DehazeConfig::AodNet => "aod-net",

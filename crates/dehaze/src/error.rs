@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+/// Why a dehazer cannot be configured, loaded, trained or run.
 #[derive(Debug, thiserror::Error)]
 pub enum DehazeError {
     /// A network configuration that cannot be built.
@@ -13,26 +14,40 @@ pub enum DehazeError {
     /// An official `.pth` that is not FFA-Net's.
     #[error("{}: {source}", path.display())]
     Detect {
+        /// The state dict's file.
         path: PathBuf,
+        /// Why its keys are not FFA-Net's.
         #[source]
         source: DetectError,
     },
     /// A weight file that cannot be used.
     #[error("{}: {reason}", path.display())]
-    Weights { path: PathBuf, reason: String },
+    Weights {
+        /// The weight file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A weight file's container that cannot be read or written.
     #[error(transparent)]
     Record(#[from] netcore::RecordError),
+    /// The shared training loop's failure (config, data, device).
     #[error(transparent)]
     Train(#[from] train::TrainError),
+    /// An image that cannot be read or written.
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
+    /// PSNR or SSIM that cannot be computed (mismatched sizes).
     #[error(transparent)]
     Metrics(#[from] metrics::MetricsError),
     /// An image the network cannot take.
     #[error("image {width}x{height}: {reason}")]
     Image {
+        /// Its width in pixels.
         width: usize,
+        /// Its height in pixels.
         height: usize,
+        /// Why the network cannot take it.
         reason: String,
     },
 }

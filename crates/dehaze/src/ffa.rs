@@ -13,19 +13,19 @@ pub use netcore::attention::FfaBlock as Block;
 /// Group: `blocks` basic blocks and a 3×3 conv, with the group's residual.
 #[derive(Module, Debug)]
 pub struct Group {
-    pub blocks: Vec<Block>,
-    pub tail: Conv,
+    pub(crate) blocks: Vec<Block>,
+    pub(crate) tail: Conv,
 }
 
 impl Group {
-    pub fn new(dim: usize, blocks: usize, device: &Device) -> Self {
+    pub(crate) fn new(dim: usize, blocks: usize, device: &Device) -> Self {
         Group {
             blocks: (0..blocks).map(|_| Block::new(dim, device)).collect(),
             tail: Conv::new([dim, dim], 3, 1, None, device),
         }
     }
 
-    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+    pub(crate) fn forward(&self, x: Tensor<4>) -> Tensor<4> {
         let mut h = x.clone();
         for b in &self.blocks {
             h = b.forward(h);
@@ -34,23 +34,27 @@ impl Group {
     }
 }
 
+/// FFA-Net: the head `pre`, the groups, their fusion, pixel attention `palayer` and the tail
+/// `post1`, `post2`, named as the official state dict names them.
 #[derive(Module, Debug)]
 pub struct FfaNet {
-    pub pre: Conv,
-    pub groups: Vec<Group>,
+    pub(crate) pre: Conv,
+    pub(crate) groups: Vec<Group>,
     /// Attention over the concatenated group outputs (3·dim → dim/16 → 3·dim).
     pub fusion: ChannelAttention,
-    pub palayer: PixelAttention,
-    pub post1: Conv,
-    pub post2: Conv,
+    pub(crate) palayer: PixelAttention,
+    pub(crate) post1: Conv,
+    pub(crate) post2: Conv,
     #[module(skip)]
-    pub dim: usize,
+    pub(crate) dim: usize,
+    /// Whether [`FfaNet::prepare`] normalises the input with [`crate::config::FFA_MEAN`] and
+    /// [`crate::config::FFA_STD`] (the official model itself takes the input as given).
     #[module(skip)]
     pub normalize_input: bool,
 }
 
 impl FfaNet {
-    pub fn new(cfg: &FfaConfig, device: &Device) -> Self {
+    pub(crate) fn new(cfg: &FfaConfig, device: &Device) -> Self {
         let d = cfg.dim;
         FfaNet {
             pre: Conv::new([3, d], 3, 1, None, device),

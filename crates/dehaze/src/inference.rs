@@ -11,9 +11,9 @@ use stereo_io::{DisparityMap, Image};
 
 /// A loaded dehazer.
 pub struct Dehazer {
-    pub network: DehazeNet,
-    pub device: Device,
-    pub path: PathBuf,
+    pub(crate) network: DehazeNet,
+    pub(crate) device: Device,
+    pub(crate) path: PathBuf,
 }
 
 impl Dehazer {
@@ -94,7 +94,9 @@ impl Dehazer {
 pub struct DehazeThenMatch {
     /// `ffa:W` or `aod:W`, as named.
     pub label: String,
+    /// The dehazer both views go through first.
     pub dehazer: Dehazer,
+    /// The stereo model that matches the dehazed pair.
     pub inner: Box<dyn Matcher>,
 }
 

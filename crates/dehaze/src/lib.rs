@@ -8,6 +8,8 @@
 //!
 //! It holds no stereo matching and no training loop; PSNR and SSIM come from `metrics`.
 
+#![warn(missing_docs)]
+
 pub mod aod;
 pub mod checkpoint;
 pub mod config;

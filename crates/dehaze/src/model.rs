@@ -8,9 +8,12 @@ use burn::prelude::*;
 
 // Built once and moved rarely; boxing would hide the variants from burn's Module derive.
 #[allow(clippy::large_enum_variant)]
+/// A dehazer network of either kind, as [`DehazeConfig`] chooses.
 #[derive(Module, Debug)]
 pub enum DehazeNet {
+    /// AOD-Net.
     Aod(AodNet),
+    /// FFA-Net.
     Ffa(FfaNet),
 }
 

@@ -30,6 +30,7 @@ pub enum LossKind {
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// The `[loss]` table of a dehazer training config.
 pub struct LossConfig {
     /// Default: the network's own (l1 for FFA-Net, mse for AOD-Net).
     pub kind: Option<LossKind>,
@@ -40,9 +41,9 @@ pub struct LossConfig {
 #[serde(deny_unknown_fields)]
 pub struct DehazeKeys {
     #[serde(default)]
-    pub model: toml::Table,
+    pub(crate) model: toml::Table,
     #[serde(default)]
-    pub loss: LossConfig,
+    pub(crate) loss: LossConfig,
 }
 
 /// The network a `network` key and `[model]` table describe.
@@ -76,9 +77,9 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<DehazeConfig
 
 /// A prepared dehazer training run.
 pub struct Trainer {
-    pub run: Run,
-    pub network: DehazeConfig,
-    pub loss: LossKind,
+    pub(crate) run: Run,
+    pub(crate) network: DehazeConfig,
+    pub(crate) loss: LossKind,
 }
 
 impl Trainer {
@@ -97,7 +98,7 @@ impl Trainer {
         Ok(Trainer { run, network, loss })
     }
 
-    pub fn run(
+    pub(crate) fn run(
         &self,
         start: Start,
         stop_after: Option<usize>,

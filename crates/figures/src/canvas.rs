@@ -5,11 +5,16 @@
 
 use crate::font;
 
+/// An sRGB colour, one byte per channel, red first.
 pub type Rgb = [u8; 3];
 
+/// An RGB raster that strokes, fills, text and pictures are drawn onto.
 pub struct Canvas {
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
+    /// Pixels row by row from the top left, 3 bytes (R, G, B) each.
     pub data: Vec<u8>,
 }
 
@@ -42,6 +47,7 @@ impl Canvas {
         }
     }
 
+    /// The colour at pixel (x, y), or `None` outside the canvas.
     pub fn get(&self, x: i64, y: i64) -> Option<Rgb> {
         self.index(x, y)
             .map(|i| [self.data[i], self.data[i + 1], self.data[i + 2]])
@@ -52,7 +58,7 @@ impl Canvas {
             .then(|| (y as usize * self.width + x as usize) * 3)
     }
 
-    pub fn set(&mut self, x: i64, y: i64, c: Rgb) {
+    pub(crate) fn set(&mut self, x: i64, y: i64, c: Rgb) {
         if let Some(i) = self.index(x, y) {
             self.data[i..i + 3].copy_from_slice(&c);
         }
@@ -208,7 +214,7 @@ impl Canvas {
         }
     }
 
-    pub fn png(&self) -> Vec<u8> {
+    pub(crate) fn png(&self) -> Vec<u8> {
         let mut out = Vec::new();
         let enc = image::codecs::png::PngEncoder::new(&mut out);
         use image::ImageEncoder;

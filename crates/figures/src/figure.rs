@@ -12,38 +12,70 @@ use crate::font::Anchor;
 pub enum Item {
     /// A filled axis-aligned rectangle.
     Rect {
+        /// Left edge.
         x: f64,
+        /// Top edge.
         y: f64,
+        /// Width.
         w: f64,
+        /// Height.
         h: f64,
+        /// Fill colour.
         fill: Rgb,
     },
     /// An open line through `points`, `width` wide, dashed `(on, off)` when given.
     Path {
+        /// The vertices in order.
         points: Vec<(f64, f64)>,
+        /// Stroke width.
         width: f64,
+        /// Stroke colour.
         color: Rgb,
+        /// Dash and gap lengths; `None` draws a solid line.
         dash: Option<(f64, f64)>,
     },
     /// A filled convex polygon (markers).
-    Polygon { points: Vec<(f64, f64)>, fill: Rgb },
+    Polygon {
+        /// The vertices in order, either winding.
+        points: Vec<(f64, f64)>,
+        /// Fill colour.
+        fill: Rgb,
+    },
     /// A filled circle (markers).
-    Circle { c: (f64, f64), r: f64, fill: Rgb },
+    Circle {
+        /// Centre.
+        c: (f64, f64),
+        /// Radius.
+        r: f64,
+        /// Fill colour.
+        fill: Rgb,
+    },
     /// Text with its baseline at `y`.
     Text {
+        /// The anchor point's x.
         x: f64,
+        /// The baseline's y.
         y: f64,
+        /// The text itself, one line.
         text: String,
+        /// Font size in units per em.
         size: f64,
+        /// Text colour.
         color: Rgb,
+        /// Which end or the middle of the text sits at `x`.
         anchor: Anchor,
     },
     /// An RGB picture, one figure unit per pixel, at an integer position.
     Image {
+        /// Left edge.
         x: i64,
+        /// Top edge.
         y: i64,
+        /// Width in pixels.
         w: usize,
+        /// Height in pixels.
         h: usize,
+        /// Pixels row by row, 3 bytes (R, G, B) each, `w * h * 3` in all.
         rgb: Vec<u8>,
     },
 }
@@ -52,9 +84,13 @@ pub enum Item {
 /// PNG is written at.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
+    /// Width in figure units.
     pub width: usize,
+    /// Height in figure units.
     pub height: usize,
+    /// The colour under every item.
     pub background: Rgb,
+    /// The primitives, later ones drawn over earlier ones.
     pub items: Vec<Item>,
     /// PNG pixels per figure unit (1 keeps pictures pixel for pixel; charts use 2).
     pub scale: usize,
@@ -101,6 +137,7 @@ pub(crate) fn dashes(points: &[(f64, f64)], on: f64, off: f64) -> Vec<Vec<(f64, 
 }
 
 impl Figure {
+    /// An empty figure of `width`×`height` units on `background`, at PNG scale 1.
     pub fn new(width: usize, height: usize, background: Rgb) -> Self {
         Figure {
             width,
@@ -111,6 +148,7 @@ impl Figure {
         }
     }
 
+    /// A filled rectangle with its top left corner at (x, y).
     pub fn rect(&mut self, x: f64, y: f64, w: f64, h: f64, fill: Rgb) {
         self.items.push(Item::Rect { x, y, w, h, fill });
     }
@@ -120,6 +158,7 @@ impl Figure {
         self.path(vec![a, b], width, color, None);
     }
 
+    /// An open line through `points`, dashed `(on, off)` when `dash` is given.
     pub fn path(
         &mut self,
         points: Vec<(f64, f64)>,
@@ -135,14 +174,15 @@ impl Figure {
         });
     }
 
-    pub fn polygon(&mut self, points: Vec<(f64, f64)>, fill: Rgb) {
+    pub(crate) fn polygon(&mut self, points: Vec<(f64, f64)>, fill: Rgb) {
         self.items.push(Item::Polygon { points, fill });
     }
 
-    pub fn circle(&mut self, c: (f64, f64), r: f64, fill: Rgb) {
+    pub(crate) fn circle(&mut self, c: (f64, f64), r: f64, fill: Rgb) {
         self.items.push(Item::Circle { c, r, fill });
     }
 
+    /// One line of text with its baseline at `y`, placed at `x` by `anchor`.
     pub fn text(&mut self, x: f64, y: f64, text: &str, size: f64, color: Rgb, anchor: Anchor) {
         self.items.push(Item::Text {
             x,

@@ -19,8 +19,11 @@ static FONT: LazyLock<FontRef<'static>> = LazyLock::new(|| {
 /// Where text sits relative to its x coordinate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Anchor {
+    /// The text begins at x.
     Start,
+    /// The text is centred on x.
     Middle,
+    /// The text ends at x.
     End,
 }
 

@@ -7,6 +7,8 @@
 //! It is not a plotting library: no log axes beyond what those figures need, no legends outside
 //! the chart, no file I/O (callers write the bytes where their other outputs go).
 
+#![warn(missing_docs)]
+
 pub mod axis;
 pub mod canvas;
 pub mod error;

@@ -9,7 +9,9 @@ use crate::style::{INK, LABEL, TITLE, marker, series_style};
 /// One named line of (x, y) points; non-finite points are skipped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Series {
+    /// The name the legend shows.
     pub label: String,
+    /// The (x, y) points in drawing order.
     pub points: Vec<(f64, f64)>,
 }
 
@@ -17,8 +19,11 @@ pub struct Series {
 /// [`crate::style::PALETTE`] and [`crate::style::MARKERS`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Chart {
+    /// The panel's title, above the plot.
     pub title: String,
+    /// The label under the x axis.
     pub x_label: String,
+    /// The lines, drawn in order.
     pub series: Vec<Series>,
 }
 

@@ -27,16 +27,23 @@ pub const GRID: Rgb = [224, 224, 224];
 
 /// Font sizes in figure units (CSS px): tick labels, axis labels and legends, titles.
 pub const TICK: f64 = 11.0;
+/// Font size of axis labels and legends, in figure units (CSS px).
 pub const LABEL: f64 = 12.0;
+/// Font size of chart titles, in figure units (CSS px).
 pub const TITLE: f64 = 13.0;
 
 /// A marker shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Marker {
+    /// A filled disc.
     Circle,
+    /// An axis-aligned square.
     Square,
+    /// A square turned 45°.
     Diamond,
+    /// A triangle pointing up.
     TriangleUp,
+    /// A triangle pointing down.
     TriangleDown,
 }
 

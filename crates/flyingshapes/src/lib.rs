@@ -10,6 +10,8 @@
 //! It writes the flattened SceneFlow layout plus `calib.txt` and a marker file; reading it back
 //! is `stereo-io`'s job. It is not a photorealistic renderer.
 
+#![warn(missing_docs)]
+
 pub mod render;
 pub mod scene;
 pub mod texture;
@@ -25,10 +27,13 @@ pub use render::{Rendered, render};
 /// Format version of the generator; bump when the same seed would give different pixels.
 pub const GENERATOR_VERSION: u32 = 2;
 
+/// Why a dataset could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum GenerateError {
+    /// Reading or writing the output folder failed.
     #[error(transparent)]
     Io(#[from] IoError),
+    /// The settings or the output folder do not allow generation (the message says which).
     #[error("{0}")]
     Config(String),
 }
@@ -49,15 +54,21 @@ pub fn scene_for(cfg: &SceneConfig, seed: u64, index: usize) -> Scene {
 
 /// One rendered sample as fogbench's in-memory types.
 pub struct Pair {
+    /// Left view, RGB in 0…1.
     pub left: Image,
+    /// Right view, RGB in 0…1.
     pub right: Image,
+    /// Exact disparity of the left view in pixels (0 for sky).
     pub disp_left: DisparityMap,
+    /// Exact disparity of the right view in pixels (0 for sky).
     pub disp_right: DisparityMap,
     /// True where the pixel is occluded in the other view.
     pub occ_left: Vec<bool>,
+    /// True where the right-view pixel is occluded in the left view or outside its frame.
     pub occ_right: Vec<bool>,
 }
 
+/// Renders scene `index` of the dataset drawn with `seed`: the same sample `write_dataset` writes.
 pub fn render_pair(cfg: &SceneConfig, seed: u64, index: usize) -> Pair {
     let scene = scene_for(cfg, seed, index);
     let r = render(&scene);
@@ -84,10 +95,15 @@ pub fn calibration(cfg: &SceneConfig) -> Calibration {
 /// Contents of the marker file `flyingshapes.json`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Manifest {
+    /// Name of the program that wrote the dataset, `fogbench flyingshapes`.
     pub generator: String,
+    /// [`GENERATOR_VERSION`] at generation time.
     pub version: u32,
+    /// Dataset seed the scenes were drawn with.
     pub seed: u64,
+    /// Number of scenes, ids `000000` … count − 1.
     pub count: usize,
+    /// Settings every scene was drawn with.
     pub config: SceneConfig,
 }
 

@@ -24,11 +24,17 @@ struct Hit {
 /// The rendered pair: RGB in [0, 1], disparity (0 for sky), occlusion (true = occluded in the
 /// other view or outside its frame).
 pub struct Rendered {
+    /// Left view, RGB interleaved row-major, in 0…1.
     pub left: Vec<f32>,
+    /// Right view, RGB interleaved row-major, in 0…1.
     pub right: Vec<f32>,
+    /// Disparity of the left view in pixels, row-major.
     pub disp_left: Vec<f32>,
+    /// Disparity of the right view in pixels, row-major.
     pub disp_right: Vec<f32>,
+    /// True where the left-view pixel is occluded in the right view or outside its frame.
     pub occ_left: Vec<bool>,
+    /// True where the right-view pixel is occluded in the left view or outside its frame.
     pub occ_right: Vec<bool>,
 }
 

@@ -4,22 +4,23 @@
 use crate::texture::{Pattern, Texture};
 use stereo_io::seed::Rng;
 
+/// A point or direction in left-camera coordinates (x right, y down, z forward), world units.
 pub type V3 = [f64; 3];
 
-pub fn dot(a: V3, b: V3) -> f64 {
+pub(crate) fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
-pub fn sub(a: V3, b: V3) -> V3 {
+pub(crate) fn sub(a: V3, b: V3) -> V3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
-pub fn cross(a: V3, b: V3) -> V3 {
+pub(crate) fn cross(a: V3, b: V3) -> V3 {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
 }
-pub fn normalize(a: V3) -> V3 {
+pub(crate) fn normalize(a: V3) -> V3 {
     let n = dot(a, a).sqrt();
     [a[0] / n, a[1] / n, a[2] / n]
 }
@@ -28,11 +29,17 @@ pub fn normalize(a: V3) -> V3 {
 /// looking along +z with y pointing down.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Camera {
+    /// Image width in pixels.
     pub width: usize,
+    /// Image height in pixels.
     pub height: usize,
+    /// Focal length in pixels, the same for both axes.
     pub focal: f64,
+    /// Principal point column in pixels.
     pub cx: f64,
+    /// Principal point row in pixels.
     pub cy: f64,
+    /// Distance between the camera centres in world units (metres).
     pub baseline: f64,
 }
 
@@ -41,11 +48,12 @@ pub struct Camera {
 pub enum Shape {
     /// Star-convex polygon, vertices in order.
     Polygon(Vec<[f64; 2]>),
+    /// Disc of this radius (world units) around (s, t) = (0, 0).
     Disc(f64),
 }
 
 impl Shape {
-    pub fn contains(&self, s: f64, t: f64) -> bool {
+    pub(crate) fn contains(&self, s: f64, t: f64) -> bool {
         match self {
             Shape::Disc(r) => s * s + t * t <= r * r,
             Shape::Polygon(v) => {
@@ -70,11 +78,17 @@ impl Shape {
 /// A textured planar patch: `origin + s·e1 + t·e2`, facing the cameras along `normal`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Planar {
+    /// Point at (s, t) = (0, 0), the centre of the outline.
     pub origin: V3,
+    /// Unit vector of the s axis, in the plane.
     pub e1: V3,
+    /// Unit vector of the t axis, in the plane, orthogonal to `e1`.
     pub e2: V3,
+    /// Unit normal of the plane.
     pub normal: V3,
+    /// Outline in (s, t), world units.
     pub shape: Shape,
+    /// Texture in (s, t), world units.
     pub texture: Texture,
 }
 
@@ -82,18 +96,28 @@ pub struct Planar {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Background {
     /// A fronto-parallel plane at depth `z`.
-    Plane { z: f64, texture: Texture },
+    Plane {
+        /// Depth of the plane in world units.
+        z: f64,
+        /// Texture in (x, y), world units.
+        texture: Texture,
+    },
     /// Nothing: rays that miss everything see sky at infinite depth (disparity 0).
     Sky,
 }
 
+/// One scene: cameras, ground, background, objects and light; everything the renderer needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
+    /// The rectified pair that views the scene.
     pub camera: Camera,
     /// Ground plane `y = height` (camera height above the ground), textured in (x, z).
     pub ground_height: f64,
+    /// Texture of the ground plane in (x, z).
     pub ground: Texture,
+    /// Plane or sky behind the objects.
     pub background: Background,
+    /// Planar objects; where they overlap, the renderer shows the nearest.
     pub objects: Vec<Planar>,
     /// Unit vector towards the light, for view-independent Lambert shading.
     pub light: V3,
@@ -102,7 +126,9 @@ pub struct Scene {
 /// Generation settings shared by every scene of a dataset.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SceneConfig {
+    /// Image width in pixels.
     pub width: usize,
+    /// Image height in pixels.
     pub height: usize,
     /// Largest disparity of an object, in pixels.
     pub max_disp: f64,
@@ -110,6 +136,7 @@ pub struct SceneConfig {
     pub sky: bool,
     /// Objects per scene, inclusive range.
     pub min_objects: usize,
+    /// Largest number of objects per scene (inclusive).
     pub max_objects: usize,
 }
 

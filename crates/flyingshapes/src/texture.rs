@@ -47,7 +47,10 @@ pub enum Pattern {
     /// Fractal value noise (4 octaves).
     Noise,
     /// Smooth sinusoidal stripes at an angle.
-    Stripes { angle: f64 },
+    Stripes {
+        /// Direction in radians, from the s axis, across which the stripes vary.
+        angle: f64,
+    },
     /// Smooth checkerboard (product of sines).
     Checker,
 }
@@ -55,10 +58,15 @@ pub enum Pattern {
 /// A texture: pattern, base wavelength (world units), two colours, and a salt for the noise.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
+    /// Pattern whose value (0…1) blends `color_a` into `color_b`.
     pub pattern: Pattern,
+    /// Base wavelength of the pattern in world units.
     pub period: f64,
+    /// Colour at pattern value 0, RGB in 0…1.
     pub color_a: [f64; 3],
+    /// Colour at pattern value 1, RGB in 0…1.
     pub color_b: [f64; 3],
+    /// Seed of the noise, so textures of different surfaces differ.
     pub salt: u64,
     /// Amplitude of fine noise added on top of stripes/checker, so no patch is ambiguous.
     pub grain: f64,

@@ -15,8 +15,12 @@ use super::select::{SelectParams, select_row};
 /// Penalties and options of the aggregation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Penalties {
+    /// P1: penalty for a disparity change of ±1 px between neighbours along a path.
     pub p1: u16,
+    /// P2: penalty for larger disparity jumps.
     pub p2: u16,
+    /// Divide P2 by 1 + |I(p) − I(p−r)| (grey levels), never below P1 + 1, so jumps are cheaper at
+    /// intensity edges.
     pub adaptive_p2: bool,
 }
 

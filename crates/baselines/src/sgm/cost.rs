@@ -10,7 +10,12 @@ pub enum CostKind {
     /// Hamming distance of census codes.
     Census,
     /// ρ(census, λc) + ρ(|ΔI|, λad), ρ(c, λ) = 1 − exp(−c/λ), scaled to 0…64.
-    AdCensus { lambda_census: f32, lambda_ad: f32 },
+    AdCensus {
+        /// λc: scale of the census Hamming distance in ρ.
+        lambda_census: f32,
+        /// λad: scale of the absolute grey difference (0…255) in ρ.
+        lambda_ad: f32,
+    },
 }
 
 /// The largest cost of a volume built with this census window.

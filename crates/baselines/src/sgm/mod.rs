@@ -35,19 +35,27 @@ pub struct SgmParams {
     /// 3 (both horizontal directions and top-down) or 5 (and the two downward diagonals) in one
     /// pass, row by row.
     pub paths: usize,
+    /// Census window (width, height) in pixels; odd, at most 65 pixels in all.
     pub census: (usize, usize),
+    /// Matching cost the volume is built from.
     pub cost: CostKind,
+    /// P1: penalty for a ±1 px disparity change along a path.
     pub p1: u16,
+    /// P2: penalty for larger disparity jumps.
     pub p2: u16,
+    /// Divide P2 by the intensity difference along the path (Hirschmüller's adaptive P2).
     pub adaptive_p2: bool,
     /// Uniqueness ratio in percent (0 disables).
     pub uniqueness: u32,
     /// Left–right consistency tolerance in pixels (negative disables).
     pub lr_max_diff: f32,
+    /// Refine the winning disparity with a parabola fit through its neighbours.
     pub subpixel: bool,
     /// Speckle filter: largest region removed (0 disables) and its disparity tolerance.
     pub speckle_size: usize,
+    /// Largest disparity difference in pixels within one speckle region.
     pub speckle_range: f32,
+    /// Apply a 3×3 median to the final disparities.
     pub median: bool,
 }
 
@@ -76,10 +84,12 @@ impl Default for SgmParams {
 /// The SGM matcher.
 #[derive(Clone, Debug, Default)]
 pub struct Sgm {
+    /// Window, costs, penalties and post-processing.
     pub params: SgmParams,
 }
 
 impl Sgm {
+    /// Builds the matcher from its parameters (unchecked: the `models` registry validates them).
     pub fn new(params: SgmParams) -> Self {
         Sgm { params }
     }

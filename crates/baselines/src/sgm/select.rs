@@ -2,6 +2,7 @@
 //! sub-pixel parabola fit, and the left–right check against the right view's disparities taken
 //! from the same costs (D_R(x_r) = argmin_d S(x_r + d, d)).
 
+/// Selection settings for one row of aggregated costs, taken from [`crate::SgmParams`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SelectParams {
     /// OpenCV's uniqueness ratio in percent: a pixel is rejected when some disparity more than
@@ -9,6 +10,7 @@ pub struct SelectParams {
     pub uniqueness: u32,
     /// Largest |D_L(x) − D_R(x − D_L(x))| kept; negative disables the check.
     pub lr_max_diff: f32,
+    /// Refine the winning disparity with a parabola fit through its neighbours.
     pub subpixel: bool,
     /// Disparities considered (the volume may be padded beyond them).
     pub max_disp: usize,
