@@ -1,6 +1,14 @@
 //! A direct, unoptimised SGM recurrence along any set of straight paths: the independent
 //! reference the aggregation tests of both modes compare with.
 
+/// A cost volume (W·H·D, costs 0…22) whose minima move from pixel to pixel, so that every path
+/// direction and both penalties matter: the input both modes' tests aggregate.
+pub(super) fn test_volume(w: usize, h: usize, d: usize) -> Vec<u8> {
+    (0..w * h * d)
+        .map(|i| ((i * 7919 + i / 5 * 31) % 23) as u8)
+        .collect()
+}
+
 /// Sums over `dirs` ((dx, dy): each pixel's path comes from (x − dx, y − dy)) of
 /// L(p, d) = C(p, d) + min(L(p−r, d), L(p−r, d±1) + P1, min_k L(p−r, k) + P2) − min_k L(p−r, k).
 pub(super) fn reference(

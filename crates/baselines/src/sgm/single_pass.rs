@@ -237,9 +237,7 @@ mod tests {
     #[test]
     fn three_and_five_paths_equal_the_direct_recurrence() {
         let (w, h, d) = (11, 6, 16);
-        let cost: Vec<u8> = (0..w * h * d)
-            .map(|i| ((i * 7919 + i / 5 * 31) % 23) as u8)
-            .collect();
+        let cost = super::super::reference::test_volume(w, h, d);
         let gray = vec![0u8; w * h];
         let pen = Penalties {
             p1: 3,
