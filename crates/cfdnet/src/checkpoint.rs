@@ -32,17 +32,25 @@ pub enum Kind {
     Student,
 }
 
+/// The JSON metadata at the head of a `.cfd`: enough to rebuild the network before its weights
+/// are applied.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Meta {
+    /// 1 or 2; fogbench writes [`FORMAT`]. From 2 on the file ends in the checksum trailer.
     pub format: u32,
+    /// Decides which [`Network`] variant [`Network::init`] builds.
     pub kind: Kind,
     /// The training stage that produced it (`teacher`, `student-dist-cont`, `raft-stereo`, …).
     pub stage: String,
+    /// The configuration the network is rebuilt from (a teacher's inner RAFT-Stereo).
     pub network: RaftStereoConfig,
+    /// Which left view a teacher's context encoder sees; unused for a student.
     pub teacher_context: ContextSource,
+    /// Whether a teacher has its own converter for the foggy features; unused for a student.
     pub separate_converters: bool,
     /// Optimizer steps taken.
     pub step: usize,
+    /// The training run's `seed` (0 for converted `.pth` weights).
     pub seed: u64,
     /// SHA-256 of the training config text, to refuse resuming under another config.
     pub config_sha256: String,
@@ -53,7 +61,9 @@ pub struct Meta {
 #[allow(clippy::large_enum_variant)]
 #[derive(Module, Debug)]
 pub enum Network {
+    /// Predicts only with the clean pair beside the foggy one.
     Teacher(Teacher),
+    /// A student, a plain RAFT-Stereo or converted official weights: one pair, either domain.
     Student(RaftStereo),
 }
 
@@ -77,9 +87,11 @@ pub use netcore::record::{canonical_ids, encode_weights};
 
 /// A file read back: its metadata, the network and the optimizer record if it has one.
 pub struct Loaded {
+    /// As stored in the file.
     pub meta: Meta,
+    /// Built from `meta`, the file's weights applied.
     pub network: Network,
-    pub optimizer: Option<OptimizerRecord>,
+    pub(crate) optimizer: Option<OptimizerRecord>,
 }
 
 fn werr(path: &Path, reason: impl Into<String>) -> CfdError {

@@ -24,19 +24,26 @@ pub enum ConverterKind {
 /// coarsest first, which only matters when they differ.
 #[derive(Config, Debug, PartialEq)]
 pub struct RaftStereoConfig {
+    /// Hidden-state channels of each GRU level; entries past `n_gru_layers` are unused.
     #[config(default = "vec![128, 128, 128]")]
     pub hidden_dims: Vec<usize>,
+    /// GRU levels (1–3), each at half the resolution of the one before.
     #[config(default = 3)]
     pub n_gru_layers: usize,
     /// The disparity field lives at 1/2^n_downsample of the input.
     #[config(default = 2)]
     pub n_downsample: usize,
+    /// Levels of the correlation pyramid, each halving the right view's width (at most 8).
     #[config(default = 4)]
     pub corr_levels: usize,
+    /// Taps either side of the current match at every level, in that level's pixels (2r + 1
+    /// taps, r at most 32).
     #[config(default = 4)]
     pub corr_radius: usize,
+    /// Normalisation in the context encoder, and in the whole trunk with a shared backbone.
     #[config(default = "NormKind::Batch")]
     pub context_norm: NormKind,
+    /// Normalisation in the matching-feature encoder; unused with a shared backbone.
     #[config(default = "NormKind::Instance")]
     pub feature_norm: NormKind,
     /// One trunk for context and matching features (the realtime model).
@@ -60,9 +67,11 @@ pub struct RaftStereoConfig {
     /// Refinement iterations at inference.
     #[config(default = 12)]
     pub iters: usize,
+    /// The attentive converter on the matching features (`none`: plain RAFT-Stereo).
     #[config(default = "ConverterKind::None")]
     pub converter: ConverterKind,
-    /// Channel reduction of the FFA converter's bottlenecks (and of the paper's CA when > 1).
+    /// Channel reduction of the FFA converter's attention bottlenecks (the paper's converter has
+    /// none: its channel attention is full width).
     #[config(default = 8)]
     pub converter_reduction: usize,
 }

@@ -13,27 +13,30 @@ use burn::tensor::module::adaptive_avg_pool2d;
 /// CA = σ(Conv1×1(avgpool)) → `[B,C,1,1]`.
 #[derive(Module, Debug)]
 pub struct PaperConverter {
-    pub conv: Conv,
-    pub pa: Conv,
-    pub ca: Conv,
+    pub(crate) conv: Conv,
+    pub(crate) pa: Conv,
+    pub(crate) ca: Conv,
 }
 
 /// FFA-Net's block: y = conv2(ReLU(conv1 F) + F), then CA and PA as 1×1 bottlenecks with
 /// reduction r (CA first), and F̃ = F + y.
 #[derive(Module, Debug)]
 pub struct FfaConverter {
-    pub conv1: Conv,
-    pub conv2: Conv,
-    pub ca1: Conv,
-    pub ca2: Conv,
-    pub pa1: Conv,
-    pub pa2: Conv,
+    pub(crate) conv1: Conv,
+    pub(crate) conv2: Conv,
+    pub(crate) ca1: Conv,
+    pub(crate) ca2: Conv,
+    pub(crate) pa1: Conv,
+    pub(crate) pa2: Conv,
 }
 
+/// A converter of either form; a network without one holds `None` instead.
 #[allow(clippy::large_enum_variant)]
 #[derive(Module, Debug)]
 pub enum Converter {
+    /// [`ConverterKind::Paper`]: full-width convs, no bottleneck.
     Paper(PaperConverter),
+    /// [`ConverterKind::Ffa`]: attention through 1×1 bottlenecks narrowed by `converter_reduction`.
     Ffa(FfaConverter),
 }
 

@@ -8,8 +8,8 @@ use burn::tensor::Int;
 
 /// The pyramid: level l is `[B, H, W1, ⌊W2 / 2^l⌋]`.
 pub struct CorrPyramid {
-    pub levels: Vec<Tensor<4>>,
-    pub radius: usize,
+    pub(crate) levels: Vec<Tensor<4>>,
+    pub(crate) radius: usize,
 }
 
 impl CorrPyramid {

@@ -11,22 +11,28 @@ use burn::tensor::activation::relu;
 /// The 1×1 shortcut of a block that changes resolution or width (`downsample.0`, `.1`).
 #[derive(Module, Debug)]
 pub struct Shortcut {
-    pub conv: Conv,
-    pub norm: Norm,
+    pub(crate) conv: Conv,
+    pub(crate) norm: Norm,
 }
 
 /// conv3×3 → norm → ReLU → conv3×3 → norm → ReLU, plus the (projected) input, then ReLU.
 #[derive(Module, Debug)]
 pub struct ResidualBlock {
-    pub conv1: Conv,
-    pub norm1: Norm,
-    pub conv2: Conv,
-    pub norm2: Norm,
-    pub downsample: Option<Shortcut>,
+    pub(crate) conv1: Conv,
+    pub(crate) norm1: Norm,
+    pub(crate) conv2: Conv,
+    pub(crate) norm2: Norm,
+    pub(crate) downsample: Option<Shortcut>,
 }
 
 impl ResidualBlock {
-    pub fn new(cin: usize, cout: usize, norm: NormKind, stride: usize, device: &Device) -> Self {
+    pub(crate) fn new(
+        cin: usize,
+        cout: usize,
+        norm: NormKind,
+        stride: usize,
+        device: &Device,
+    ) -> Self {
         let downsample = (stride != 1 || cin != cout).then(|| Shortcut {
             conv: conv([cin, cout], 1, stride, Init::Encoder, device),
             norm: Norm::new(norm, cout, device),
@@ -75,11 +81,11 @@ fn run(blocks: &[ResidualBlock], mut x: Tensor<4>) -> Tensor<4> {
 /// The trunk both encoders share in shape: a 7×7 stem and three two-block stages.
 #[derive(Module, Debug)]
 pub struct Trunk {
-    pub conv1: Conv,
-    pub norm1: Norm,
-    pub layer1: Vec<ResidualBlock>,
-    pub layer2: Vec<ResidualBlock>,
-    pub layer3: Vec<ResidualBlock>,
+    pub(crate) conv1: Conv,
+    pub(crate) norm1: Norm,
+    pub(crate) layer1: Vec<ResidualBlock>,
+    pub(crate) layer2: Vec<ResidualBlock>,
+    pub(crate) layer3: Vec<ResidualBlock>,
 }
 
 impl Trunk {
@@ -109,12 +115,13 @@ impl Trunk {
 /// The matching-feature encoder (`fnet`): trunk, then a 1×1 conv to `feature_dim`.
 #[derive(Module, Debug)]
 pub struct FeatureEncoder {
-    pub trunk: Trunk,
+    pub(crate) trunk: Trunk,
+    /// The final 1×1 conv, trunk width → `feature_dim`.
     pub conv2: Conv,
 }
 
 impl FeatureEncoder {
-    pub fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
+    pub(crate) fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
         FeatureEncoder {
             trunk: Trunk::new(cfg, cfg.feature_norm, device),
             conv2: conv(
@@ -137,8 +144,8 @@ impl FeatureEncoder {
 /// A context head of the two finer levels: a residual block and a 3×3 conv.
 #[derive(Module, Debug)]
 pub struct ContextHead {
-    pub res: ResidualBlock,
-    pub conv: Conv,
+    pub(crate) res: ResidualBlock,
+    pub(crate) conv: Conv,
 }
 
 impl ContextHead {
@@ -149,31 +156,33 @@ impl ContextHead {
 
 /// The hidden-state (index 0) and context (index 1) maps of one GRU level.
 pub struct ContextLevel {
+    /// `[B, hidden_l, H_l, W_l]`, before the tanh that makes it the GRU's initial state.
     pub hidden: Tensor<4>,
+    /// Same shape, before the ReLU and `context_zqr_convs` that make it the gate biases.
     pub context: Tensor<4>,
 }
 
 /// The shared-backbone head that turns the context trunk into matching features (`conv2`).
 #[derive(Module, Debug)]
 pub struct SharedFeatureHead {
-    pub res: ResidualBlock,
-    pub conv: Conv,
+    pub(crate) res: ResidualBlock,
+    pub(crate) conv: Conv,
 }
 
 /// The multi-level context encoder (`cnet`). Only the levels the GRUs use are built.
 #[derive(Module, Debug)]
 pub struct ContextEncoder {
-    pub trunk: Trunk,
-    pub layer4: Vec<ResidualBlock>,
-    pub layer5: Vec<ResidualBlock>,
-    pub outputs08: Vec<ContextHead>,
-    pub outputs16: Vec<ContextHead>,
-    pub outputs32: Vec<Conv>,
-    pub conv2: Option<SharedFeatureHead>,
+    pub(crate) trunk: Trunk,
+    pub(crate) layer4: Vec<ResidualBlock>,
+    pub(crate) layer5: Vec<ResidualBlock>,
+    pub(crate) outputs08: Vec<ContextHead>,
+    pub(crate) outputs16: Vec<ContextHead>,
+    pub(crate) outputs32: Vec<Conv>,
+    pub(crate) conv2: Option<SharedFeatureHead>,
 }
 
 impl ContextEncoder {
-    pub fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
+    pub(crate) fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
         let c = cfg.encoder_dims[2];
         let norm = cfg.context_norm;
         let n = cfg.n_gru_layers;

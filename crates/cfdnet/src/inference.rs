@@ -136,11 +136,11 @@ pub fn convert_pth(input: &Path, output: &Path, strict: bool) -> Result<LoadRepo
 
 /// A network ready to predict.
 pub struct NetMatcher {
-    pub name: String,
-    pub network: Network,
-    pub device: Device,
-    pub iters: usize,
-    pub path: PathBuf,
+    pub(crate) name: String,
+    pub(crate) network: Network,
+    pub(crate) device: Device,
+    pub(crate) iters: usize,
+    pub(crate) path: PathBuf,
 }
 
 impl NetMatcher {

@@ -8,6 +8,7 @@
 //! weight reader. It holds no training loop, data pipeline or dataset code of its own: those are
 //! `crates/train`'s, samples come from `stereo-io` layouts or the FlyingShapes generator, fog
 //! from `fogsynth`.
+#![warn(missing_docs)]
 
 pub mod checkpoint;
 pub mod config;

@@ -9,9 +9,15 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "kebab-case", tag = "kind")]
 pub enum SequenceWeights {
     /// The paper: w_i = γ^(N−1−i), last iteration weight 1 (γ = 0.95).
-    Plain { gamma: f64 },
+    Plain {
+        /// The decay per iteration back from the last.
+        gamma: f64,
+    },
     /// RAFT-Stereo's code: γ_adj = γ^(15/(N−1)), w_i = γ_adj^(N−1−i) (γ = 0.9).
-    RaftAdjusted { gamma: f64 },
+    RaftAdjusted {
+        /// The decay before its adjustment to the number of predictions.
+        gamma: f64,
+    },
 }
 
 impl Default for SequenceWeights {

@@ -14,22 +14,28 @@ use crate::upsample::convex_upsample;
 use burn::prelude::*;
 use burn::tensor::activation::{relu, tanh};
 
+/// RAFT-Stereo with the optional converter: a student (or plain RAFT-Stereo), and the network
+/// inside the teacher. Field names are the module paths in the weight files.
 #[derive(Module, Debug)]
 pub struct RaftStereo {
+    /// `None` with a shared backbone, where `cnet` yields the matching features too.
     pub fnet: Option<FeatureEncoder>,
+    /// GRU initial states and context, per level (and the shared trunk when there is one).
     pub cnet: ContextEncoder,
-    pub context_zqr_convs: Vec<Conv>,
-    pub update_block: UpdateBlock,
-    pub converter: Option<Converter>,
+    pub(crate) context_zqr_convs: Vec<Conv>,
+    pub(crate) update_block: UpdateBlock,
+    pub(crate) converter: Option<Converter>,
     #[module(skip)]
-    pub config: RaftStereoConfig,
+    pub(crate) config: RaftStereoConfig,
 }
 
 /// Matching features of a batch of views: as encoded (F) and after the converter (F̃; the same
 /// tensor when there is no converter).
 #[derive(Clone, Debug)]
 pub struct Features {
+    /// F, `[N, feature_dim, H/f, W/f]`: the contrastive loss's negative.
     pub raw: Tensor<4>,
+    /// F̃, same shape: what is matched and distilled.
     pub converted: Tensor<4>,
 }
 
@@ -37,7 +43,9 @@ pub struct Features {
 /// finest level first.
 #[derive(Clone, Debug)]
 pub struct Context {
+    /// `[B, hidden_l, H_l, W_l]` per level.
     pub net: Vec<Tensor<4>>,
+    /// Fixed for all iterations, one per level.
     pub bias: Vec<GateBias>,
 }
 
@@ -58,6 +66,7 @@ pub fn normalize(img: Tensor<4>) -> Tensor<4> {
 }
 
 impl RaftStereo {
+    /// Fresh weights: Kaiming-normal in the encoders, PyTorch's default elsewhere.
     pub fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
         let h = &cfg.hidden_dims;
         RaftStereo {

@@ -10,13 +10,13 @@ pub use netcore::norm::Norm;
 /// everything else keeps PyTorch's default (Kaiming-uniform with a = √5), which burn's default
 /// initializer reproduces.
 #[derive(Clone, Copy, Debug)]
-pub enum Init {
+pub(crate) enum Init {
     Encoder,
     Default,
 }
 
 /// A 2-D convolution with "same"-style symmetric padding `k / 2` and a bias.
-pub fn conv(
+pub(crate) fn conv(
     channels: [usize; 2],
     kernel: usize,
     stride: usize,

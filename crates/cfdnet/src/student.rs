@@ -23,7 +23,9 @@ pub struct Variant {
 /// What a training run trains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
+    /// The fusion teacher, trained on clean and foggy pairs together.
     Teacher,
+    /// A student with the losses its variant selects.
     Student(Variant),
 }
 
@@ -39,6 +41,8 @@ pub const STAGES: [&str; 7] = [
 ];
 
 impl Stage {
+    /// The stage a [`STAGES`] name means; `None` for any other name (`raft-stereo` is a
+    /// student-c that the training config tells apart).
     pub fn parse(name: &str) -> Option<Self> {
         let v = |clean, fog, dist, cont| {
             Stage::Student(Variant {
@@ -60,7 +64,7 @@ impl Stage {
         })
     }
 
-    pub fn needs_teacher(&self) -> bool {
+    pub(crate) fn needs_teacher(&self) -> bool {
         matches!(self, Stage::Student(v) if v.dist)
     }
 }
@@ -68,10 +72,10 @@ impl Stage {
 /// The weights of the loss terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LossWeights {
-    pub sequence: SequenceWeights,
-    pub lambda_dist: f64,
-    pub lambda_cont: f64,
-    pub margin: f64,
+    pub(crate) sequence: SequenceWeights,
+    pub(crate) lambda_dist: f64,
+    pub(crate) lambda_cont: f64,
+    pub(crate) margin: f64,
 }
 
 impl Default for LossWeights {
@@ -88,16 +92,24 @@ impl Default for LossWeights {
 /// Ground truth of a batch: disparity `[B, 1, H, W]` (0 where invalid) and its validity mask.
 #[derive(Clone, Debug)]
 pub struct Target {
+    /// In pixels, of the left view.
     pub disp: Tensor<4>,
+    /// 1 where supervised; 0 where the ground truth is missing or at or above `max_disp` (when
+    /// set).
     pub valid: Tensor<4>,
 }
 
 /// Every loss term of one step (absent terms are `None`) and their weighted sum.
 pub struct LossTerms {
+    /// The sequence loss on the clean pair, for variants with `clean`.
     pub disp_clean: Option<Tensor<1>>,
+    /// The sequence loss on the foggy pair, for variants with `fog`.
     pub disp_fog: Option<Tensor<1>>,
+    /// L_dist before λ1: the clean and the foggy features each against the teacher's, summed.
     pub dist: Option<Tensor<1>>,
+    /// L_cont before λ2.
     pub cont: Option<Tensor<1>>,
+    /// What is back-propagated, `[1]`; zero when no term applies.
     pub total: Tensor<1>,
     /// The last iteration's full-resolution disparity of each trained domain, `[B', 1, H, W]`.
     pub last: Tensor<4>,

@@ -14,7 +14,7 @@ use burn::prelude::*;
 use std::path::Path;
 
 /// The stage being trained and what its losses need.
-pub struct CfdTask {
+pub(crate) struct CfdTask {
     /// Written into every checkpoint (its `step` set at save).
     pub meta: Meta,
     pub stage: Stage,

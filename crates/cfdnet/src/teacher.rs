@@ -19,11 +19,15 @@ pub enum ContextSource {
     Fog,
 }
 
+/// The fusion teacher: a RAFT-Stereo matched on the sum of converted clean and foggy features.
 #[derive(Module, Debug)]
 pub struct Teacher {
+    /// The shared extractor, converter (of the clean features, and of the foggy ones unless
+    /// `fog_converter`), context encoder and update operator.
     pub net: RaftStereo,
     /// A second converter for the foggy features; `None` shares the network's converter.
     pub fog_converter: Option<Converter>,
+    /// Not in the weights: restored from the file's [`Meta`](crate::checkpoint::Meta).
     #[module(skip)]
     pub context: ContextSource,
 }
@@ -31,19 +35,27 @@ pub struct Teacher {
 /// Four views, 0…255, `[B, 3, H, W]` each.
 #[derive(Clone, Debug)]
 pub struct Quad {
+    /// The left view without fog.
     pub clean_left: Tensor<4>,
+    /// The right view without fog.
     pub clean_right: Tensor<4>,
+    /// The left view with fog (what a student sees at test time).
     pub fog_left: Tensor<4>,
+    /// The right view with fog.
     pub fog_right: Tensor<4>,
 }
 
+/// The teacher's forward pass: its fused features for distillation, and its disparities.
 pub struct TeacherOutput {
     /// F̃_fusion of the left views then the right views, `[2B, F, h, w]`.
     pub fused: Tensor<4>,
+    /// Matched on `fused`.
     pub refined: Refined,
 }
 
 impl Teacher {
+    /// Fresh weights; `separate_converters` gives the foggy features a converter of their own
+    /// when `cfg` has one.
     pub fn new(
         cfg: &RaftStereoConfig,
         context: ContextSource,
@@ -93,6 +105,8 @@ impl Teacher {
         self.fuse(q).1
     }
 
+    /// Disparity from the fused features, the GRUs started from the `context` view;
+    /// `test_mode` as in [`RaftStereo::refine`].
     pub fn forward(&self, q: &Quad, iters: usize, test_mode: bool) -> TeacherOutput {
         let b = q.clean_left.dims()[0];
         let (_, fused) = self.fuse(q);

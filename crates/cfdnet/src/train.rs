@@ -20,7 +20,7 @@ pub use ::train::{Start, StepLog, Summary, Values};
 pub struct StageName(pub Stage, bool);
 
 impl StageName {
-    pub fn is_raft_stereo(&self) -> bool {
+    pub(crate) fn is_raft_stereo(&self) -> bool {
         self.1
     }
 }
@@ -73,15 +73,20 @@ pub enum SequenceKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LossConfig {
+    /// How the iterations' losses are weighted.
     #[serde(default)]
     pub sequence: SequenceKind,
+    /// The decay γ; when absent 0.95 for `plain`, 0.9 for `raft-adjusted`.
     pub gamma: Option<f64>,
     /// Ground truth at or above this is not supervised (RAFT-Stereo: 700).
     pub max_disp: Option<f32>,
+    /// λ1, the weight of L_dist in the total (default 0.1).
     #[serde(default = "default_lambda")]
     pub lambda_dist: f64,
+    /// λ2, the weight of L_cont in the total (default 0.1).
     #[serde(default = "default_lambda")]
     pub lambda_cont: f64,
+    /// m, the triplet loss's margin on the feature distance D (default 1.0).
     #[serde(default = "default_margin")]
     pub margin: f64,
 }
@@ -133,19 +138,20 @@ pub struct CfdConfig {
     /// teacher's `teacher_context` / `separate_converters`.
     #[serde(default)]
     pub model: toml::Table,
+    /// `[loss]`; every key has a default, so the table may be left out.
     #[serde(default)]
     pub loss: LossConfig,
 }
 
 /// The network a `[model]` table describes.
-pub struct ModelChoice {
+pub(crate) struct ModelChoice {
     pub network: RaftStereoConfig,
     pub teacher_context: ContextSource,
     pub separate_converters: bool,
 }
 
 /// Builds the network configuration of a `[model]` table: a preset, then overrides.
-pub fn model_choice(table: &toml::Table) -> Result<ModelChoice, CfdError> {
+pub(crate) fn model_choice(table: &toml::Table) -> Result<ModelChoice, CfdError> {
     let mut t = table.clone();
     let take_str = |t: &mut toml::Table, k: &str| -> Result<Option<String>, CfdError> {
         match t.remove(k) {
@@ -211,9 +217,9 @@ pub fn model_choice(table: &toml::Table) -> Result<ModelChoice, CfdError> {
 
 /// A prepared training run: the shared loop's settings and CFDNet's.
 pub struct Trainer {
-    pub run: Run,
-    pub net: CfdConfig,
-    pub choice: ModelChoice,
+    pub(crate) run: Run,
+    pub(crate) net: CfdConfig,
+    pub(crate) choice: ModelChoice,
 }
 
 fn config_error(e: impl std::fmt::Display) -> TrainError {

@@ -12,11 +12,11 @@ use burn::tensor::ops::AvgPoolOptions;
 /// Correlation features and the current flow → motion features (`encoder`).
 #[derive(Module, Debug)]
 pub struct MotionEncoder {
-    pub convc1: Conv,
-    pub convc2: Conv,
-    pub convf1: Conv,
-    pub convf2: Conv,
-    pub conv: Conv,
+    pub(crate) convc1: Conv,
+    pub(crate) convc2: Conv,
+    pub(crate) convf1: Conv,
+    pub(crate) convf2: Conv,
+    pub(crate) conv: Conv,
 }
 
 impl MotionEncoder {
@@ -45,16 +45,19 @@ impl MotionEncoder {
 /// z = σ(Wz[h,x] + cz), r = σ(Wr[h,x] + cr), q = tanh(Wq[r·h, x] + cq), h' = (1 − z)h + zq.
 #[derive(Module, Debug)]
 pub struct ConvGru {
-    pub convz: Conv,
-    pub convr: Conv,
-    pub convq: Conv,
+    pub(crate) convz: Conv,
+    pub(crate) convr: Conv,
+    pub(crate) convq: Conv,
 }
 
 /// The constant gate biases of one level, from the context features (cz, cr, cq).
 #[derive(Clone, Debug)]
 pub struct GateBias {
+    /// cz, added before the update gate's sigmoid, `[B, hidden, h, w]`.
     pub z: Tensor<4>,
+    /// cr, added before the reset gate's sigmoid, same shape.
     pub r: Tensor<4>,
+    /// cq, added before the candidate state's tanh, same shape.
     pub q: Tensor<4>,
 }
 
@@ -84,33 +87,35 @@ impl ConvGru {
 /// Two 3×3 convs: hidden → head → 2 (Δx, Δy).
 #[derive(Module, Debug)]
 pub struct FlowHead {
-    pub conv1: Conv,
-    pub conv2: Conv,
+    pub(crate) conv1: Conv,
+    pub(crate) conv2: Conv,
 }
 
 /// 3×3 conv, ReLU, 1×1 conv to 9·f² convex-combination weights (`mask.0`, `mask.2`).
 #[derive(Module, Debug)]
 pub struct MaskHead {
-    pub conv1: Conv,
-    pub conv2: Conv,
+    pub(crate) conv1: Conv,
+    pub(crate) conv2: Conv,
 }
 
 /// Which GRU levels one call updates.
 #[derive(Clone, Copy, Debug)]
 pub struct Levels {
-    pub fine: bool,
-    pub mid: bool,
-    pub coarse: bool,
+    pub(crate) fine: bool,
+    pub(crate) mid: bool,
+    pub(crate) coarse: bool,
 }
 
+/// RAFT-Stereo's `update_block`: the motion encoder, one ConvGRU per level (`gru08` the finest,
+/// whatever the factor), and the flow and mask heads on the finest hidden state.
 #[derive(Module, Debug)]
 pub struct UpdateBlock {
-    pub encoder: MotionEncoder,
-    pub gru08: ConvGru,
-    pub gru16: Option<ConvGru>,
-    pub gru32: Option<ConvGru>,
-    pub flow_head: FlowHead,
-    pub mask: MaskHead,
+    pub(crate) encoder: MotionEncoder,
+    pub(crate) gru08: ConvGru,
+    pub(crate) gru16: Option<ConvGru>,
+    pub(crate) gru32: Option<ConvGru>,
+    pub(crate) flow_head: FlowHead,
+    pub(crate) mask: MaskHead,
 }
 
 /// RAFT-Stereo's `pool2x`: 3×3 average, stride 2, padding 1 counted in the mean.
@@ -164,7 +169,7 @@ fn resize_matrix(n_in: usize, n_out: usize, device: &Device) -> Tensor<2> {
 }
 
 impl UpdateBlock {
-    pub fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
+    pub(crate) fn new(cfg: &RaftStereoConfig, device: &Device) -> Self {
         let h = &cfg.hidden_dims;
         let n = cfg.n_gru_layers;
         let m = cfg.motion_dim;

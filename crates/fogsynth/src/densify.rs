@@ -26,6 +26,8 @@ pub enum DensifyMethod<'a> {
 }
 
 impl DensifyMethod<'_> {
+    /// Label for messages: `background`, `edge-aware` or the model's name; not a full identity
+    /// (no weights hash).
     pub fn name(&self) -> String {
         match self {
             DensifyMethod::Background => "background".into(),
@@ -178,9 +180,12 @@ pub fn densify_sample(
     Ok((dl, dr))
 }
 
+/// What [`densify_dataset`] did, in samples.
 #[derive(Debug, Default)]
 pub struct DensifyReport {
+    /// Samples densified and both maps written.
     pub written: usize,
+    /// Samples whose two maps already matched their provenance record.
     pub skipped: usize,
 }
 

@@ -12,6 +12,7 @@
 //! fills sparse ground truth by the KITTI devkit's interpolation, an edge-aware fill, or any
 //! stereo model it is handed through the `matcher` interface (the paper fogs KITTI with a
 //! network's dense prediction): this crate runs such a model but builds none.
+#![warn(missing_docs)]
 
 pub mod densify;
 pub mod error;

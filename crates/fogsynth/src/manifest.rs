@@ -7,11 +7,13 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use stereo_io::csv;
 
+/// The manifest's file name, directly under the run's OUT folder.
 pub const MANIFEST: &str = "fog_manifest.csv";
 /// Rows of a run in progress; merged into the manifest when the run ends.
 pub const JOURNAL_PREFIX: &str = ".fog_journal";
 
-pub const HEADER: [&str; 17] = [
+/// The manifest's columns, in [`Row`]'s field order.
+pub(crate) const HEADER: [&str; 17] = [
     "sample_id",
     "out_left",
     "out_right",
@@ -34,21 +36,37 @@ pub const HEADER: [&str; 17] = [
 /// written with, so that comparing settings never depends on float formatting.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
+    /// The sample's id in its dataset; the manifest is sorted by it.
     pub sample_id: String,
+    /// Path of the fogged left image relative to OUT, `/`-separated (the dataset's layout).
     pub out_left: String,
+    /// Path of the fogged right image relative to OUT, `/`-separated.
     pub out_right: String,
+    /// Attenuation β in 1/m (1/scene unit).
     pub beta: String,
+    /// ln 20 / β in metres, rounded to the millimetre; `inf` for β = 0.
     pub visibility_m: String,
+    /// Red airlight, 0–1.
     pub airlight_r: String,
+    /// Green airlight, 0–1.
     pub airlight_g: String,
+    /// Blue airlight, 0–1.
     pub airlight_b: String,
+    /// The sky policy's text form (`infinite`, `clamp:D`, `nearest`).
     pub sky: String,
+    /// The plan's seed, from which with the sample id its fog was drawn.
     pub seed: String,
+    /// [`FogOptions::describe`](crate::FogOptions::describe) of the run.
     pub options: String,
+    /// `given` or `warped`: where the right view's depth came from.
     pub right_disparity: String,
+    /// Focal length the fog used, in pixels: the sample's own or the one the plan fixes.
     pub focal: String,
+    /// Baseline the fog used, in metres (or the dataset's scene unit).
     pub baseline: String,
+    /// SHA-256 (hex) of the encoded left image file as written.
     pub sha256_left: String,
+    /// SHA-256 (hex) of the encoded right image file as written.
     pub sha256_right: String,
     /// Empty for a row written before the inputs' hash was recorded: read, but never up to date.
     #[serde(default)]

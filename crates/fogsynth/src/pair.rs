@@ -19,18 +19,29 @@ pub enum RightDisparity {
 
 /// A stereo pair to fog, with its ground truth and calibration.
 pub struct PairInput<'a> {
+    /// Clean left view; its size is the pair's.
     pub left: &'a Image,
+    /// Clean right view, the left one's size.
     pub right: &'a Image,
+    /// Left-view disparity in pixels, the left image's size; invalid pixels follow the sky policy.
     pub disp_left: &'a DisparityMap,
+    /// Right-view disparity; `None` forward-warps `disp_left` to the right view.
     pub disp_right: Option<&'a DisparityMap>,
+    /// Focal length, baseline, `doffs` and principal point turning both maps into depth.
     pub calib: &'a Calibration,
 }
 
+/// Both views fogged, with the transmission each was fogged with.
 pub struct FoggedPair {
+    /// Fogged left view, the clean one's size and channels.
     pub left: Image,
+    /// Fogged right view, the clean one's size and channels.
     pub right: Image,
+    /// Transmission T (0–1) of each left-view pixel, row-major.
     pub t_left: Vec<f32>,
+    /// Transmission T (0–1) of each right-view pixel, row-major.
     pub t_right: Vec<f32>,
+    /// Whether the right view's depth came from a given or a warped map.
     pub right_source: RightDisparity,
 }
 
@@ -150,10 +161,15 @@ pub fn fog_pair(
 
 /// An 8-bit pair fogged.
 pub struct FoggedPair8 {
+    /// Fogged left view, interleaved 8-bit rows with the input's channels.
     pub left: Vec<u8>,
+    /// Fogged right view, interleaved 8-bit rows with the input's channels.
     pub right: Vec<u8>,
+    /// Transmission T (0–1) of each left-view pixel, row-major.
     pub t_left: Vec<f32>,
+    /// Transmission T (0–1) of each right-view pixel, row-major.
     pub t_right: Vec<f32>,
+    /// Whether the right view's depth came from a given or a warped map.
     pub right_source: RightDisparity,
 }
 

@@ -95,10 +95,14 @@ impl FromStr for Distance {
 /// the mean (noise).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BetaProfile {
+    /// The same β everywhere (the first author's protocol).
     Homogeneous,
     /// β(h) = β·exp(−h/scale), h the height above the ground; integrated exactly along rays.
     Height {
+        /// Scale height (scene units, metres): β falls by 1/e per `scale` of height.
         scale: f64,
+        /// Camera height above the ground (scene units); NaN until taken from the data
+        /// ([`FogSpec::plan_for`](crate::FogSpec::plan_for)).
         camera_height: f64,
         /// Camera pitch in degrees, positive looking down.
         pitch_deg: f64,
@@ -106,9 +110,13 @@ pub enum BetaProfile {
     /// β(x) = β·max(0, 1 + amplitude·n(x/scale)), n a 3-D fractal value noise in [−1, 1] fixed in
     /// world coordinates; integrated by the midpoint rule with `step` (scene units).
     Noise {
+        /// Feature size of the noise (scene units; default 10).
         scale: f64,
+        /// Relative variation of β, 0–1 (`amp`, default 0.5).
         amplitude: f64,
+        /// Octaves of the fractal noise, 1–8 (default 3).
         octaves: u32,
+        /// Integration step along the ray (scene units, at least [`MIN_NOISE_STEP`]; default 0.5).
         step: f64,
     },
 }
@@ -256,13 +264,16 @@ impl fmt::Display for BetaProfile {
 /// Rendering options, all off by default (the first author's protocol).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FogOptions {
+    /// What invalid disparity means for depth (default: infinitely far).
     pub sky: SkyPolicy,
     /// Decode sRGB to linear light before blending, encode after.
     pub linear: bool,
+    /// Path length the fog acts over (default: planar depth).
     pub distance: Distance,
     /// Guided filter of T on the clean image: (radius, eps); Foggy Cityscapes uses window 41
     /// (radius 20) and eps 1e-3.
     pub guided: Option<(usize, f32)>,
+    /// How β varies in space (default: homogeneous).
     pub profile: BetaProfile,
 }
 
@@ -352,11 +363,14 @@ pub fn parse_airlight(s: &str) -> std::result::Result<[f32; 3], ParseError> {
 /// Fog of one sample: attenuation (1/m, or 1/scene unit) and airlight in [0, 1].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FogParams {
+    /// Attenuation β ≥ 0, 1/m (or 1/scene unit).
     pub beta: f64,
+    /// Airlight L∞ as R, G, B in 0–1 (grey views take its BT.601 luma).
     pub airlight: [f32; 3],
 }
 
 impl FogParams {
+    /// Errs unless β is finite and ≥ 0 and every airlight channel lies in [0, 1].
     pub fn validate(&self) -> Result<()> {
         if !(self.beta >= 0.0 && self.beta.is_finite()) {
             return Err(FogError::InvalidParameter(format!(

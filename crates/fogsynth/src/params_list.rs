@@ -9,8 +9,9 @@ use crate::error::{FogError, Result};
 use std::path::Path;
 use stereo_io::layout::split::trailing_match;
 
+/// One line of a list: the left image path as listed, and its fog and calibration.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ListEntry {
+pub(crate) struct ListEntry {
     pub left: String,
     pub focal: f64,
     pub baseline: f64,
@@ -18,11 +19,13 @@ pub struct ListEntry {
     pub airlight: f32,
 }
 
+/// The entries of a `synth --params-list` file, in file order.
 pub struct ParamsList {
-    pub entries: Vec<ListEntry>,
+    pub(crate) entries: Vec<ListEntry>,
 }
 
 impl ParamsList {
+    /// Reads a list; blank and `#` lines are skipped, and an empty list is an error.
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             FogError::InvalidParameter(format!(
@@ -74,7 +77,7 @@ impl ParamsList {
 
     /// The entry whose left path matches `left` on the most trailing components (at least three,
     /// or all of a shorter listed path).
-    pub fn lookup(&self, left: &Path) -> Option<&ListEntry> {
+    pub(crate) fn lookup(&self, left: &Path) -> Option<&ListEntry> {
         self.entries
             .iter()
             .map(|e| (trailing_match(&e.left, left), e))

@@ -8,6 +8,7 @@ use stereo_io::seed::{Rng, sample_seed};
 /// Where β comes from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum BetaSource {
+    /// The same β (1/m) for every sample.
     Fixed(f64),
     /// Uniform in [lo, hi].
     Range(f64, f64),
@@ -23,6 +24,7 @@ pub enum BetaSource {
 /// Where the (grey or colour) airlight comes from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AirlightSource {
+    /// The same (R, G, B) airlight, 0–1, for every sample.
     Fixed([f32; 3]),
     /// Grey, uniform in [lo, hi].
     Range(f32, f32),
@@ -35,11 +37,15 @@ pub enum AirlightSource {
 /// A named parameter set reproducing a published protocol.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Preset {
+    /// The name it is looked up by (`fitted` for every `fitted:FILE`).
     pub name: &'static str,
+    /// The β values the protocol draws from.
     pub beta: BetaSource,
+    /// The airlights the protocol draws from.
     pub airlight: AirlightSource,
     /// Focal length and baseline the protocol fixes for every image.
     pub calib: Option<(f64, f64)>,
+    /// What invalid disparity means under the protocol (`clamp:0.1` for the DSSMD lists).
     pub sky: SkyPolicy,
 }
 
@@ -67,12 +73,13 @@ pub fn preset(name: &str) -> Option<Preset> {
     }
 }
 
-pub const PRESETS: [&str; 2] = ["dssmd-sceneflow", "dssmd-kitti"];
+/// The names [`preset`] knows.
+pub(crate) const PRESETS: [&str; 2] = ["dssmd-sceneflow", "dssmd-kitti"];
 
 /// The largest fitted manifest read (a row is under 200 bytes: millions of images).
 const MAX_FITTED_BYTES: u64 = 256 << 20;
 
-/// A preset by name: one of [`PRESETS`], or `fitted:FILE`, the (β, airlight) pairs of a
+/// A preset by name: `dssmd-sceneflow`, `dssmd-kitti`, or `fitted:FILE`, the (β, airlight) pairs of a
 /// `fogbench fit-fog` manifest (`fitted.csv`: its `beta`, `airlight_r`, `airlight_g`,
 /// `airlight_b` columns, rows whose `status` is `ok`), each drawn uniformly.
 pub fn named_preset(name: &str) -> crate::error::Result<Preset> {
@@ -162,18 +169,24 @@ fn fitted_preset(path: &std::path::Path) -> crate::error::Result<Preset> {
 /// Everything that decides one sample's fog.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FogPlan {
+    /// Where each sample's β is drawn from.
     pub beta: BetaSource,
+    /// Where each sample's airlight is drawn from.
     pub airlight: AirlightSource,
+    /// Rendering options, the same for every sample.
     pub opts: FogOptions,
     /// (f, B) replacing each sample's calibration (presets and `--focal/--baseline`).
     pub calib: Option<(f64, f64)>,
+    /// With the sample id, decides every draw ([`FogPlan::draw`]).
     pub seed: u64,
 }
 
 /// A sample's fog and the salt of its heterogeneous fog field.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Draw {
+    /// β and airlight drawn for the sample.
     pub params: FogParams,
+    /// Seeds the noise fog field shared by both views; drawn whatever the profile.
     pub salt: u64,
 }
 

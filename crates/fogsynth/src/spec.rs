@@ -30,7 +30,9 @@ pub fn camera_height(ds: &Dataset) -> Option<CameraHeight> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Amount {
+    /// The same value for every sample.
     Value(f64),
+    /// `LO:HI`, drawn uniformly per sample.
     Range(String),
 }
 
@@ -38,8 +40,11 @@ pub enum Amount {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Airlight {
+    /// The same grey for every sample, 0–1.
     Grey(f64),
+    /// The same `[r, g, b]` for every sample, 0–1.
     Colour([f64; 3]),
+    /// Text: a `LO:HI` grey range drawn per sample, or a fixed `A` or `R,G,B`.
     Range(String),
 }
 
@@ -57,13 +62,16 @@ pub struct FogSpec {
     /// Visibility in metres (β = ln 20 / V), fixed or `LO:HI`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub visibility: Option<Amount>,
+    /// Airlight, 0–1; default the preset's, else 1 (white).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub airlight: Option<Airlight>,
     /// `preset` (the preset's fixed f and B, its default) or `dataset` (each sample's own).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calibration: Option<String>,
+    /// Focal length in pixels replacing every sample's; needs `baseline` too.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub focal: Option<f64>,
+    /// Baseline in metres (or scene units) replacing every sample's; needs `focal` too.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<f64>,
     /// `infinite`, `clamp:D` or `nearest`.
@@ -72,6 +80,7 @@ pub struct FogSpec {
     /// `planar` or `ray`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distance: Option<String>,
+    /// Blend in linear light (sRGB decoded before, encoded after).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub linear: bool,
     /// `R,EPS`.

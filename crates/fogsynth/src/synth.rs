@@ -26,13 +26,19 @@ pub enum DisparitySource {
 
 /// A dataset fogging run.
 pub struct SynthJob<'a> {
+    /// The dataset to fog; `out` must lie outside its root.
     pub dataset: &'a Dataset,
+    /// Where the fogged images (the dataset's layout), manifest and journals go.
     pub out: &'a Path,
+    /// Each sample's fog; for samples `params_list` names, only its options and noise salt.
     pub plan: &'a FogPlan,
     /// `(i, n)`: process samples whose index (in id order) is `i − 1` modulo `n`.
     pub shard: Option<(usize, usize)>,
+    /// Where each sample's depth comes from.
     pub disparity: DisparitySource,
+    /// Go on past failed samples (listed in the report) instead of stopping at the first.
     pub keep_going: bool,
+    /// The first author's per-image β, airlight, f and B; samples it does not name are left out.
     pub params_list: Option<&'a ParamsList>,
     /// Also write each view's transmission ([`transmission_path`]).
     pub write_transmission: bool,
@@ -48,13 +54,18 @@ pub fn transmission_path(out: &Path, id: &str, left: bool) -> PathBuf {
         .join(format!("{id}.pfm"))
 }
 
+/// What [`run_synth`] did, in samples.
 #[derive(Debug, Default)]
 pub struct SynthReport {
+    /// Samples fogged and written by this run.
     pub fogged: usize,
+    /// Samples whose outputs already matched the manifest (kept, not rewritten).
     pub skipped: usize,
     /// Samples left out because the parameter list does not name them.
     pub unlisted: usize,
+    /// (sample id, error message) of each sample that failed.
     pub failed: Vec<(String, String)>,
+    /// Path of the manifest written under OUT.
     pub manifest: PathBuf,
 }
 

@@ -11,15 +11,15 @@ use stereo_io::{Calibration, DisparityMap};
 /// Where one view's camera is and how it projects.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ViewGeometry {
-    pub width: usize,
-    pub height: usize,
-    pub focal: f64,
-    pub cx: f64,
-    pub cy: f64,
-    pub doffs: f64,
-    pub baseline: f64,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) focal: f64,
+    pub(crate) cx: f64,
+    pub(crate) cy: f64,
+    pub(crate) doffs: f64,
+    pub(crate) baseline: f64,
     /// x of the camera centre in left-camera coordinates: 0 (left) or B (right).
-    pub origin_x: f64,
+    pub(crate) origin_x: f64,
 }
 
 impl ViewGeometry {
@@ -47,10 +47,13 @@ impl ViewGeometry {
         }
     }
 
+    /// The left view of a `width`×`height` px pair; an unset (NaN) principal point is the image
+    /// centre.
     pub fn left(c: &Calibration, width: usize, height: usize) -> Self {
         Self::new(c, width, height, false)
     }
 
+    /// The right view: camera centre at (B, 0, 0), principal point shifted by `doffs`.
     pub fn right(c: &Calibration, width: usize, height: usize) -> Self {
         Self::new(c, width, height, true)
     }

@@ -7,6 +7,7 @@
 //! All work on row-major `f32` planes of a given width and height and run in parallel over
 //! rows. This crate knows nothing about files or datasets; the KITTI fill is the one stereo
 //! convention it holds (a disparity row is a plane row like any other).
+#![warn(missing_docs)]
 
 pub mod boxfilter;
 pub mod guided;

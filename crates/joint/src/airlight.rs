@@ -10,7 +10,7 @@ use netcore::conv::Conv;
 use netcore::norm::Norm;
 
 #[derive(Module, Debug)]
-pub struct AirlightHead {
+pub(crate) struct AirlightHead {
     pub convs: Vec<Conv>,
     pub norms: Vec<Norm>,
     pub fc: Linear,

@@ -13,7 +13,7 @@ const SLOPE: f64 = 0.1;
 
 /// A k×k convolution (padding k/2) and LeakyReLU 0.1.
 #[derive(Module, Debug)]
-pub struct ConvAct {
+pub(crate) struct ConvAct {
     pub conv: Conv,
 }
 
@@ -32,7 +32,7 @@ impl ConvAct {
 
 /// `relu(norm(conv3(relu(norm(conv3_s(x))))) + conv1_s(x))`.
 #[derive(Module, Debug)]
-pub struct ResBlock {
+pub(crate) struct ResBlock {
     pub conv1: Conv,
     pub norm1: Norm,
     pub conv2: Conv,
@@ -61,7 +61,7 @@ impl ResBlock {
 
 /// A 4×4 stride-2 transposed convolution (padding 1: exactly twice the size) and LeakyReLU 0.1.
 #[derive(Module, Debug)]
-pub struct Deconv {
+pub(crate) struct Deconv {
     pub conv: ConvTranspose2d,
 }
 

@@ -10,7 +10,7 @@ use burn::prelude::*;
 use netcore::family::{Family, TrainedMeta};
 use std::path::Path;
 
-pub const FORMAT: u32 = 1;
+pub(crate) const FORMAT: u32 = 1;
 
 const FAMILY: Family = Family {
     magic: b"FOGBENCH-JOINT\n\n",
@@ -18,7 +18,10 @@ const FAMILY: Family = Family {
     not_ours: "not a fogbench joint-network weight file (trained by `fogbench train` with network = \"sdnet\", \"ssmdnet\" or \"foggystereo\")",
 };
 
+/// What a joint-network file records besides the weights: configuration, step, seed, config
+/// hash.
 pub type Meta = TrainedMeta<JointConfig>;
+/// A read joint-network file: its [`Meta`], the network built from it, and any optimizer state.
 pub type Loaded = netcore::family::Loaded<JointConfig, JointNet>;
 
 /// Writes `network` with `meta` and, for resumable checkpoints, the optimizer state.

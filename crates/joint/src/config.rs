@@ -54,6 +54,7 @@ pub struct FoggyStereoConfig {
     /// Largest disparity: `max_disp / 4` candidates at 1/4 (192 → 48), a multiple of 32 so the
     /// hourglass can halve them three times.
     pub max_disp: usize,
+    /// How the fog volume renders each candidate (the presets: `log`).
     pub render: Render,
     /// Optical depths `β·Z` above this are clamped (candidates near zero disparity are at
     /// infinite depth).
@@ -69,8 +70,11 @@ pub struct FoggyStereoConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "network", rename_all = "kebab-case")]
 pub enum JointConfig {
+    /// SDNet: both encoders to 1/64, decoded to disparity and to transmission.
     Sdnet(SdNetConfig),
+    /// SSMDNet: SDNet's fields; its encoders stop at 1/8, where they are fused.
     Ssmdnet(SdNetConfig),
+    /// FoggyStereo: cost and fog volumes at 1/4.
     Foggystereo(FoggyStereoConfig),
 }
 
@@ -91,6 +95,7 @@ pub const SDNET_MULTIPLE: usize = 64;
 pub const FOGGYSTEREO_MULTIPLE: usize = 32;
 
 impl JointConfig {
+    /// The configuration one of [`PRESETS`] names; `None` for any other name.
     pub fn preset(name: &str) -> Option<Self> {
         let code = SdNetConfig {
             widths: [32, 64, 128, 256, 256, 512],

@@ -13,7 +13,7 @@ use netcore::conv::Conv;
 
 /// Deconvolution, concatenation with the skip (and the upsampled disparity), 3×3 conv.
 #[derive(Module, Debug)]
-pub struct Stage {
+pub(crate) struct Stage {
     pub up: Deconv,
     pub iconv: ConvAct,
 }
@@ -35,14 +35,14 @@ impl Stage {
 
 /// Which output a decoder produces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Output {
+pub(crate) enum Output {
     Disparity,
     Transmission,
 }
 
 /// Where a decoder starts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Start {
+pub(crate) enum Start {
     /// SDNet: both encoders' 1/64 features, concatenated.
     Bottom,
     /// SSMDNet: its U-Net's 1/16 features.
@@ -51,7 +51,7 @@ pub enum Start {
 
 /// Stages to 1/1; heads at the last four (disparity) or the last (transmission).
 #[derive(Module, Debug)]
-pub struct Decoder {
+pub(crate) struct Decoder {
     pub stages: Vec<Stage>,
     pub heads: Vec<Conv>,
 }

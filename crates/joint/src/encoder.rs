@@ -1,7 +1,7 @@
 //! The two encoders SDNet and SSMDNet share, to 1/8: the stereo encoder runs one trunk on both
 //! views, correlates them over `max_disp / 8` candidates and concatenates a redirection of the
 //! left features; the dehazing encoder has the same layers on the left view alone, without the
-//! correlation. [`Deep`] carries 1/8 features on to 1/64 (SDNet's encoders, SSMDNet's U-Net).
+//! correlation. `Deep` carries 1/8 features on to 1/64 (SDNet's encoders, SSMDNet's U-Net).
 
 use crate::blocks::{ConvAct, ResBlock};
 use crate::config::SdNetConfig;
@@ -10,7 +10,7 @@ use burn::prelude::*;
 
 /// Features at 1/2, 1/4 and 1/8.
 #[derive(Clone, Debug)]
-pub struct Shallow {
+pub(crate) struct Shallow {
     pub s2: Tensor<4>,
     pub s4: Tensor<4>,
     pub s8: Tensor<4>,
@@ -18,7 +18,7 @@ pub struct Shallow {
 
 /// Features at 1/16, 1/32 and 1/64.
 #[derive(Clone, Debug)]
-pub struct DeepFeatures {
+pub(crate) struct DeepFeatures {
     pub s16: Tensor<4>,
     pub s32: Tensor<4>,
     pub s64: Tensor<4>,
@@ -26,7 +26,7 @@ pub struct DeepFeatures {
 
 /// 7×7 stride-2 conv, then residual blocks to 1/4 and 1/8.
 #[derive(Module, Debug)]
-pub struct Trunk {
+pub(crate) struct Trunk {
     pub conv1: ConvAct,
     pub res2: ResBlock,
     pub res3: ResBlock,
@@ -53,7 +53,7 @@ impl Trunk {
 
 /// Two residual blocks per stride-2 stage, from 1/8 to 1/64.
 #[derive(Module, Debug)]
-pub struct Deep {
+pub(crate) struct Deep {
     pub res4: ResBlock,
     pub res4_1: ResBlock,
     pub res5: ResBlock,
@@ -86,7 +86,7 @@ impl Deep {
 
 /// The matching branch to 1/8.
 #[derive(Module, Debug)]
-pub struct StereoEncoder {
+pub(crate) struct StereoEncoder {
     pub trunk: Trunk,
     pub redirect: ConvAct,
     pub res3_1: ResBlock,
@@ -123,7 +123,7 @@ impl StereoEncoder {
 
 /// The dehazing branch to 1/8.
 #[derive(Module, Debug)]
-pub struct DehazeEncoder {
+pub(crate) struct DehazeEncoder {
     pub trunk: Trunk,
     pub res3_1: ResBlock,
 }

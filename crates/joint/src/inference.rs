@@ -15,6 +15,7 @@ use stereo_io::{DisparityMap, Image};
 /// What a joint network estimates for one pair, at the input's size.
 #[derive(Clone, Debug)]
 pub struct Estimate {
+    /// The left view's disparity in pixels (the network's last, full-resolution output).
     pub disparity: DisparityMap,
     /// Left-view transmission, row-major `width × height`.
     pub transmission: Vec<f32>,
@@ -24,11 +25,12 @@ pub struct Estimate {
 
 /// A loaded joint network.
 pub struct JointMatcher {
-    pub name: String,
-    pub network: JointNet,
+    pub(crate) name: String,
+    pub(crate) network: JointNet,
+    /// The configuration the network was built from (what its file records).
     pub config: JointConfig,
-    pub device: Device,
-    pub path: PathBuf,
+    pub(crate) device: Device,
+    pub(crate) path: PathBuf,
 }
 
 impl JointMatcher {

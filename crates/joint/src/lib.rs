@@ -9,6 +9,7 @@
 //! their transmission and airlight estimates ([`inference`]).
 //!
 //! It holds no training loop, no dehaze-then-match pipeline (`crates/dehaze`) and no metric.
+#![warn(missing_docs)]
 
 pub mod airlight;
 pub mod blocks;

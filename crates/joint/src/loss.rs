@@ -17,12 +17,16 @@ pub struct LossConfig {
     /// Weights of the disparity scales 1/8, 1/4, 1/2, 1/1.
     #[serde(default = "default_scales")]
     pub scales: [f32; 4],
+    /// Weight of the disparity term, the scales' weighted sum (the DSSMD trainer: 2).
     #[serde(default = "one")]
     pub disparity: f32,
+    /// Weight of the L1 transmission term.
     #[serde(default = "one")]
     pub transmission: f32,
+    /// Weight of the L1 airlight term.
     #[serde(default = "one")]
     pub airlight: f32,
+    /// Weight of the L1 term between the foggy view and its re-hazing.
     #[serde(default = "one")]
     pub rehaze: f32,
     /// Ground truth at or above this is not supervised (the DSSMD code: 192).
@@ -55,7 +59,7 @@ impl Default for LossConfig {
 
 /// The ground truth of a batch.
 #[derive(Clone, Debug)]
-pub struct Targets {
+pub(crate) struct Targets {
     /// `[B, 1, H, W]` left disparity (pixels) and its 0/1 supervision mask.
     pub disp: Tensor<4>,
     pub valid: Tensor<4>,
@@ -70,7 +74,7 @@ pub struct Targets {
 
 /// The weighted terms and their sum.
 #[derive(Clone, Debug)]
-pub struct Loss {
+pub(crate) struct Loss {
     pub total: Tensor<1>,
     pub disparity: Tensor<1>,
     pub transmission: Tensor<1>,
@@ -96,7 +100,7 @@ pub fn subsample(x: Tensor<4>, s: usize) -> Tensor<4> {
     x.slice([all, all, step, step])
 }
 
-pub fn loss(out: &JointOutput, t: &Targets, cfg: &LossConfig) -> Loss {
+pub(crate) fn loss(out: &JointOutput, t: &Targets, cfg: &LossConfig) -> Loss {
     let mut disparity: Option<Tensor<1>> = None;
     for ((pred, s), w) in out.disparities.iter().zip(SCALES).zip(cfg.scales) {
         let gt = subsample(t.disp.clone(), s) / s as f32;

@@ -24,9 +24,13 @@ pub const SCALES: [usize; 4] = [8, 4, 2, 1];
 // Built once and moved rarely; boxing would hide the variants from burn's Module derive.
 #[allow(clippy::large_enum_variant)]
 #[derive(Module, Debug)]
+/// One joint network, of the variant of the [`JointConfig`] it was built from.
 pub enum JointNet {
+    /// From [`JointConfig::Sdnet`].
     Sdnet(SdNet),
+    /// From [`JointConfig::Ssmdnet`].
     Ssmdnet(SsmdNet),
+    /// From [`JointConfig::Foggystereo`].
     Foggystereo(FoggyStereo),
 }
 

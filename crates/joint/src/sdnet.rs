@@ -9,19 +9,21 @@ use crate::encoder::{Deep, DehazeEncoder, StereoEncoder};
 use crate::model::JointOutput;
 use burn::prelude::*;
 
+/// SDNet: stereo and dehazing encoders to 1/64, a disparity and a transmission decoder on both
+/// (each on its own encoder's skips), and the airlight head.
 #[derive(Module, Debug)]
 pub struct SdNet {
-    pub stereo: StereoEncoder,
-    pub stereo_deep: Deep,
-    pub dehaze: DehazeEncoder,
-    pub dehaze_deep: Deep,
-    pub disparity: Decoder,
-    pub transmission: Decoder,
-    pub airlight: AirlightHead,
+    pub(crate) stereo: StereoEncoder,
+    pub(crate) stereo_deep: Deep,
+    pub(crate) dehaze: DehazeEncoder,
+    pub(crate) dehaze_deep: Deep,
+    pub(crate) disparity: Decoder,
+    pub(crate) transmission: Decoder,
+    pub(crate) airlight: AirlightHead,
 }
 
 impl SdNet {
-    pub fn new(c: &SdNetConfig, device: &Device) -> Self {
+    pub(crate) fn new(c: &SdNetConfig, device: &Device) -> Self {
         SdNet {
             stereo: StereoEncoder::new(c, device),
             stereo_deep: Deep::new(c, device),

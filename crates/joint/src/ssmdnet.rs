@@ -15,7 +15,7 @@ use netcore::attention::FfaBlock;
 
 /// From the fused 1/8 features down to 1/64 and back up to 1/16, with skips.
 #[derive(Module, Debug)]
-pub struct UNet {
+pub(crate) struct UNet {
     pub down: Deep,
     pub up32: Stage,
     pub up16: Stage,
@@ -39,19 +39,21 @@ impl UNet {
     }
 }
 
+/// SSMDNet: SDNet's encoders to 1/8, their fusion and the shared U-Net, then SDNet's decoders
+/// (from 1/16) and airlight head.
 #[derive(Module, Debug)]
 pub struct SsmdNet {
-    pub stereo: StereoEncoder,
-    pub dehaze: DehazeEncoder,
-    pub fusion: FfaBlock,
-    pub unet: UNet,
-    pub disparity: Decoder,
-    pub transmission: Decoder,
-    pub airlight: AirlightHead,
+    pub(crate) stereo: StereoEncoder,
+    pub(crate) dehaze: DehazeEncoder,
+    pub(crate) fusion: FfaBlock,
+    pub(crate) unet: UNet,
+    pub(crate) disparity: Decoder,
+    pub(crate) transmission: Decoder,
+    pub(crate) airlight: AirlightHead,
 }
 
 impl SsmdNet {
-    pub fn new(c: &SdNetConfig, device: &Device) -> Self {
+    pub(crate) fn new(c: &SdNetConfig, device: &Device) -> Self {
         SsmdNet {
             stereo: StereoEncoder::new(c, device),
             dehaze: DehazeEncoder::new(c, device),

@@ -32,7 +32,7 @@ use train::{
 /// A joint network's keys of a training config.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct JointKeys {
+pub(crate) struct JointKeys {
     #[serde(default)]
     pub model: toml::Table,
     /// [`LossConfig`] or [`FoggyLossConfig`], by the network.
@@ -45,6 +45,7 @@ pub struct JointKeys {
 pub enum Losses {
     /// SDNet's and SSMDNet's.
     Sdnet(LossConfig),
+    /// FoggyStereo's.
     Foggystereo(FoggyLossConfig),
 }
 
@@ -93,22 +94,28 @@ pub fn network_choice(network: &str, model: &toml::Table) -> Result<JointConfig,
 /// A training batch of a joint network: the foggy pair and everything the losses compare with.
 #[derive(Clone, Debug)]
 pub struct JointBatch {
-    /// `[B, 3, H, W]` foggy views and the clean left view, 0…1.
+    /// `[B, 3, H, W]` foggy left view, 0…1.
     pub left: Tensor<4>,
+    /// `[B, 3, H, W]` foggy right view, 0…1.
     pub right: Tensor<4>,
+    /// `[B, 3, H, W]` clean left view, 0…1 (the re-hazing and render terms' target).
     pub clean: Tensor<4>,
-    /// `[B, 1, H, W]` left disparity (pixels) and its 0/1 supervision mask.
+    /// `[B, 1, H, W]` left disparity, pixels.
     pub disp: Tensor<4>,
+    /// `[B, 1, H, W]` 1 where `disp` is supervised, else 0.
     pub valid: Tensor<4>,
-    /// `[B, 1, H, W]` left transmission and `[B, 3]` airlight of the rendered fog.
+    /// `[B, 1, H, W]` left transmission of the rendered fog, 0…1.
     pub transmission: Tensor<4>,
+    /// `[B, 3]` RGB airlight of the rendered fog.
     pub airlight: Tensor<2>,
 }
 
-/// The loss of `model` on `batch` (its total, the named terms as the log's columns, and the
-/// full-resolution disparity); an error when `losses` is of another network.
+/// A batch's loss: its total, the named terms as the log's columns, and the full-resolution
+/// disparity.
 pub type BatchLoss = (Tensor<1>, Vec<(&'static str, Option<f32>)>, Tensor<4>);
 
+/// The loss of `model` on `b`; [`JointError::LossOfAnotherNetwork`] when `losses` is of another
+/// network.
 pub fn batch_loss(
     model: &JointNet,
     losses: &Losses,
@@ -164,9 +171,9 @@ pub fn batch_loss(
 
 /// A prepared joint-network training run.
 pub struct Trainer {
-    pub run: Run,
-    pub network: JointConfig,
-    pub loss: Losses,
+    pub(crate) run: Run,
+    pub(crate) network: JointConfig,
+    pub(crate) loss: Losses,
 }
 
 impl Trainer {
@@ -184,6 +191,8 @@ impl Trainer {
         Ok(Trainer { run, network, loss })
     }
 
+    /// Trains from `start`; `stop_after` ends it after that many steps of this call, and
+    /// `on_step` sees every step's log.
     pub fn run(
         &self,
         start: Start,

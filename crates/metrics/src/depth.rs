@@ -10,24 +10,33 @@ pub const NAMES: [&str; 11] = [
     "rmse", "trmse", "mae", "tmae", "rmselog", "srd", "ard", "silog", "delta1", "delta2", "delta3",
 ];
 
+/// One frame's (or one bin's) depth metrics, in metres where they have a unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DepthMetrics {
+    /// Root-mean-square error.
     pub rmse: f64,
+    /// RMSE with each squared error capped at 25 m² (5 m).
     pub trmse: f64,
+    /// Mean absolute error.
     pub mae: f64,
+    /// MAE with each error capped at 5 m.
     pub tmae: f64,
+    /// RMS of the log-depth difference.
     pub rmselog: f64,
+    /// Squared relative difference, mean of (o − g)²/g.
     pub srd: f64,
-    /// ×100.
+    /// Absolute relative difference, ×100.
     pub ard: f64,
-    /// ×100.
+    /// Scale-invariant log error, ×100.
     pub silog: f64,
-    /// ×100.
+    /// δ < 1.25, 1.25², 1.25³ inlier rates, ×100.
     pub delta: [f64; 3],
+    /// Pixel pairs scored (both depths > 0).
     pub pixels: usize,
 }
 
 impl DepthMetrics {
+    /// The metrics in [`NAMES`] order.
     pub fn values(&self) -> [f64; 11] {
         [
             self.rmse,
@@ -44,6 +53,7 @@ impl DepthMetrics {
         ]
     }
 
+    /// The inverse of [`DepthMetrics::values`].
     pub fn from_values(v: [f64; 11], pixels: usize) -> Self {
         DepthMetrics {
             rmse: v[0],

@@ -9,7 +9,9 @@ use stereo_io::DisparityMap;
 /// One image's transmission errors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TransmissionErrors {
+    /// Mean absolute error of the transmission (unitless, in [0, 1]).
     pub mae: f64,
+    /// Root-mean-square error of the transmission.
     pub rmse: f64,
     /// Pixels scored (finite in both maps).
     pub pixels: usize,
@@ -64,9 +66,13 @@ pub fn airlight_error(estimate: [f32; 3], truth: [f32; 3]) -> f64 {
 /// Per-image means of a dataset's fog-estimate errors.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FogMeans {
+    /// Sum, or after [`FogMeans::means`] mean, of the images' transmission MAE.
     pub transmission_mae: f64,
+    /// The same for the transmission RMSE.
     pub transmission_rmse: f64,
+    /// The same for the airlight's mean absolute error (linear RGB in [0, 1]).
     pub airlight: f64,
+    /// Images added.
     pub samples: usize,
 }
 

@@ -1,7 +1,7 @@
 //! What a metric key means to whoever shows it: its label, unit, scale and whether higher is
-//! better. The keys are this crate's (every protocol names its metrics from one grammar:
-//! `epe`, `bad3_noc`, `d1_fg`, `delta1`, …), so this is the one place that reads them; tables,
-//! CSV, figures and the Python API ask here instead of parsing names themselves.
+//! better. Each protocol declares the metrics it reports ([`crate::Protocol::metrics`]) with the
+//! constructors here, next to the code that computes them; tables, CSV, figures and the Python
+//! API read those declarations instead of parsing names.
 
 use serde::Serialize;
 
@@ -19,66 +19,137 @@ pub enum Unit {
     Ratio,
 }
 
+/// Which direction of a metric is an improvement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Better {
+    /// Errors and outlier rates.
     Lower,
+    /// Inlier rates (δ) and densities.
     Higher,
 }
 
+/// One metric as a protocol declares it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MetricInfo {
+    /// The key in reports, JSON and CSV: `epe`, `bad3_noc`, `d1_fg`, `delta1`, …
     pub key: String,
     /// `EPE noc`, `bad3 noc`, `δ3`: the name without its unit.
     pub name: String,
+    /// What the value measures.
     pub unit: Unit,
+    /// Which direction is an improvement.
     pub better: Better,
     /// Whether the protocol stores the value ×100 already (PixelAccurateDepth's δ, ARD,
     /// SILog); other rates are stored as fractions in [0, 1].
     pub stored_percent: bool,
 }
 
-/// Metric names written in capitals.
-const UPPER: [&str; 10] = [
-    "epe", "rmse", "mae", "srd", "ard", "silog", "d1", "p1", "rms", "rmselog",
-];
+/// `key` and `name` with a region suffix (`noc`, `all`, `bg`, `img`, …) appended to both.
+fn with_region(key: &str, name: &str, region: &str) -> (String, String) {
+    if region.is_empty() {
+        (key.to_string(), name.to_string())
+    } else {
+        (
+            format!("{key}_{region}"),
+            format!("{name} {}", region.replace('_', " ")),
+        )
+    }
+}
 
 impl MetricInfo {
-    /// The meaning of `key` in a report whose protocol stores `percent_keys` ×100.
-    pub fn of<S: AsRef<str>>(key: &str, percent_keys: &[S]) -> Self {
-        let (head, tail) = key.split_once('_').unwrap_or((key, ""));
-        let starts = |p: &[&str]| p.iter().any(|p| head.starts_with(p));
-        let unit = if starts(&["bad", "d1", "p1", "density", "delta"]) {
-            Unit::Rate
-        } else if starts(&["epe", "avgerr", "rms"]) && !starts(&["rmse"]) {
-            Unit::Pixels
-        } else if starts(&["rmse", "mae", "tmae", "trmse"]) && head != "rmselog" {
-            Unit::Metres
-        } else {
-            Unit::Ratio
-        };
-        let mut name = if let Some(n) = head.strip_prefix("delta") {
-            format!("δ{n}")
-        } else if UPPER.contains(&head) {
-            head.to_uppercase()
-        } else {
-            head.to_string()
-        };
-        if !tail.is_empty() {
-            name.push(' ');
-            name.push_str(&tail.replace('_', " "));
-        }
+    fn new(key: &str, name: &str, region: &str, unit: Unit, better: Better) -> Self {
+        let (key, name) = with_region(key, name, region);
         MetricInfo {
-            key: key.to_string(),
+            key,
             name,
             unit,
-            better: if starts(&["delta", "density"]) {
-                Better::Higher
-            } else {
-                Better::Lower
-            },
-            stored_percent: percent_keys.iter().any(|k| k.as_ref() == key),
+            better,
+            stored_percent: false,
         }
+    }
+
+    /// Mean absolute disparity error over the region (`EPE`; Middlebury's `avgerr` is
+    /// [`MetricInfo::avgerr`]).
+    pub(crate) fn epe(region: &str) -> Self {
+        Self::new("epe", "EPE", region, Unit::Pixels, Better::Lower)
+    }
+
+    /// MiddEval3's and ETH3D's name for the mean absolute disparity error.
+    pub(crate) fn avgerr(region: &str) -> Self {
+        Self::new("avgerr", "avgerr", region, Unit::Pixels, Better::Lower)
+    }
+
+    /// Root-mean-square disparity error.
+    pub(crate) fn rms(region: &str) -> Self {
+        Self::new("rms", "RMS", region, Unit::Pixels, Better::Lower)
+    }
+
+    /// Share of pixels with |e| > `tau` px.
+    pub(crate) fn bad(tau: f32, region: &str) -> Self {
+        Self::new(
+            &format!("bad{tau}"),
+            &format!("bad{tau}"),
+            region,
+            Unit::Rate,
+            Better::Lower,
+        )
+    }
+
+    /// KITTI's outlier rate: |e| > 3 px and > 5 % of the ground truth.
+    pub(crate) fn d1(region: &str) -> Self {
+        Self::new("d1", "D1", region, Unit::Rate, Better::Lower)
+    }
+
+    /// The DSSMD code's P1: share of pixels with |e| > 1 px (`p1`, or `p1_value` over valid GT).
+    pub(crate) fn p1(region: &str) -> Self {
+        Self::new("p1", "P1", region, Unit::Rate, Better::Lower)
+    }
+
+    /// Share of valid ground-truth pixels the submission itself predicted (KITTI devkits).
+    pub(crate) fn density(region: &str) -> Self {
+        Self::new("density", "density", region, Unit::Rate, Better::Higher)
+    }
+
+    /// A depth metric of PixelAccurateDepth's `calc_metrics`, by its key there (errors in
+    /// metres, relative errors as ratios, δ inlier rates).
+    pub(crate) fn depth(key: &str) -> Self {
+        let (name, unit, better) = match key {
+            "rmse" | "mae" => (key.to_uppercase(), Unit::Metres, Better::Lower),
+            // The truncated forms keep their lower-case names, as the tables always printed them.
+            "trmse" | "tmae" => (key.to_string(), Unit::Metres, Better::Lower),
+            "rmselog" | "srd" | "ard" | "silog" => (key.to_uppercase(), Unit::Ratio, Better::Lower),
+            _ => match key.strip_prefix("delta") {
+                Some(n) => (format!("δ{n}"), Unit::Rate, Better::Higher),
+                None => (key.to_string(), Unit::Ratio, Better::Lower),
+            },
+        };
+        Self::new(key, &name, "", unit, better)
+    }
+
+    /// The same metric, stored ×100 by its protocol.
+    pub(crate) fn stored_percent(mut self) -> Self {
+        self.stored_percent = true;
+        self
+    }
+
+    /// A key no protocol declares (a column read from elsewhere): shown under its own name, as
+    /// a unitless value where lower is better.
+    pub fn undeclared(key: &str) -> Self {
+        Self::new(key, key, "", Unit::Ratio, Better::Lower)
+    }
+
+    /// What `key` means wherever a protocol reports it, for readers that hold a key but no
+    /// report (a table's column header). Protocols agree on every key they share except whether
+    /// it is stored ×100; that is left false here, so ask a report for its values' scale.
+    pub fn lookup(key: &str) -> Option<Self> {
+        crate::protocols::every_metric()
+            .iter()
+            .find(|m| m.key == key)
+            .map(|m| MetricInfo {
+                stored_percent: false,
+                ..m.clone()
+            })
     }
 
     /// The column label: the name, with `(%)` for rates.
@@ -103,6 +174,7 @@ impl MetricInfo {
         if self.unit == Unit::Rate { 2 } else { 3 }
     }
 
+    /// Whether a larger value is the better one.
     pub fn higher_is_better(&self) -> bool {
         self.better == Better::Higher
     }
@@ -113,37 +185,5 @@ impl MetricInfo {
             Better::Higher => "↑",
             Better::Lower => "↓",
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn info(key: &str) -> MetricInfo {
-        MetricInfo::of::<&str>(key, &[])
-    }
-
-    #[test]
-    fn keys_of_every_protocol_get_their_meaning() {
-        assert_eq!(info("epe").label(), "EPE");
-        assert_eq!(info("p1").label(), "P1 (%)");
-        assert_eq!(info("bad3_noc").label(), "bad3 noc (%)");
-        assert_eq!(info("epe_noc").label(), "EPE noc");
-        assert_eq!(info("delta3").label(), "δ3 (%)");
-        assert_eq!(info("avgerr_nonocc").unit, Unit::Pixels);
-        assert_eq!(info("rms").unit, Unit::Pixels);
-        assert_eq!(info("rmse").unit, Unit::Metres);
-        assert_eq!(info("trmse").unit, Unit::Metres);
-        assert_eq!(info("rmselog").unit, Unit::Ratio);
-        assert_eq!(info("srd").unit, Unit::Ratio);
-        assert_eq!(info("d1_fg").unit, Unit::Rate);
-        assert!(info("delta1").higher_is_better() && info("density_noc").higher_is_better());
-        assert!(!info("rmse").higher_is_better() && !info("bad2").higher_is_better());
-        assert_eq!((info("d1").scale(), info("d1").decimals()), (100.0, 2));
-        assert_eq!((info("epe").scale(), info("epe").decimals()), (1.0, 3));
-        // δ stored ×100 by PixelAccurateDepth is shown as it is.
-        let d = MetricInfo::of("delta1", &["delta1".to_string()]);
-        assert!(d.stored_percent && d.scale() == 1.0 && d.label() == "δ1 (%)");
     }
 }

@@ -11,11 +11,12 @@
 //! (transmission MAE and RMSE, airlight error).
 //!
 //! Each protocol's samples carry a typed partial (pixel counts, the KITTI devkit's
-//! accumulators, DSSMD's sums) that merges into the aggregate, and [`MetricInfo`] says what each
-//! metric key means (label, unit, percent or fraction, which direction is better) for the
-//! tables, figures and Python API that show it.
+//! accumulators, DSSMD's sums) that merges into the aggregate, and each protocol declares the
+//! metrics it reports as [`MetricInfo`] (label, unit, percent or fraction, which direction is
+//! better), which reports carry to the tables, figures and Python API that show them.
 //!
 //! It does not run models or fog; it reads predictions and ground truth and scores them.
+#![warn(missing_docs)]
 
 pub mod depth;
 pub mod error;

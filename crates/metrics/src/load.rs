@@ -7,6 +7,7 @@ use crate::sample::EvalSample;
 use std::path::{Path, PathBuf};
 use stereo_io::{Calibration, DispFormat, DisparityMap, Sample, read_disparity};
 
+/// Prediction file extensions [`find_prediction`] tries, in this order.
 pub const PRED_EXTS: [&str; 5] = ["pfm", "png", "npy", "exr", "npz"];
 
 /// The prediction of sample `id` in `dir`: `DIR/<id>.<ext>`, else `DIR/<last id component>.<ext>`

@@ -9,8 +9,11 @@ pub fn scored(p: f32) -> f32 {
 /// Sums over the pixels of one image where a mask holds.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Accum {
+    /// Pixels accumulated.
     pub n: f64,
+    /// Sum of |pred − gt|, pixels.
     pub sum_abs: f64,
+    /// Sum of (pred − gt)², pixels².
     pub sum_sq: f64,
     /// Counts of |err| > τ for each threshold of the accumulator's list.
     pub bad: Vec<f64>,
@@ -19,6 +22,7 @@ pub struct Accum {
 }
 
 impl Accum {
+    /// Empty sums with `thresholds` bad-τ counters.
     pub fn new(thresholds: usize) -> Self {
         Accum {
             bad: vec![0.0; thresholds],
@@ -26,6 +30,7 @@ impl Accum {
         }
     }
 
+    /// Adds one pixel (the prediction as [`scored`] reads it) against `thresholds`.
     #[inline]
     pub fn add(&mut self, pred: f32, gt: f32, thresholds: &[f32]) {
         let e = (pred - gt).abs();
@@ -43,6 +48,7 @@ impl Accum {
         }
     }
 
+    /// Adds another image's sums (same thresholds), as pooled protocols do.
     pub fn merge(&mut self, o: &Accum) {
         self.n += o.n;
         self.sum_abs += o.sum_abs;
@@ -58,14 +64,17 @@ impl Accum {
         self.sum_abs / self.n
     }
 
+    /// Root-mean-square error, pixels (NaN over no pixel).
     pub fn rms(&self) -> f64 {
         (self.sum_sq / self.n).sqrt()
     }
 
+    /// Share of pixels over the `i`-th threshold, in [0, 1].
     pub fn bad_rate(&self, i: usize) -> f64 {
         self.bad[i] / self.n
     }
 
+    /// Share of KITTI 2015 outliers, in [0, 1].
     pub fn d1_rate(&self) -> f64 {
         self.d1 / self.n
     }

@@ -1,19 +1,26 @@
 //! An evaluation's result and its renderings: JSON, per-sample CSV, and summary tables in
 //! markdown, CSV or LaTeX.
 
+use crate::info::MetricInfo;
 use crate::protocols::Scored;
 use stereo_io::csv;
 
+/// A protocol's result on a set of samples.
 #[derive(Clone, Debug)]
 pub struct EvalReport {
+    /// The protocol's name, as [`crate::Protocol::name`] gives it.
     pub protocol: String,
+    /// The aggregate metrics, keyed and ordered as the protocol declares them.
     pub summary: Vec<(String, f64)>,
+    /// Every scored sample, in id order.
     pub per_sample: Vec<Scored>,
     /// Samples skipped because their prediction was missing (`--allow-missing`).
     pub missing: Vec<String>,
+    /// Ground-truth pixels scored over all samples.
     pub valid_pixels: usize,
-    /// Keys reported ×100 by the protocol; every other rate is a fraction in [0, 1].
-    pub percent_keys: Vec<String>,
+    /// What the protocol declares it reports: each key's label, unit, direction, and whether
+    /// it is stored ×100 (every other rate is a fraction in [0, 1]).
+    pub info: Vec<MetricInfo>,
 }
 
 fn num(v: f64) -> serde_json::Value {
@@ -25,6 +32,7 @@ fn num(v: f64) -> serde_json::Value {
 }
 
 impl EvalReport {
+    /// The aggregate value of `key`, if the protocol reported it.
     pub fn get(&self, key: &str) -> Option<f64> {
         self.summary.iter().find(|(k, _)| k == key).map(|(_, v)| *v)
     }
@@ -43,7 +51,7 @@ impl EvalReport {
         m.insert(
             "scale".into(),
             serde_json::json!({
-                "percent": self.percent_keys,
+                "percent": self.percent_keys(),
                 "note": "rates not listed under percent are fractions in [0, 1]; epe/avgerr in pixels; depth errors in metres",
             }),
         );
@@ -117,9 +125,24 @@ impl EvalReport {
         }
     }
 
-    /// What `key` means in this report (its label, unit, scale and direction).
-    pub fn info(&self, key: &str) -> crate::MetricInfo {
-        crate::MetricInfo::of(key, &self.percent_keys)
+    /// What `key` means in this report (its label, unit, scale and direction), as its protocol
+    /// declared it.
+    pub fn info(&self, key: &str) -> MetricInfo {
+        self.info
+            .iter()
+            .find(|m| m.key == key)
+            .cloned()
+            .or_else(|| MetricInfo::lookup(key))
+            .unwrap_or_else(|| MetricInfo::undeclared(key))
+    }
+
+    /// Keys the protocol stores ×100.
+    pub fn percent_keys(&self) -> Vec<&str> {
+        self.info
+            .iter()
+            .filter(|m| m.stored_percent)
+            .map(|m| m.key.as_str())
+            .collect()
     }
 
     /// A value for display: rates as percentages with 2 decimals, the rest with 4 digits.

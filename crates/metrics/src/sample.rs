@@ -5,7 +5,9 @@ use stereo_io::{Calibration, DisparityMap};
 /// A prediction and its ground truth. Disparities are NaN where invalid.
 #[derive(Clone, Debug)]
 pub struct EvalSample {
+    /// The sample's id in its dataset (`000046_10`, `TEST/A/0000/0006`).
     pub id: String,
+    /// The prediction: left-view disparity in pixels, or depth when `pred_is_depth`.
     pub pred: DisparityMap,
     /// All-pixels ground truth (KITTI `disp_occ`, Middlebury `disp0GT`, SceneFlow, …).
     pub gt: DisparityMap,
@@ -18,6 +20,7 @@ pub struct EvalSample {
     pub all_mask: Option<Vec<bool>>,
     /// KITTI 2015 `obj_map` (true = foreground).
     pub foreground: Option<Vec<bool>>,
+    /// Focal length, baseline and offset, for the protocols that score depth.
     pub calib: Option<Calibration>,
     /// Metric depth GT (PixelAccurateDepth), 0 where unknown.
     pub depth_gt: Option<Vec<f32>>,
@@ -26,6 +29,7 @@ pub struct EvalSample {
 }
 
 impl EvalSample {
+    /// A prediction and its all-pixels ground truth, with nothing else.
     pub fn new(id: impl Into<String>, pred: DisparityMap, gt: DisparityMap) -> Self {
         EvalSample {
             id: id.into(),
@@ -41,10 +45,12 @@ impl EvalSample {
         }
     }
 
+    /// Ground-truth width, pixels.
     pub fn width(&self) -> usize {
         self.gt.width
     }
 
+    /// Ground-truth height, pixels.
     pub fn height(&self) -> usize {
         self.gt.height
     }

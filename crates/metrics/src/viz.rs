@@ -5,23 +5,25 @@
 /// A colour map for disparity pictures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Colormap {
+    /// The KITTI devkit's `writeFalseColors`.
     Kitti,
+    /// Google's Turbo.
     Turbo,
+    /// matplotlib's magma.
     Magma,
+    /// MATLAB's jet.
     Jet,
 }
 
 impl std::str::FromStr for Colormap {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::MetricsError;
+    fn from_str(s: &str) -> crate::Result<Self> {
         match s {
             "kitti" => Ok(Colormap::Kitti),
             "turbo" => Ok(Colormap::Turbo),
             "magma" => Ok(Colormap::Magma),
             "jet" => Ok(Colormap::Jet),
-            _ => Err(format!(
-                "unknown colour map {s:?} (kitti, turbo, magma, jet)"
-            )),
+            _ => Err(crate::MetricsError::UnknownColormap(s.to_string())),
         }
     }
 }

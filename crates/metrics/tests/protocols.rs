@@ -315,3 +315,107 @@ fn pixelaccurate_crops_fills_and_bins() {
     );
     assert!((get(&a, "mae") - 1.0).abs() < 1e-6);
 }
+
+/// A sample with everything any protocol reads: noc ground truth and masks, a foreground map,
+/// a calibration and metric depth, large enough for PixelAccurateDepth's crop.
+fn full_sample() -> EvalSample {
+    let (w, h) = (400, 320);
+    let gt: Vec<f32> = (0..w * h).map(|i| 5.0 + (i % 97) as f32 * 0.5).collect();
+    let pred: Vec<f32> = gt
+        .iter()
+        .enumerate()
+        .map(|(i, g)| g + [0.0, 0.4, 2.5, -6.0][i % 4])
+        .collect();
+    let noc: Vec<f32> = gt
+        .iter()
+        .enumerate()
+        .map(|(i, g)| if i % 7 == 0 { N } else { *g })
+        .collect();
+    let calib = stereo_io::Calibration::new(700.0, 0.5, 0.0, "test");
+    let mut s = EvalSample::new("full", map(w, &pred), map(w, &gt));
+    s.noc_mask = Some(noc.iter().map(|v| v.is_finite()).collect());
+    s.all_mask = Some(vec![true; w * h]);
+    s.gt_noc = Some(map(w, &noc));
+    s.foreground = Some((0..w * h).map(|i| i % 3 == 0).collect());
+    s.depth_gt = Some(gt.iter().map(|d| 350.0 / d).collect());
+    s.calib = Some(calib);
+    s
+}
+
+#[test]
+fn every_protocol_reports_exactly_what_it_declares() {
+    let sample = full_sample();
+    let mut seen: Vec<metrics::MetricInfo> = Vec::new();
+    for name in Protocol::NAMES {
+        let p = Protocol::parse(name, None).unwrap();
+        let r = evaluate(&p, &["full".into()], &|_| Ok(Some(sample.clone())), &|| {}).unwrap();
+        let declared: Vec<String> = p.metrics().into_iter().map(|m| m.key).collect();
+        let reported: Vec<String> = r.summary.iter().map(|(k, _)| k.clone()).collect();
+        assert_eq!(
+            reported, declared,
+            "{name}: summary keys and declarations differ"
+        );
+        for (k, _) in &r.per_sample[0].metrics {
+            assert!(
+                declared.contains(k),
+                "{name}: per-sample {k} is not declared"
+            );
+        }
+        // Two protocols that report the same key mean the same thing by it.
+        for m in p.metrics() {
+            match seen.iter().find(|s| s.key == m.key) {
+                Some(s) => assert_eq!(
+                    (&s.name, s.unit, s.better),
+                    (&m.name, m.unit, m.better),
+                    "{name}: {} means something else elsewhere",
+                    m.key
+                ),
+                None => seen.push(m),
+            }
+        }
+    }
+    // KITTI 2015 without disp_noc reports the occ metrics only; all are still declared.
+    let mut occ_only = sample;
+    occ_only.gt_noc = None;
+    let p = Protocol::Kitti2015 { interpolate: true };
+    let r = evaluate(
+        &p,
+        &["full".into()],
+        &|_| Ok(Some(occ_only.clone())),
+        &|| {},
+    )
+    .unwrap();
+    assert!(r.get("d1").is_some() && r.get("d1_noc").is_none());
+    assert_eq!(r.info("d1_fg_noc").label(), "D1 fg noc (%)");
+}
+
+#[test]
+fn declared_metrics_carry_label_unit_scale_and_direction() {
+    use metrics::{MetricInfo, Unit};
+    let info = |k: &str| MetricInfo::lookup(k).unwrap_or_else(|| panic!("{k} undeclared"));
+    assert_eq!(info("epe").label(), "EPE");
+    assert_eq!(info("p1").label(), "P1 (%)");
+    assert_eq!(info("p1_value").label(), "P1 value (%)");
+    assert_eq!(info("bad3_noc").label(), "bad3 noc (%)");
+    assert_eq!(info("epe_noc").label(), "EPE noc");
+    assert_eq!(info("delta3").label(), "δ3 (%)");
+    assert_eq!(info("d1_bg_noc").label(), "D1 bg noc (%)");
+    assert_eq!(info("avgerr_nonocc").unit, Unit::Pixels);
+    assert_eq!(info("rms").unit, Unit::Pixels);
+    assert_eq!(info("rmse").unit, Unit::Metres);
+    assert_eq!(info("trmse").unit, Unit::Metres);
+    assert_eq!(info("rmselog").unit, Unit::Ratio);
+    assert_eq!(info("srd").unit, Unit::Ratio);
+    assert_eq!(info("d1_fg").unit, Unit::Rate);
+    assert!(info("delta1").higher_is_better() && info("density_noc").higher_is_better());
+    assert!(!info("rmse").higher_is_better() && !info("bad2").higher_is_better());
+    assert_eq!((info("d1").scale(), info("d1").decimals()), (100.0, 2));
+    assert_eq!((info("epe").scale(), info("epe").decimals()), (1.0, 3));
+    assert!(MetricInfo::lookup("psnr").is_none());
+    // δ is stored ×100 by PixelAccurateDepth and shown as it is; the lookup leaves the scale to
+    // a report.
+    let d = Protocol::parse("pixelaccurate", None).unwrap().metrics();
+    let d1 = d.iter().find(|m| m.key == "delta1").unwrap();
+    assert!(d1.stored_percent && d1.scale() == 1.0 && d1.label() == "δ1 (%)");
+    assert!(!info("delta1").stored_percent);
+}

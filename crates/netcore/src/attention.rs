@@ -10,8 +10,8 @@ use burn::tensor::activation::{relu, sigmoid};
 /// Channel attention: `x · σ(W2 ReLU(W1 avgpool(x)))`.
 #[derive(Module, Debug)]
 pub struct ChannelAttention {
-    pub down: Conv,
-    pub up: Conv,
+    pub(crate) down: Conv,
+    pub(crate) up: Conv,
 }
 
 impl ChannelAttention {
@@ -39,11 +39,12 @@ impl ChannelAttention {
 /// Pixel attention: `x · σ(W2 ReLU(W1 x))`, one weight per pixel.
 #[derive(Module, Debug)]
 pub struct PixelAttention {
-    pub down: Conv,
-    pub up: Conv,
+    pub(crate) down: Conv,
+    pub(crate) up: Conv,
 }
 
 impl PixelAttention {
+    /// Its hidden width is `channels / 8`, as FFA-Net's.
     pub fn new(channels: usize, device: &Device) -> Self {
         PixelAttention {
             down: Conv::new([channels, channels / 8], 1, 1, None, device),
@@ -61,13 +62,14 @@ impl PixelAttention {
 /// FFA-Net's basic block: `x + PA(CA(conv2(x + ReLU(conv1 x))))`.
 #[derive(Module, Debug)]
 pub struct FfaBlock {
-    pub conv1: Conv,
-    pub conv2: Conv,
-    pub calayer: ChannelAttention,
-    pub palayer: PixelAttention,
+    pub(crate) conv1: Conv,
+    pub(crate) conv2: Conv,
+    pub(crate) calayer: ChannelAttention,
+    pub(crate) palayer: PixelAttention,
 }
 
 impl FfaBlock {
+    /// `dim` channels in and out; its attention layers reduce to `dim / 8`.
     pub fn new(dim: usize, device: &Device) -> Self {
         FfaBlock {
             conv1: Conv::new([dim, dim], 3, 1, None, device),

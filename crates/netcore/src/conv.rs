@@ -47,6 +47,7 @@ pub fn set_cpu_conv(conv: CpuConv) {
     CPU_CONV.store(conv as u8, Ordering::Relaxed);
 }
 
+/// The process's [`CpuConv`]: [`CpuConv::WinogradF2`] unless [`set_cpu_conv`] chose another.
 pub fn cpu_conv() -> CpuConv {
     match CPU_CONV.load(Ordering::Relaxed) {
         0 => CpuConv::Burn,
@@ -80,10 +81,14 @@ impl Path {
 /// A k×k convolution with symmetric zero padding and a bias.
 #[derive(Module, Debug)]
 pub struct Conv {
+    /// `[Cout, Cin, k, k]`, PyTorch's layout.
     pub weight: Param<Tensor<4>>,
+    /// `[Cout]`; [`Conv::new`] always makes one, a caller whose norm follows may drop it.
     pub bias: Option<Param<Tensor<1>>>,
+    /// The same along both axes.
     #[module(skip)]
     pub stride: usize,
+    /// `k / 2` zeros on every side.
     #[module(skip)]
     pub padding: usize,
 }

@@ -19,6 +19,7 @@ pub enum ConfigError {
     Value {
         /// The field as the message names it (`n_gru_layers`, `sdnet max_disp`, `ffa dim`).
         field: String,
+        /// The offending value, as `Display` writes it.
         value: String,
         /// What the field takes (`1, 2 or 3`, `a multiple of 8 from 8 to 1024`).
         allowed: String,
@@ -26,7 +27,12 @@ pub enum ConfigError {
     /// Fields that do not fit together, or a field wrong in another way: the field at fault
     /// and the whole message.
     #[error("{message}")]
-    Invalid { field: String, message: String },
+    Invalid {
+        /// The field at fault, named as in [`ConfigError::Value`].
+        field: String,
+        /// The whole error message, displayed as it is.
+        message: String,
+    },
 }
 
 impl ConfigError {
@@ -61,6 +67,7 @@ impl ConfigError {
 
 /// A file family: what its files start with and say when they are not ours.
 pub struct Family {
+    /// The first 16 bytes of every file of the family (`FOGBENCH-DEHAZE\n`).
     pub magic: &'static [u8; 16],
     /// The newest format this build writes and reads.
     pub format: u32,
@@ -72,10 +79,14 @@ pub struct Family {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainedMeta<N> {
+    /// The file format version it was written in; [`Family::load`] refuses one newer than
+    /// [`Family::format`].
     pub format: u32,
+    /// The configuration the network is built from on loading.
     pub network: N,
     /// Optimizer steps taken.
     pub step: usize,
+    /// The training run's seed (`seed` in the training config).
     pub seed: u64,
     /// SHA-256 of the training config text, to refuse resuming under another config.
     pub config_sha256: String,
@@ -83,8 +94,11 @@ pub struct TrainedMeta<N> {
 
 /// A file read back: its metadata, the network built from it, the optimizer state if saved.
 pub struct Loaded<N, M> {
+    /// The file's metadata, its configuration already validated.
     pub meta: TrainedMeta<N>,
+    /// Built from `meta.network`, with the file's weights applied.
     pub network: M,
+    /// `None` for exported weights, saved without an optimizer state.
     pub optimizer: Option<OptimizerRecord>,
 }
 

@@ -9,6 +9,7 @@
 //! restricted reader of PyTorch `.pth` state dicts ([`pth`]), and time per layer kind while
 //! profiling ([`profile`]). It holds no block that only one
 //! network uses and interprets no network's configuration: each network crate owns its own.
+#![warn(missing_docs)]
 
 pub mod attention;
 pub mod conv;

@@ -17,6 +17,7 @@ pub enum NormKind {
     Instance,
     /// GroupNorm with `channels / 8` groups.
     Group,
+    /// No normalisation: the layer passes its input through.
     None,
 }
 
@@ -41,13 +42,19 @@ impl std::str::FromStr for NormKind {
 /// One normalisation layer, chosen by [`NormKind`].
 #[derive(Module, Debug)]
 pub enum Norm {
+    /// [`NormKind::Batch`].
     Batch(BatchNorm),
+    /// [`NormKind::Instance`]: no parameters, no running statistics.
     Instance(InstanceNorm),
+    /// [`NormKind::Group`].
     Group(GroupNorm),
+    /// [`NormKind::None`].
     None(Identity),
 }
 
 impl Norm {
+    /// `kind` over `channels` channels; a group norm takes `channels / 8` groups, which must
+    /// divide it.
     pub fn new(kind: NormKind, channels: usize, device: &Device) -> Self {
         match kind {
             NormKind::Batch => Norm::Batch(BatchNormConfig::new(channels).init(device)),

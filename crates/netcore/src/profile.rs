@@ -25,6 +25,7 @@ pub struct Record {
     pub input: [usize; 4],
     /// For a convolution: `[out, in, k, stride]`; for a norm, zeros.
     pub conv: [usize; 4],
+    /// Forward wall time, until the output's first element was readable.
     pub elapsed: Duration,
 }
 

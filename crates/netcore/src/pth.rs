@@ -15,7 +15,9 @@ use stereo_io::formats::archive::read_entry;
 /// A tensor of the checkpoint, converted to f32, row-major.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PthTensor {
+    /// PyTorch's `size()`, outermost first.
     pub shape: Vec<usize>,
+    /// `shape.iter().product()` values, contiguous whatever the storage's strides were.
     pub data: Vec<f32>,
     /// The storage's element type as PyTorch names it (`FloatStorage`, `LongStorage`, …).
     pub dtype: String,

@@ -20,17 +20,26 @@ use std::path::{Path, PathBuf};
 /// Length of the checksum trailer.
 pub const CHECKSUM_LEN: usize = 32;
 
+/// Why a weight file (ours or a PyTorch `.pth`) cannot be written or read; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
     /// A weight file that cannot be used, and why.
     #[error("{}: {reason}", path.display())]
-    Weights { path: PathBuf, reason: String },
+    Weights {
+        /// The weight file.
+        path: PathBuf,
+        /// What is wrong with it (truncated, checksum mismatch, misshapen tensors, …).
+        reason: String,
+    },
+    /// Opening a file to read, or writing one (the error names the file).
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
     /// A weight file whose size or metadata cannot be read.
     #[error("{}: {source}", path.display())]
     Read {
+        /// The weight file.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -41,45 +50,58 @@ pub enum RecordError {
         path.display()
     )]
     NotZip {
+        /// The `.pth` file.
         path: PathBuf,
+        /// What the zip reader found instead of an archive.
         #[source]
         source: zip::result::ZipError,
     },
     /// A member of a `.pth` archive (`data.pkl`, a storage) that cannot be read.
     #[error("{}: reading {member}: {source}", path.display())]
     Member {
+        /// The `.pth` file.
         path: PathBuf,
         /// `archive/data.pkl`, or `storage archive/data/N`.
         member: String,
+        /// A missing member, a failed read, or sizes that do not add up (a decompression bomb).
         #[source]
         source: std::io::Error,
     },
     /// A `.pth` pickle that is not a plain state dict.
     #[error("{}: {source}", path.display())]
     Pickle {
+        /// The `.pth` file.
         path: PathBuf,
+        /// What the restricted reader refused or could not parse.
         #[source]
         source: PickleError,
     },
     /// A tensor of a `.pth` state dict that cannot be rebuilt from its storage.
     #[error("{}: {tensor}: {source}", path.display())]
     Tensor {
+        /// The `.pth` file.
         path: PathBuf,
+        /// The tensor's key in the state dict.
         tensor: String,
+        /// An unsupported element type, or a view past its storage.
         #[source]
         source: PickleError,
     },
     /// A file whose recorded network configuration cannot be built.
     #[error("{}: {source}", path.display())]
     Config {
+        /// The weight file.
         path: PathBuf,
+        /// The network's own validation, naming the field at fault.
         #[source]
         source: crate::family::ConfigError,
     },
     /// Metadata that cannot be serialised.
     #[error("{}: {source}", path.display())]
     Json {
+        /// The file that was to be written.
         path: PathBuf,
+        /// serde_json's error.
         #[source]
         source: serde_json::Error,
     },
@@ -89,41 +111,61 @@ pub enum RecordError {
 /// operations and callables a state dict uses.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum PickleError {
+    /// The pickle ends before its STOP, or inside an operation's argument.
     #[error("the pickle is truncated")]
     Truncated,
+    /// An operation pops more values than the stack holds.
     #[error("pickle stack underflow")]
     StackUnderflow,
+    /// An operation that collects items up to a MARK finds none on the stack.
     #[error("pickle MARK missing")]
     MarkMissing,
+    /// A GET of a memo slot no PUT filled.
     #[error("pickle memo miss")]
     MemoMiss,
     /// An operation whose arguments are not what it takes.
     #[error("{0}")]
     Malformed(&'static str),
+    /// An opcode a state dict does not use.
     #[error("unsupported pickle opcode 0x{op:02x} at byte {at}")]
-    UnsupportedOpcode { op: u8, at: usize },
+    UnsupportedOpcode {
+        /// The opcode byte.
+        op: u8,
+        /// Its offset in the pickle, in bytes.
+        at: usize,
+    },
     /// NEWOBJ: the pickle builds an object (of the class shown).
     #[error("the pickle constructs an object of {0}")]
     ConstructsObject(String),
     /// A callable no state dict needs (`os.system`, …): refused, never run.
     #[error("the pickle calls {module}.{name}, which a state dict never needs")]
-    ForbiddenCall { module: String, name: String },
+    ForbiddenCall {
+        /// The callable's Python module (`os`).
+        module: String,
+        /// The callable's name in it (`system`).
+        name: String,
+    },
+    /// REDUCE applied to something that is not a global (the value shown).
     #[error("REDUCE on {0}")]
     ReduceOn(String),
+    /// A persistent id other than `('storage', type, key, …)` (the id shown).
     #[error("unsupported persistent id {0}")]
     PersistentId(String),
+    /// A tensor's size or stride that is not a non-negative integer (the entry shown).
     #[error("bad size entry {0}")]
     SizeEntry(String),
+    /// A tensor's sizes or strides that are not a tuple or list (the value shown).
     #[error("expected a tuple of sizes, got {0}")]
     NotSizes(String),
     /// A storage element type this reader does not decode.
     #[error("unsupported storage {0}")]
     UnsupportedStorage(String),
+    /// Offset, sizes and strides that address an element beyond the storage's bytes.
     #[error("the tensor reaches past the end of its storage")]
     PastStorage,
 }
 
-pub fn werr(path: &Path, reason: impl Into<String>) -> RecordError {
+pub(crate) fn werr(path: &Path, reason: impl Into<String>) -> RecordError {
     RecordError::Weights {
         path: path.to_path_buf(),
         reason: reason.into(),
@@ -204,6 +246,8 @@ pub fn encode_weights<M: Module>(m: &M) -> Vec<u8> {
 /// Tensors by module path: shape and values.
 pub type Weights = BTreeMap<String, (Vec<usize>, Vec<f32>)>;
 
+/// Parses a weights section (as [`encode_weights`] writes it); a length past the section's end
+/// is an error naming `path`, never an allocation.
 pub fn decode_weights(path: &Path, b: &[u8]) -> Result<Weights, RecordError> {
     let bad = || werr(path, "the weights section is truncated");
     let mut pos = 0usize;
@@ -338,9 +382,11 @@ pub fn save<M: Module>(
 
 /// The three sections of a file and what follows them.
 pub struct Sections<'a> {
+    /// The JSON metadata, as written.
     pub meta: &'a [u8],
+    /// For [`decode_weights`].
     pub weights: &'a [u8],
-    pub optimizer: &'a [u8],
+    pub(crate) optimizer: &'a [u8],
     /// Everything before the trailer (what the checksum covers).
     pub head: &'a [u8],
     /// The bytes after the last section: the checksum, or nothing.

@@ -22,7 +22,7 @@ use kernels::winograd::{self, Tile};
 use std::borrow::Cow;
 
 #[backend_extension(Flex, Autodiff)]
-pub trait WinogradBackend: burn::backend::Backend {
+pub(crate) trait WinogradBackend: burn::backend::Backend {
     /// `conv2d(x, weight)` with 3×3 weights, stride 1, zero padding 1, in f32.
     fn winograd_conv3x3(
         x: FloatTensor<Self>,

@@ -7,6 +7,7 @@
 //! Every function calls the same library code as the CLI, releases the GIL while it works and
 //! raises Python exceptions carrying the library's message. It is not a second implementation
 //! of anything, and it adds no training: models are loaded and run, not trained, from Python.
+#![warn(missing_docs)]
 
 mod arrays;
 mod datasets;

@@ -16,12 +16,14 @@ use std::process::Command;
 pub struct PyTorch {
     /// A checkout of princeton-vl/RAFT-Stereo.
     pub raft_dir: PathBuf,
+    /// Python with torch, run on `benches/raft_pytorch.py`.
     pub python: String,
 }
 
 /// What `bench-cfdnet` measures (sizes are height × width).
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// CFDNet / RAFT-Stereo preset names (default [`DEFAULT_PRESETS`]), one row pair each.
     pub presets: Vec<String>,
     /// Inference input (batch 1).
     pub infer_size: (usize, usize),
@@ -29,9 +31,11 @@ pub struct Options {
     pub train_size: (usize, usize),
     /// Batch of the training step.
     pub batch: usize,
+    /// Recurrent update iterations, for fogbench and PyTorch alike.
     pub iters: usize,
     /// Timed runs after one warm-up.
     pub reps: usize,
+    /// None leaves out the PyTorch columns.
     pub pytorch: Option<PyTorch>,
 }
 

@@ -32,6 +32,7 @@ pub struct Options {
     pub size: (usize, usize),
     /// Batch of the training step (inference runs one image).
     pub batch: usize,
+    /// Timed runs after one warm-up (the median is reported).
     pub reps: usize,
     /// Only FFA-Net has official code; the PyTorch column is empty for the others.
     pub pytorch: Option<PyTorch>,

@@ -14,6 +14,7 @@ use std::path::Path;
 /// What `bench-eval` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// Timed runs of the one-frame measurements (numpy: at most 5).
     pub reps: usize,
     /// Frames in the folder benchmark.
     pub frames: usize,

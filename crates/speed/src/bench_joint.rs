@@ -20,7 +20,9 @@ pub struct Options {
     pub size: (usize, usize),
     /// The training crops.
     pub crop: (usize, usize),
+    /// Crops in the training step's batch.
     pub batch: usize,
+    /// Timed runs after one warm-up (the median is reported).
     pub reps: usize,
 }
 

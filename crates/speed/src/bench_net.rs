@@ -31,9 +31,11 @@ pub struct Options {
     pub model: String,
     /// Left and right images (none: [`default_pairs`]).
     pub pairs: Vec<(PathBuf, PathBuf)>,
+    /// Recurrent iterations, one row per value and pair.
     pub iters: Vec<usize>,
     /// Timed runs after one warm-up.
     pub reps: usize,
+    /// None leaves out the PyTorch columns.
     pub pytorch: Option<PyTorch>,
 }
 

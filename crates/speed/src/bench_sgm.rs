@@ -19,6 +19,7 @@ use stereo_io::{DisparityMap, LayoutOptions, discover};
 /// What `bench-sgm` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// Timed predictions after one warm-up (the median is reported).
     pub reps: usize,
     /// Models to compare (registry specs).
     pub models: Vec<String>,
@@ -30,15 +31,19 @@ pub struct Options {
 pub const DEFAULT_MODELS: [&str; 5] = ["sgm", "sgm:paths=4", "sgm:paths=5", "sgm:paths=3", "bm"];
 
 /// One sample folder under `datasets/samples`.
-pub struct Case {
+pub(crate) struct Case {
+    /// The row label.
     pub name: &'static str,
+    /// The folder under `datasets/samples`; it also picks the scoring protocol.
     pub root: &'static str,
+    /// Disparity range in pixels given to every method (and the D of W·H·D).
     pub max_disp: usize,
     /// β of the foggy condition (with the sample's calibration), airlight 0.9.
     pub beta: f64,
 }
 
-pub const CASES: [Case; 4] = [
+/// The pairs compared, one per sample folder.
+pub(crate) const CASES: [Case; 4] = [
     Case {
         name: "KITTI 2015 000046",
         root: "kitti2015",

@@ -25,12 +25,15 @@ pub struct Options {
 /// One timed pair: a sample folder under `datasets/samples` and the calibration it is fogged
 /// with.
 pub struct Case {
-    pub name: &'static str,
-    pub root: &'static str,
-    pub focal: f64,
-    pub baseline: f64,
+    pub(crate) name: &'static str,
+    pub(crate) root: &'static str,
+    /// Focal length in pixels.
+    pub(crate) focal: f64,
+    /// Baseline in metres.
+    pub(crate) baseline: f64,
 }
 
+/// The pairs timed, one row of each table per case.
 pub const CASES: [Case; 2] = [
     Case {
         name: "1242x375 (KITTI 2015 000046)",

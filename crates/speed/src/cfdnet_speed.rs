@@ -14,7 +14,9 @@ use cfdnet::{RaftStereo, RaftStereoConfig};
 /// What is timed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
+    /// One forward pass in test mode, its last disparity read back.
     Inference,
+    /// Forward in train mode, sequence loss, backward and an AdamW update.
     TrainStep,
 }
 

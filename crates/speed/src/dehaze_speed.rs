@@ -11,7 +11,9 @@ use dehaze::{DehazeConfig, DehazeNet};
 /// What is timed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
+    /// A forward pass, read back to the host.
     Inference,
+    /// Forward, L1 loss against a random target, backward and an AdamW update.
     TrainStep,
 }
 

@@ -19,6 +19,7 @@
 //! flags, finds the data (the `assets` crate), makes the command of its own child processes and
 //! prints what comes back; this crate only knows the flags each child mode takes, which it adds
 //! to that command. It prints nothing.
+#![warn(missing_docs)]
 
 pub mod bench_cfdnet;
 pub mod bench_dehaze;

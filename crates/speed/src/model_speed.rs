@@ -30,8 +30,8 @@ pub fn time_model(
 /// A process's peak resident memory and how much of it one computation added (MB).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Memory {
-    pub peak_mb: f64,
-    pub work_mb: f64,
+    pub(crate) peak_mb: f64,
+    pub(crate) work_mb: f64,
 }
 
 /// [`Memory`] of one prediction of `m` in this process (call it in a fresh one).

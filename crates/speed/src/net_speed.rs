@@ -13,9 +13,9 @@ use std::process::Command;
 /// One process's measurement.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct NetTiming {
-    pub median_s: f64,
-    pub times_s: Vec<f64>,
-    pub peak_rss_mb: f64,
+    pub(crate) median_s: f64,
+    pub(crate) times_s: Vec<f64>,
+    pub(crate) peak_rss_mb: f64,
     /// Padded input height and width.
     pub padded: [usize; 2],
 }

@@ -9,7 +9,9 @@ use crate::perf::{markdown_header, markdown_row, table};
 pub struct Table {
     /// What the table shows (one line, no trailing newline).
     pub caption: String,
+    /// Column titles.
     pub header: Vec<String>,
+    /// Cells, each row as long as the header.
     pub rows: Vec<Vec<String>>,
 }
 
@@ -24,17 +26,21 @@ impl Table {
 /// An experiment's tables, and the reference comparisons it skipped (and why).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Report {
+    /// In the order they are printed.
     pub tables: Vec<Table>,
+    /// One line per skipped comparison, for standard error.
     pub warnings: Vec<String>,
 }
 
 /// A table whose rows are measured as it is read: the caption and the header are known at once,
 /// each row takes its measurement (an error ends the table).
 pub struct Streamed<'a> {
+    /// What the table shows (one line, no trailing newline).
     pub caption: String,
-    pub header: Vec<&'static str>,
+    pub(crate) header: Vec<&'static str>,
     /// Columns from this one on are right-aligned (numbers).
     pub numbers_from: usize,
+    /// Each item measures one row when pulled; the cells are as many as the header's.
     pub rows: Box<dyn Iterator<Item = Result<Vec<String>>> + 'a>,
 }
 

@@ -12,10 +12,10 @@ use stereo_io::{Calibration, Dataset, Sample};
 /// Median seconds per pair of each stage.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct StageTimes {
-    pub decode: f64,
-    pub fog: f64,
-    pub encode: f64,
-    pub total: f64,
+    pub(crate) decode: f64,
+    pub(crate) fog: f64,
+    pub(crate) encode: f64,
+    pub(crate) total: f64,
 }
 
 /// Times `reps` full passes over one sample: read and decode both views and both disparities,

@@ -16,14 +16,17 @@ pub struct Calibration {
     pub baseline: f64,
     /// Disparity offset in pixels (Middlebury `doffs`, else 0).
     pub doffs: f64,
-    /// Principal point of the left camera, in pixels.
+    /// Principal point x of the left camera, in pixels; NaN when unknown.
     pub cx: f64,
+    /// Principal point y of the left camera, in pixels; NaN when unknown.
     pub cy: f64,
     /// Where the numbers came from (a file path or a named constant).
     pub source: String,
 }
 
 impl Calibration {
+    /// A calibration whose principal point is unknown (NaN): focal in pixels, baseline in
+    /// metres, `doffs` in pixels, `source` saying where they came from.
     pub fn new(focal: f64, baseline: f64, doffs: f64, source: impl Into<String>) -> Self {
         Calibration {
             focal,
@@ -179,11 +182,18 @@ fn driving_stereo_baseline(path: &Path, text: &str) -> Result<f64> {
 /// Extra fields of a Middlebury / ETH3D `calib.txt`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MiddleburyCalib {
+    /// Focal length, baseline (converted to metres) and `doffs`; always set by
+    /// [`read_middlebury`].
     pub calib: Option<Calibration>,
+    /// Image width in pixels, if the file gives one.
     pub width: Option<usize>,
+    /// Image height in pixels, if the file gives one.
     pub height: Option<usize>,
+    /// Dataset's bound on the number of disparity levels (pixels), if given.
     pub ndisp: Option<usize>,
+    /// Dataset's lower bound on the scene's disparities (pixels, for visualisation), if given.
     pub vmin: Option<f64>,
+    /// Dataset's upper bound on the scene's disparities (pixels, for visualisation), if given.
     pub vmax: Option<f64>,
 }
 
@@ -285,7 +295,7 @@ pub enum SceneFlowBaseline {
 }
 
 impl SceneFlowBaseline {
-    pub fn value(self) -> f64 {
+    pub(crate) fn value(self) -> f64 {
         match self {
             SceneFlowBaseline::Dataset => 1.0,
             SceneFlowBaseline::Dssmd => 0.1,

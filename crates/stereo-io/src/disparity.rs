@@ -20,12 +20,16 @@ use std::path::Path;
 /// A dense disparity map in pixels (positive: `left(x) = right(x − d)`), NaN where invalid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DisparityMap {
+    /// Number of columns, in pixels.
     pub width: usize,
+    /// Number of rows, in pixels.
     pub height: usize,
+    /// Row-major, `width * height` values.
     pub data: Vec<f32>,
 }
 
 impl DisparityMap {
+    /// A map with every pixel invalid (NaN).
     pub fn new_invalid(width: usize, height: usize) -> Self {
         DisparityMap {
             width,
@@ -34,6 +38,7 @@ impl DisparityMap {
         }
     }
 
+    /// Wraps row-major `data`; panics unless it holds `width * height` values.
     pub fn from_vec(width: usize, height: usize, data: Vec<f32>) -> Self {
         assert_eq!(data.len(), width * height);
         DisparityMap {
@@ -43,10 +48,12 @@ impl DisparityMap {
         }
     }
 
+    /// Disparity at column `x`, row `y` (NaN if invalid).
     pub fn at(&self, x: usize, y: usize) -> f32 {
         self.data[y * self.width + x]
     }
 
+    /// Row `y`, `width` values.
     pub fn row(&self, y: usize) -> &[f32] {
         &self.data[y * self.width..(y + 1) * self.width]
     }
@@ -87,19 +94,25 @@ impl DisparityMap {
 /// How a disparity file is encoded. Chosen from the extension unless named explicitly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DispFormat {
+    /// Single-channel float PFM (`Pf`), `+inf` invalid.
     Pfm,
     /// KITTI uint16 PNG, `d = v / 256`, 0 invalid.
     KittiPng,
     /// uint16 PNG with another scale, `d = v / scale`, 0 invalid (DrivingStereo's full-size
     /// maps: 128).
     Png16 {
+        /// Stored units per pixel of disparity, positive.
         scale: f32,
     },
     /// Middlebury 2006 uint8 PNG, `d = v / scale`, 0 invalid.
     Middlebury2006 {
+        /// Stored units per pixel of disparity; the layout uses the size factor (1 full, 2 half,
+        /// 3 third size).
         scale: f32,
     },
+    /// NumPy `.npy`, float32 written (float64, uint8, uint16 read too), NaN invalid.
     Npy,
+    /// OpenEXR float32 channel `Z`, NaN invalid.
     Exr,
 }
 
@@ -391,7 +404,7 @@ pub fn encode_disparity(map: &DisparityMap, format: DispFormat) -> std::io::Resu
             out
         }
         DispFormat::Npy => npy::encode_f32(map.width, map.height, &map.data),
-        DispFormat::Exr => unreachable!("EXR is written through exr_disp::write"),
+        DispFormat::Exr => unreachable!("EXR is written through exr_disp::encode"),
     })
 }
 

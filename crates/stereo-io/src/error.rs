@@ -5,68 +5,158 @@ use std::path::PathBuf;
 /// What went wrong while reading or writing stereo data, and where.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
+    /// A file that cannot be opened or read (missing, no permission).
     #[error("{path}: cannot open: {source}")]
     Open {
+        /// The file being read.
         path: PathBuf,
+        /// The operating system's reason.
         source: std::io::Error,
     },
+    /// A file or folder that cannot be created, written, renamed or removed.
     #[error("{path}: cannot write: {source}")]
     Write {
+        /// The file or folder being written.
         path: PathBuf,
+        /// The operating system's reason.
         source: std::io::Error,
     },
+    /// An image refused before decoding: unrecognised format, or a header announcing more
+    /// pixels than the file can hold.
     #[error("{path}: not a readable image ({reason})")]
-    Image { path: PathBuf, reason: String },
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
     /// An image the decoder rejects (its format, its data).
     #[error("{path}: not a readable image ({source})")]
     ImageDecode {
+        /// The image file.
         path: PathBuf,
+        /// The decoder's error.
         #[source]
         source: image::ImageError,
     },
+    /// A malformed PFM file (header, size, truncated data).
     #[error("{path}: bad PFM file: {reason}")]
-    Pfm { path: PathBuf, reason: String },
+    Pfm {
+        /// The PFM file.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
+    /// A malformed or unsupported NumPy `.npy` / `.npz` file (magic, header, dtype, shape).
     #[error("{path}: bad .npy file: {reason}")]
-    Npy { path: PathBuf, reason: String },
+    Npy {
+        /// The `.npy` or `.npz` file.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
+    /// An OpenEXR file refused here: no usable channel, or headers announcing more pixels than
+    /// the file can hold.
     #[error("{path}: bad OpenEXR file: {reason}")]
-    Exr { path: PathBuf, reason: String },
+    Exr {
+        /// The EXR file.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
     /// An OpenEXR file the decoder rejects.
     #[error("{path}: bad OpenEXR file: {source}")]
     ExrDecode {
+        /// The EXR file.
         path: PathBuf,
+        /// The decoder's error.
         #[source]
         source: exr::error::Error,
     },
+    /// A file that decodes but is not a disparity map of its format (wrong channel count or bit
+    /// depth, NaN in a PFM).
     #[error("{path}: bad disparity map: {reason}")]
-    Disparity { path: PathBuf, reason: String },
+    Disparity {
+        /// The disparity file.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
+    /// An extension that implies no image or disparity format.
     #[error("{path}: unknown file format (extension {ext:?}); name one explicitly")]
-    UnknownFormat { path: PathBuf, ext: String },
+    UnknownFormat {
+        /// The file whose format was to be guessed.
+        path: PathBuf,
+        /// Its extension, lower-cased; empty when it has none.
+        ext: String,
+    },
+    /// A malformed airlight file of a model's fog estimates.
     #[error("{path}: bad fog estimate: {reason}")]
-    FogEstimate { path: PathBuf, reason: String },
+    FogEstimate {
+        /// The airlight `.json` file.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
+    /// A calibration that cannot be parsed, is out of range, or is missing for a sample.
     #[error("{path}: bad calibration: {reason}")]
-    Calibration { path: PathBuf, reason: String },
+    Calibration {
+        /// The calibration file, the calibration's `source` text, or the sample's left image
+        /// when it has no calibration.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
+    /// Two rasters of one sample that should have the same size and do not (sizes in pixels).
     #[error("{what}: size mismatch: {a_name} is {a_w}x{a_h} but {b_name} is {b_w}x{b_h}")]
     SizeMismatch {
+        /// The sample id (or other context) both belong to.
         what: String,
+        /// What the first raster is (`left image`, a file path).
         a_name: String,
+        /// First raster's width.
         a_w: usize,
+        /// First raster's height.
         a_h: usize,
+        /// What the second raster is.
         b_name: String,
+        /// Second raster's width.
         b_w: usize,
+        /// Second raster's height.
         b_h: usize,
     },
+    /// A dataset root that cannot be enumerated (not a folder, no layout found, duplicate ids, an
+    /// unknown pass) or a split that selects nothing.
     #[error("{root}: {reason}")]
-    Dataset { root: PathBuf, reason: String },
+    Dataset {
+        /// The dataset's root folder.
+        root: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
+    /// An output path that resolves to one of the command's input files.
     #[error("{path}: refusing to overwrite an input file")]
-    WouldOverwriteInput { path: PathBuf },
+    WouldOverwriteInput {
+        /// The output path as given.
+        path: PathBuf,
+    },
+    /// A request this process cannot serve, such as a buffer larger than the free memory.
     #[error("{path}: {reason}")]
-    Invalid { path: PathBuf, reason: String },
+    Invalid {
+        /// What made the request: a file, or a label such as `left`.
+        path: PathBuf,
+        /// What is wrong, for the message.
+        reason: String,
+    },
     /// Ground truth without a single valid pixel: scoring, fog and densification would all
     /// silently produce nothing from it.
     #[error("{path}: ground truth has no valid pixel ({width}x{height}, all invalid)")]
     NoValidPixels {
+        /// The ground-truth file.
         path: PathBuf,
+        /// Map width in pixels.
         width: usize,
+        /// Map height in pixels.
         height: usize,
     },
 }
@@ -74,8 +164,16 @@ pub enum IoError {
 /// A name or text form (a command-line flag, a config value) that does not parse.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ParseError {
+    /// A layout name that is none of [`crate::LayoutKind`]'s.
     #[error("unknown layout {got:?}; known: {known}")]
-    UnknownLayout { got: String, known: String },
+    UnknownLayout {
+        /// The text given.
+        got: String,
+        /// Every layout name, comma-separated.
+        known: String,
+    },
+    /// A disparity format name that is none of `pfm`, `kitti`, `png16:S`, `mb2006:S`, `npy`,
+    /// `exr` (the text given).
     #[error("unknown disparity format {0:?} (pfm, kitti, png16:SCALE, mb2006:SCALE, npy, exr)")]
     UnknownDispFormat(String),
     /// `png16:S` whose scale is not a positive number (the text given).
@@ -89,6 +187,7 @@ pub enum ParseError {
     Mb2006Scale(f32),
 }
 
+/// Results of this crate; the error defaults to [`IoError`].
 pub type Result<T, E = IoError> = std::result::Result<T, E>;
 
 /// An error's message followed by its causes (`a: b: c`), each once: many errors already quote

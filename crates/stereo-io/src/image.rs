@@ -13,17 +13,24 @@ use std::path::Path;
 /// Sample depth of the file an image came from (and is written back as, for PNG).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum BitDepth {
+    /// 8 bits per sample: 8-bit PNG, JPEG, WebP.
     Eight,
+    /// 16-bit PNG (grey or RGB, with or without alpha).
     Sixteen,
 }
 
 /// A float image: `channels` is 1 (grey) or 3 (RGB), values nominally in [0, 1].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
+    /// Number of columns, in pixels.
     pub width: usize,
+    /// Number of rows, in pixels.
     pub height: usize,
+    /// 1 (grey) or 3 (RGB).
     pub channels: usize,
+    /// Depth a PNG is written back at; 8 for images made in memory.
     pub bit_depth: BitDepth,
+    /// Interleaved, row-major, `width * height * channels` values.
     pub data: Vec<f32>,
 }
 
@@ -43,6 +50,8 @@ impl Image {
         }
     }
 
+    /// An 8-bit image of interleaved row-major `data`; panics unless it holds
+    /// `width * height * channels` values and `channels` is 1 or 3.
     pub fn from_vec(width: usize, height: usize, channels: usize, data: Vec<f32>) -> Self {
         assert_eq!(data.len(), width * height * channels);
         assert!(channels == 1 || channels == 3, "channels must be 1 or 3");
@@ -66,6 +75,7 @@ impl Image {
         }
     }
 
+    /// `width * height`, whatever the channel count.
     pub fn len_pixels(&self) -> usize {
         self.width * self.height
     }
@@ -252,12 +262,16 @@ fn from_dynamic(img: DynamicImage) -> Image {
 /// The encodings an image can be written in, chosen from the file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ImageFormat {
+    /// `.png`, 8- or 16-bit as the image's `bit_depth` says.
     Png,
+    /// `.jpg` / `.jpeg`, 8-bit, quality 95.
     Jpeg,
+    /// `.webp`, 8-bit lossless (grey written as RGB).
     WebpLossless,
 }
 
 impl ImageFormat {
+    /// The format an extension names (case-insensitive); any other is an error.
     pub fn from_path(path: &Path) -> Result<Self> {
         let ext = path
             .extension()

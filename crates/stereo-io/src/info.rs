@@ -7,25 +7,37 @@ use rayon::prelude::*;
 /// What `fogbench info` reports (`--json` keys are these field names).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct DatasetInfo {
+    /// Layout name, as `--layout` takes it.
     pub layout: String,
+    /// Dataset root folder, as displayed.
     pub root: String,
+    /// Number of samples, after any split.
     pub samples: usize,
-    /// Size of the first sample's left image.
+    /// Width of the first sample's left image in pixels (0 without samples).
     pub width: usize,
+    /// Height of the first sample's left image in pixels (0 without samples).
     pub height: usize,
     /// Every distinct image size, as `WxH`.
     pub sizes: Vec<String>,
-    /// Samples that have each kind of ground truth.
+    /// Samples with left GT disparity, or depth GT that converts to it.
     pub with_disp_left: usize,
+    /// Samples with right-view GT disparity.
     pub with_disp_right: usize,
+    /// Samples with KITTI's non-occluded GT.
     pub with_disp_noc: usize,
+    /// Samples with a left-view occlusion mask.
     pub with_masks: usize,
+    /// Samples with a KITTI 2015 foreground `obj_map`.
     pub with_obj_map: usize,
+    /// Samples with metric depth GT (PixelAccurateDepth).
     pub with_depth_gt: usize,
+    /// Samples whose calibration reads and validates.
     pub with_calibration: usize,
-    /// Range and valid fraction of the left GT disparity over all samples that have one.
+    /// Smallest valid left GT disparity over all samples, in pixels; `None` without GT.
     pub disp_min: Option<f32>,
+    /// Largest valid left GT disparity over all samples, in pixels; `None` without GT.
     pub disp_max: Option<f32>,
+    /// Valid share of all left GT pixels (fraction 0–1); `None` without GT.
     pub valid_fraction: Option<f64>,
 }
 

@@ -14,6 +14,7 @@
 //! through this one and must draw them the same way.
 //!
 //! It is not for processing: fog, metrics and matching live in their own crates.
+#![warn(missing_docs)]
 
 pub mod atomic;
 pub mod calib;

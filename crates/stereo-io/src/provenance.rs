@@ -18,12 +18,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+/// File name of the ledger inside each output folder.
 pub const LEDGER: &str = "provenance.csv";
 const HEADER: [&str; 4] = ["file", "producer", "sha256_inputs", "sha256_file"];
 
 /// One output's record.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Entry {
+pub(crate) struct Entry {
     pub producer: String,
     pub inputs: String,
     pub output: String,

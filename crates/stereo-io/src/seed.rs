@@ -20,6 +20,7 @@ pub struct Rng {
 }
 
 impl Rng {
+    /// A generator whose whole stream is fixed by `seed` (e.g. a [`sample_seed`]).
     pub fn new(seed: u64) -> Self {
         let mut x = seed;
         let mut next = || {
@@ -34,6 +35,7 @@ impl Rng {
         }
     }
 
+    /// Next 64 uniformly random bits; every other draw is built on this.
     pub fn next_u64(&mut self) -> u64 {
         let r = self.s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
         let t = self.s[1] << 17;

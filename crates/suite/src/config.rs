@@ -9,6 +9,7 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// A `fogbench bench` config as parsed (docs/benchmark.md describes every key).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BenchConfig {
@@ -18,18 +19,25 @@ pub struct BenchConfig {
     /// Fog seed: each sample's fog depends on (seed, condition, sample id) only.
     #[serde(default)]
     pub seed: u64,
+    /// The `[[dataset]]` tables: at least one, names unique.
     #[serde(default, rename = "dataset")]
     pub datasets: Vec<DatasetEntry>,
+    /// The `[[condition]]` tables; a config needs these or a sweep.
     #[serde(default, rename = "condition")]
     pub conditions: Vec<ConditionEntry>,
+    /// The `[[sweep]]` tables, each expanded into one condition per visibility.
     #[serde(default, rename = "sweep")]
     pub sweeps: Vec<SweepEntry>,
+    /// The `[[model]]` tables: at least one, labels unique; one table row each (per seed).
     #[serde(default, rename = "model")]
     pub models: Vec<ModelEntry>,
+    /// `[tables]`.
     #[serde(default)]
     pub tables: TablesConfig,
+    /// `[figures]`.
     #[serde(default)]
     pub figures: FiguresConfig,
+    /// `[output]`.
     #[serde(default)]
     pub output: OutputConfig,
 }
@@ -38,15 +46,21 @@ pub struct BenchConfig {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DatasetEntry {
+    /// Label in tables and file names, unique; `[[sweep]]` and `figures.qualitative` refer to it.
     pub name: String,
+    /// Folder on disk, relative to the run's base folder; exclusive with `flyingshapes`.
     #[serde(default)]
     pub root: Option<PathBuf>,
+    /// Layout name (`kitti2015`, …) where detection should not decide.
     #[serde(default)]
     pub layout: Option<String>,
+    /// Subset of the samples: a list file, `sceneflow-test`, `weather:fog45`, `first:N`.
     #[serde(default)]
     pub split: Option<String>,
+    /// SceneFlow pass to read (`clean` or `final`).
     #[serde(default)]
     pub pass: Option<String>,
+    /// Generate the dataset into the cache instead of reading `root`.
     #[serde(default)]
     pub flyingshapes: Option<FlyingShapesEntry>,
     /// Evaluation protocol (default: the layout's, see `fogbench eval --help`).
@@ -72,16 +86,22 @@ pub struct DatasetEntry {
     pub visibility: Option<f64>,
 }
 
+/// FlyingShapes scenes made on the spot (`flyingshapes = {…}`); the settings key the cache.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FlyingShapesEntry {
+    /// Scenes (stereo pairs) generated, at least 1.
     pub count: usize,
+    /// In pixels, at least 32 (default 256).
     #[serde(default = "default_width")]
     pub width: usize,
+    /// In pixels, at least 32 (default 160).
     #[serde(default = "default_height")]
     pub height: usize,
+    /// Generator seed (the scenes), not the fog seed.
     #[serde(default)]
     pub seed: u64,
+    /// Largest disparity of an object in pixels (default: the generator's for the width).
     #[serde(default)]
     pub max_disp: Option<f64>,
 }
@@ -97,7 +117,9 @@ fn default_height() -> usize {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConditionEntry {
+    /// Column-group heading, unique among conditions and sweep points; mixed into the fog seed.
     pub name: String,
+    /// None: the clean condition (the dataset's own images).
     #[serde(default)]
     pub fog: Option<FogSpec>,
 }
@@ -106,6 +128,7 @@ pub struct ConditionEntry {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepEntry {
+    /// Prefix of its conditions' names (`NAME=Vm`).
     #[serde(default = "default_sweep_name")]
     pub name: String,
     /// Visibilities in metres (β = ln 20 / V).
@@ -137,11 +160,16 @@ pub struct ModelEntry {
     pub train: Option<TrainEntry>,
 }
 
+/// `[model.train]`: a `fogbench train` run that makes the weights `{weights}` names.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainEntry {
+    /// The training config, relative to the run's base folder.
     pub config: PathBuf,
+    /// The training's output folder (relative likewise): the weights are its `model.cfd`, or
+    /// `seed-S/model.cfd` with `seeds`.
     pub out: PathBuf,
+    /// `KEY=VALUE` overrides of the training config, as `fogbench train --set` takes them.
     #[serde(default)]
     pub set: Vec<String>,
     /// Training seeds: one run per seed (`--set seed=S`, weights in `out/seed-S`), each scored
@@ -150,6 +178,7 @@ pub struct TrainEntry {
     pub seeds: Vec<u64>,
 }
 
+/// `[tables]`: tables besides the per-dataset ones.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TablesConfig {
@@ -158,6 +187,7 @@ pub struct TablesConfig {
     pub ablation: Vec<String>,
 }
 
+/// `[figures]`: the qualitative grids and the robustness curves.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FiguresConfig {
@@ -172,6 +202,7 @@ pub struct FiguresConfig {
     pub robustness_metric: Option<String>,
 }
 
+/// `[output]`: what the results folder holds besides the tables, figures and report.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputConfig {
@@ -191,7 +222,7 @@ impl Default for OutputConfig {
 }
 
 impl ModelEntry {
-    pub fn label(&self) -> String {
+    pub(crate) fn label(&self) -> String {
         self.name.clone().unwrap_or_else(|| self.spec.clone())
     }
 }
@@ -226,6 +257,7 @@ impl BenchConfig {
         Ok(cfg)
     }
 
+    /// Reads the file at `path` and [`parse`](Self::parse)s it.
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| SuiteError::ReadConfig {
             path: path.to_path_buf(),
@@ -428,7 +460,7 @@ fn model(m: &ModelEntry, rule: String) -> ConfigProblem {
     }
 }
 
-pub fn hex(bytes: &[u8]) -> String {
+pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 

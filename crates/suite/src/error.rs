@@ -2,74 +2,131 @@
 
 use std::path::PathBuf;
 
+/// Why a run stopped, or why one prediction, score or figure failed (then kept as text in its
+/// cell).
 #[derive(Debug, thiserror::Error)]
 pub enum SuiteError {
+    /// A benchmark config file that cannot be read.
     #[error("cannot read benchmark config {path}: {source}")]
     ReadConfig {
+        /// The config file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
     /// A benchmark config whose text is not TOML or has keys it does not take.
     #[error("benchmark config {path}: {source}")]
     ConfigSyntax {
+        /// The config file, or the name given for a config's text.
         path: PathBuf,
+        /// The TOML parser's error.
         #[source]
         source: toml::de::Error,
     },
     /// A benchmark config that breaks one of its rules (the problem says where).
     #[error("benchmark config {path}: {source}")]
     ConfigCheck {
+        /// The config file, or the name given for a config's text.
         path: PathBuf,
+        /// The rule broken.
         #[source]
         source: ConfigProblem,
     },
+    /// A dataset that cannot be generated, opened, split, densified or given its protocol, or
+    /// that has no samples.
     #[error("dataset {name}: {reason}")]
-    Dataset { name: String, reason: String },
+    Dataset {
+        /// The dataset's config name.
+        name: String,
+        /// What went wrong, in words.
+        reason: String,
+    },
+    /// A fog condition whose cache key cannot be made for a dataset (a fitted preset's file
+    /// that cannot be read, a spec that does not serialise).
     #[error("fog condition {condition} on dataset {dataset}: {reason}")]
     Fog {
+        /// The dataset's config name.
         dataset: String,
+        /// The condition's name.
         condition: String,
+        /// What went wrong, in words.
         reason: String,
     },
     /// Fogging a condition failed in fogsynth (its cause kept).
     #[error("fog condition {condition} on dataset {dataset}: {source}")]
     Fogging {
+        /// The dataset's config name.
         dataset: String,
+        /// The condition's name.
         condition: String,
+        /// fogsynth's error.
         #[source]
         source: Box<fogsynth::FogError>,
     },
     /// Densifying a dataset's depth failed in fogsynth (its cause kept).
     #[error("dataset {name}: depth {method}: {source}")]
     Densify {
+        /// The dataset's config name.
         name: String,
+        /// The dataset's `depth` setting.
         method: String,
+        /// fogsynth's error.
         #[source]
         source: Box<fogsynth::FogError>,
     },
+    /// A shard `I/N` outside 1 ≤ I ≤ N.
     #[error("shard {i}/{n}: needs 1 ≤ I ≤ N")]
-    Shard { i: usize, n: usize },
+    Shard {
+        /// The shard asked for (1-based).
+        i: usize,
+        /// The number of shards.
+        n: usize,
+    },
+    /// A model whose training failed, or whose weights a shard run finds missing.
     #[error("training model {model}: {reason}")]
-    Train { model: String, reason: String },
+    Train {
+        /// The model's row label (with its seed, for a seed run).
+        model: String,
+        /// What went wrong, in words.
+        reason: String,
+    },
+    /// A sample, image or disparity that could not be read or written.
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
+    /// A results folder that cannot be made, or a prediction that cannot be copied into it.
     #[error("cannot write {path}: {reason}")]
-    Write { path: PathBuf, reason: String },
+    Write {
+        /// The folder, or the prediction file being copied.
+        path: PathBuf,
+        /// The operating system's error, in words.
+        reason: String,
+    },
     /// A qualitative grid's sample that is not in its dataset.
     #[error("{dataset} has no sample {id:?}")]
-    NoSample { dataset: String, id: String },
+    NoSample {
+        /// The dataset's config name.
+        dataset: String,
+        /// The sample id asked for.
+        id: String,
+    },
     /// A qualitative grid's sample without ground truth to compare with.
     #[error("sample {id} has no ground truth")]
-    NoGroundTruth { id: String },
+    NoGroundTruth {
+        /// The sample's id.
+        id: String,
+    },
     /// A qualitative grid's fog condition that was not run on its dataset.
     #[error("condition not run on this dataset")]
     ConditionNotRun,
+    /// A figure that cannot be drawn.
     #[error(transparent)]
     Figure(#[from] figures::FigureError),
     /// An input image whose bytes cannot be read to hash them.
     #[error("cannot read {}: {source}", path.display())]
     ReadInput {
+        /// The image file.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
@@ -85,22 +142,35 @@ pub enum SuiteError {
     /// A disparity that is not the size of the pair it was predicted from.
     #[error("returned {}x{} for a {}x{} pair", got.0, got.1, pair.0, pair.1)]
     WrongSize {
+        /// The disparity's (width, height) in pixels.
         got: (usize, usize),
+        /// The left image's (width, height) in pixels.
         pair: (usize, usize),
     },
     /// A fog-estimating model that returned without one of its estimates (`what`: `fog
     /// estimate`, `transmission`, `airlight`).
     #[error("the model returned no {what}")]
-    NoEstimate { what: &'static str },
+    NoEstimate {
+        /// The estimate missing.
+        what: &'static str,
+    },
     /// A sample of a fog-estimate cell that its condition's fog manifest does not list.
     #[error("sample {id}: not in the fog manifest")]
-    NotInManifest { id: String },
+    NotInManifest {
+        /// The sample's id.
+        id: String,
+    },
     /// A fog manifest row without the airlight an estimate is scored against.
     #[error("sample {id}: no airlight in the fog manifest")]
-    NoAirlight { id: String },
+    NoAirlight {
+        /// The sample's id.
+        id: String,
+    },
     /// A fog manifest that cannot be read.
     #[error(transparent)]
     FogManifest(#[from] fogsynth::FogError),
+    /// A dehazed image or fog estimate that the metrics crate cannot score
+    /// against its truth.
     #[error(transparent)]
     Metrics(#[from] metrics::MetricsError),
     /// A dehazing stage that could not dehaze an image.
@@ -116,22 +186,36 @@ pub enum ConfigProblem {
     Missing(&'static str),
     /// An entry (`dataset`, `condition`, `model`) with an empty name.
     #[error("a {what} has an empty name")]
-    EmptyName { what: &'static str },
+    EmptyName {
+        /// The entry's kind.
+        what: &'static str,
+    },
     /// Two entries of one kind with one name.
     #[error("two {what}s are named {name:?}")]
-    Duplicate { what: &'static str, name: String },
+    Duplicate {
+        /// The entries' kind (`dataset`, `condition`, `model`).
+        what: &'static str,
+        /// The shared name.
+        name: String,
+    },
     /// An entry (`kind` `dataset`, `sweep` or `model`, and its name) that breaks a rule.
     #[error("{kind} {name}: {rule}")]
     Entry {
+        /// The entry's kind.
         kind: &'static str,
+        /// The entry's name (a model's label).
         name: String,
+        /// The rule, in words.
         rule: String,
     },
     /// A key naming an entry that does not exist (`tables.ablation`, `figures.condition`).
     #[error("{key}: unknown {what} {name:?}")]
     Unknown {
+        /// The key that names it.
         key: &'static str,
+        /// The kind of entry it should name (`model`, `condition`).
         what: &'static str,
+        /// The name given.
         name: String,
     },
     /// A `figures.qualitative` entry that is not `DATASET/SAMPLE_ID` of a known dataset.
@@ -139,4 +223,5 @@ pub enum ConfigProblem {
     Qualitative(String),
 }
 
+/// The crate's result, failing with [`SuiteError`].
 pub type Result<T> = std::result::Result<T, SuiteError>;

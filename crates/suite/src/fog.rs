@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 pub struct Fogged {
     /// None: the clean condition (the dataset's own images).
     pub dir: Option<PathBuf>,
-    pub failed: BTreeMap<String, String>,
+    pub(crate) failed: BTreeMap<String, String>,
+    /// Wall time of rendering it, in seconds (0 for the clean condition).
     pub seconds: f64,
 }
 

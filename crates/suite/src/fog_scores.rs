@@ -14,7 +14,9 @@ use std::path::PathBuf;
 /// Means of one (dataset, condition, model) cell, or why it has none.
 #[derive(Clone, Debug, PartialEq)]
 pub enum FogScore {
+    /// Per-image means over the cell's samples.
     Scored(FogMeans),
+    /// The first error met (a manifest, file or sample that could not be used), as text.
     Failed(String),
 }
 

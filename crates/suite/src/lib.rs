@@ -16,6 +16,7 @@
 //! run afterwards only scores.
 //!
 //! It does not implement models, fog or metrics; it wires the crates that do.
+#![warn(missing_docs)]
 
 pub mod config;
 pub mod error;

@@ -13,17 +13,24 @@ use stereo_io::atomic::write_bytes_atomic;
 /// Where the run came from, for the report.
 #[derive(Clone, Debug, Default)]
 pub struct Provenance {
+    /// Program name and version.
     pub tool: String,
+    /// The checkout's commit; None outside a git checkout.
     pub git_commit: Option<String>,
+    /// Which config ran, in words (its path, or what the demo embedded).
     pub config: String,
+    /// The command line, joined with spaces.
     pub command: String,
 }
 
 /// What was written, for the caller to print.
 #[derive(Debug)]
 pub struct Written {
+    /// `report.md` in the results folder.
     pub report: PathBuf,
+    /// Every file written except the copied predictions, `report.md` last.
     pub files: Vec<PathBuf>,
+    /// Cells that failed, each a line of the tables' Failed list.
     pub failed_cells: usize,
 }
 
@@ -34,6 +41,7 @@ fn put(out: &Path, name: &str, bytes: &[u8], files: &mut Vec<PathBuf>) -> Result
     Ok(())
 }
 
+/// Writes the results folder `out` (made if missing) of `r`, the run of `cfg`.
 pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> Result<Written> {
     std::fs::create_dir_all(out).map_err(|e| SuiteError::Write {
         path: out.to_path_buf(),

@@ -16,10 +16,10 @@ use stereo_io::{read_image, write_disparity};
 /// One prediction: where it is, or why there is none.
 #[derive(Debug)]
 pub struct Predicted {
-    pub path: std::result::Result<PathBuf, SuiteError>,
+    pub(crate) path: std::result::Result<PathBuf, SuiteError>,
     /// Seconds the model took (None when read from the cache or failed).
     pub seconds: Option<f64>,
-    pub cached: bool,
+    pub(crate) cached: bool,
     /// The model's fog estimates (transmission, airlight files), for models that make them.
     pub fog: Option<[PathBuf; 2]>,
 }
@@ -29,7 +29,7 @@ pub struct Predicted {
 pub struct FileHashes(Mutex<HashMap<PathBuf, String>>);
 
 impl FileHashes {
-    pub fn get(&self, path: &Path) -> std::result::Result<String, SuiteError> {
+    pub(crate) fn get(&self, path: &Path) -> std::result::Result<String, SuiteError> {
         if let Some(h) = self.0.lock().expect("hash memo").get(path) {
             return Ok(h.clone());
         }

@@ -12,12 +12,12 @@ use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
 
 /// A dataset ready to benchmark.
 pub struct BenchDataset {
-    pub name: String,
-    pub data: stereo_io::Dataset,
-    pub protocol: Protocol,
-    pub protocol_name: String,
-    pub metrics: Option<Vec<String>>,
-    pub max_disp: Option<usize>,
+    pub(crate) name: String,
+    pub(crate) data: stereo_io::Dataset,
+    pub(crate) protocol: Protocol,
+    pub(crate) protocol_name: String,
+    pub(crate) metrics: Option<Vec<String>>,
+    pub(crate) max_disp: Option<usize>,
     /// The visibility (m) real fog had when this dataset was recorded.
     pub visibility: Option<f64>,
     /// What identifies its content for the fog cache (root, layout, split, generator settings).
@@ -29,40 +29,40 @@ pub struct BenchDataset {
 /// One column group: clean, or a fog drawn from `fog` (the dataset's override applied).
 #[derive(Clone, Debug)]
 pub struct Condition {
-    pub name: String,
-    pub fog: Option<FogSpec>,
+    pub(crate) name: String,
+    pub(crate) fog: Option<FogSpec>,
     /// The sweep it belongs to and its visibility in metres.
     pub sweep: Option<(String, f64)>,
-    pub datasets: Option<Vec<String>>,
+    pub(crate) datasets: Option<Vec<String>>,
 }
 
 impl Condition {
-    pub fn applies_to(&self, dataset: &str) -> bool {
+    pub(crate) fn applies_to(&self, dataset: &str) -> bool {
         self.datasets
             .as_ref()
             .is_none_or(|d| d.iter().any(|x| x == dataset))
     }
 
-    pub fn is_clean(&self) -> bool {
+    pub(crate) fn is_clean(&self) -> bool {
         self.fog.is_none()
     }
 }
 
 /// A table row: the model, or why it could not be built.
 pub struct BenchModel {
-    pub label: String,
+    pub(crate) label: String,
     /// The config entry's label when the entry trains one model per seed.
     pub group: Option<String>,
-    pub spec: String,
-    pub matcher: std::result::Result<Box<dyn Matcher>, String>,
+    pub(crate) spec: String,
+    pub(crate) matcher: std::result::Result<Box<dyn Matcher>, String>,
     /// Name and parameters plus the hash of every file the spec names (weights, scripts).
     pub identity: String,
     /// External predictions are read, not cached.
     pub cacheable: bool,
-    pub train_seconds: Option<f64>,
+    pub(crate) train_seconds: Option<f64>,
 }
 
-pub fn conditions(cfg: &BenchConfig) -> Vec<Condition> {
+pub(crate) fn conditions(cfg: &BenchConfig) -> Vec<Condition> {
     let mut out: Vec<Condition> = cfg
         .conditions
         .iter()

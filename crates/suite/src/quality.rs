@@ -10,11 +10,16 @@ use std::collections::BTreeMap;
 /// Means of one (dataset, condition, model) cell, or why it has none.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Quality {
+    /// Every sample of the cell dehazed and scored.
     Scored {
+        /// Mean PSNR in dB, each sample's capped at `metrics::quality::PSNR_CAP`.
         psnr: f64,
+        /// Mean SSIM (−1…1).
         ssim: f64,
+        /// Samples averaged.
         samples: usize,
     },
+    /// The dehazer did not build, a sample failed (`sample ID: why`), or there were none.
     Failed(String),
 }
 

@@ -25,27 +25,33 @@ pub struct Hooks<'a> {
 /// A table cell: scored, or failed with the reason.
 #[derive(Clone, Debug)]
 pub enum Cell {
+    /// The protocol's report over all the cell's samples.
     Scored(EvalReport),
+    /// `N of M samples failed: REASON` with the first reason (all of them in
+    /// `Results::failures`), or why scoring failed.
     Failed(String),
 }
 
 /// A model's row, as the report describes it.
 #[derive(Clone, Debug)]
 pub struct ModelInfo {
-    pub label: String,
+    pub(crate) label: String,
     /// The config entry this row is one training seed of.
     pub group: Option<String>,
-    pub spec: String,
+    pub(crate) spec: String,
+    /// Name, parameters and the hash of every file the spec names: what its predictions are
+    /// cached under.
     pub identity: String,
+    /// Why the model did not build (its error with causes); None when it built.
     pub build_error: Option<String>,
     /// Seconds per pair of the predictions computed in this run.
     pub seconds: Vec<f64>,
-    pub cached: usize,
-    pub train_seconds: Option<f64>,
+    pub(crate) cached: usize,
+    pub(crate) train_seconds: Option<f64>,
 }
 
 #[derive(Clone, Debug)]
-pub struct DatasetInfo {
+pub(crate) struct DatasetInfo {
     pub name: String,
     pub protocol: String,
     /// Table columns under each condition.
@@ -59,18 +65,18 @@ pub struct DatasetInfo {
 
 /// Everything a run produced, indexed by (dataset, condition, model) positions.
 pub struct Results {
-    pub title: String,
-    pub config_hash: String,
-    pub seed: u64,
-    pub datasets: Vec<DatasetInfo>,
-    pub conditions: Vec<Condition>,
-    pub models: Vec<ModelInfo>,
-    pub cells: BTreeMap<(usize, usize, usize), Cell>,
+    pub(crate) title: String,
+    pub(crate) config_hash: String,
+    pub(crate) seed: u64,
+    pub(crate) datasets: Vec<DatasetInfo>,
+    pub(crate) conditions: Vec<Condition>,
+    pub(crate) models: Vec<ModelInfo>,
+    pub(crate) cells: BTreeMap<(usize, usize, usize), Cell>,
     /// Per-sample failures of a cell: (sample id, reason).
     pub failures: BTreeMap<(usize, usize, usize), Vec<(String, String)>>,
     /// Prediction files by (dataset, condition, model, sample id).
     pub preds: BTreeMap<(usize, usize, usize, String), PathBuf>,
-    pub fogged: BTreeMap<(String, String), Fogged>,
+    pub(crate) fogged: BTreeMap<(String, String), Fogged>,
     /// Wall time per stage.
     pub timings: Vec<(String, f64)>,
     /// The opened datasets, for figures (sample paths, GT).
@@ -241,7 +247,9 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
 pub struct ShardReport {
     /// Predictions computed, found in the cache, and failed.
     pub computed: usize,
+    /// Predictions already in the cache.
     pub cached: usize,
+    /// Predictions that failed; nothing is cached for them, so a later run tries again.
     pub failed: usize,
 }
 

@@ -9,17 +9,27 @@ use serde::{Deserialize, Serialize};
 /// then their mean. Numbers are kept as written (full precision, empty when absent).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableLine {
+    /// The table's kind: `main`, `ablation`, `depth`, `sweep` or `real-visibility`.
     pub table: String,
+    /// The dataset's config name.
     pub dataset: String,
+    /// The row label: a model, or a seed group's entry name.
     pub method: String,
+    /// The condition's name.
     pub condition: String,
+    /// The metric key (`metrics.csv` says what it means).
     pub metric: String,
+    /// The value, or a seed group's mean, at full precision; empty when there is none.
     pub value: String,
+    /// `ok`, or `failed: REASON`.
     pub status: String,
+    /// The seeds' sample standard deviation; empty outside seed groups.
     pub std: String,
+    /// The seed group's number of seeds; empty outside seed groups.
     pub n: String,
 }
 
+/// The column names of `table.csv`, in order.
 pub const TABLE_HEADER: [&str; 9] = [
     "table",
     "dataset",
@@ -39,11 +49,17 @@ pub const PER_SAMPLE_LEAD: [&str; 5] = ["dataset", "condition", "method", "sampl
 /// sample was not scored).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerSampleLine {
+    /// The dataset's config name.
     pub dataset: String,
+    /// The condition's name.
     pub condition: String,
+    /// The model's row label.
     pub method: String,
+    /// The sample's id in its dataset.
     pub sample_id: String,
+    /// `ok`, `failed: REASON` (this sample), or `not scored: REASON` (its cell).
     pub status: String,
+    /// Full precision, in the header's metric order.
     pub metrics: Vec<String>,
 }
 
@@ -51,9 +67,13 @@ pub struct PerSampleLine {
 /// under a dataset's protocol (the metrics crate's [`metrics::MetricInfo`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MetricLine {
+    /// The dataset's config name.
     pub dataset: String,
+    /// The protocol it was scored under.
     pub protocol: String,
+    /// The key, as in `table.csv` and `per_sample.csv`.
     pub metric: String,
+    /// The column heading the tables give it (`EPE`, `bad3 (%)`).
     pub label: String,
     /// pixels, metres, rate or ratio.
     pub unit: String,
@@ -63,6 +83,7 @@ pub struct MetricLine {
     pub stored_as: String,
 }
 
+/// The column names of `metrics.csv`, in order.
 pub const METRICS_HEADER: [&str; 7] = [
     "dataset",
     "protocol",

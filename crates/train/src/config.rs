@@ -19,12 +19,16 @@ pub enum DeviceName {
     /// burn-flex on the CPU.
     #[default]
     Cpu,
+    /// burn's ndarray backend on the CPU (builds with the `ndarray` feature).
     Ndarray,
+    /// wgpu's default adapter (builds with the `wgpu` feature).
     Wgpu,
+    /// The first CUDA GPU (builds with the `cuda` feature).
     Cuda,
 }
 
 impl DeviceName {
+    /// The name [`crate::device::device`] takes.
     pub fn as_str(&self) -> &'static str {
         match self {
             DeviceName::Cpu => "cpu",
@@ -59,26 +63,35 @@ pub struct RunConfig {
     /// Which network trains (`cfdnet` when absent, `aod-net`, `ffa-net`); the binary hands the
     /// config to that network's crate.
     pub network: Option<String>,
+    /// Optimizer steps of the whole run, resumed ones included (default 1000).
     #[serde(default = "default_steps")]
     pub steps: usize,
+    /// Samples per step, over all devices (default 2).
     #[serde(default = "default_batch")]
     pub batch: usize,
+    /// Seeds the initialisation, the sample order, crops, jitter and the training fog.
     #[serde(default)]
     pub seed: u64,
+    /// Steps between resumable checkpoints (default 500); the last step of each invocation
+    /// writes one too.
     #[serde(default = "default_every")]
     pub checkpoint_every: usize,
     /// Start from these weights (the network says which files it reads).
     pub init: Option<PathBuf>,
+    /// The device when `devices` is empty (default `cpu`).
     #[serde(default)]
     pub device: DeviceName,
     /// Data-parallel training: the batch split over these devices (`cpu`, `wgpu:0`, `cuda:1`,
     /// …), the gradients summed on the first one, one optimizer step there. Empty: `device`.
     #[serde(default)]
     pub devices: Vec<String>,
+    /// `[optim]`: AdamW, the learning-rate schedule and clipping.
     #[serde(default)]
     pub optim: OptimConfig,
+    /// `[data]`: the training pairs (default: 256 FlyingShapes scenes).
     #[serde(default)]
     pub data: DataConfig,
+    /// `[augment]`: crop and jitter.
     #[serde(default)]
     pub augment: AugmentConfig,
     /// Fog rendered on the fly (absent: the data's own foggy images, or none).
@@ -98,6 +111,8 @@ fn default_every() -> usize {
 }
 
 impl RunConfig {
+    /// Errs on settings no run can use (zero steps or batch, more devices than samples, a bad
+    /// `[optim]` or `[validate]`).
     pub fn check(&self) -> Result<(), TrainError> {
         self.optim.check()?;
         if self.batch == 0 || self.steps == 0 {
@@ -121,8 +136,10 @@ impl RunConfig {
 
 /// A config file read: the whole table after `--set`, and the text its hash is taken of.
 pub struct ConfigText {
+    /// Every key of the file, overrides applied: the run's and the network's.
     pub table: toml::Table,
-    pub hashed: String,
+    /// The file's text with one `# --set …` line per override appended.
+    pub(crate) hashed: String,
 }
 
 impl ConfigText {

@@ -23,22 +23,27 @@ pub struct DataConfig {
     /// `flyingshapes` (generated in memory) or `dataset` (read from `root`).
     #[serde(default = "default_source")]
     pub source: String,
-    /// FlyingShapes: number of scenes, size and seed.
+    /// FlyingShapes: number of scenes (default 256).
     #[serde(default = "default_count")]
     pub count: usize,
+    /// FlyingShapes: scene width in pixels (default 192).
     #[serde(default = "default_width")]
     pub width: usize,
+    /// FlyingShapes: scene height in pixels (default 128).
     #[serde(default = "default_height")]
     pub height: usize,
+    /// FlyingShapes: seed of the scenes; for `[validate.data]` also of the held-out fog.
     #[serde(default)]
     pub seed: u64,
     /// FlyingShapes: scene `i` takes size `sizes[i % len]` (`[width, height]` each) instead of
     /// `width × height`. Disparities scale with the width (up to W/5), so a network meant for
     /// large images must see large scenes too.
     pub sizes: Option<Vec<[usize; 2]>>,
-    /// Datasets: root folder, layout (detected when absent) and split (as `--split`).
+    /// Datasets: root folder (relative to the config file's folder).
     pub root: Option<PathBuf>,
+    /// Datasets: layout name; detected from `root` when absent.
     pub layout: Option<String>,
+    /// Datasets: the subset to use, as `--split` takes it.
     pub split: Option<String>,
     /// The foggy images already rendered by `fogbench synth` into this folder (same layout);
     /// when absent, fog is rendered on the fly from `[fog]`.
@@ -97,7 +102,7 @@ impl Default for AugmentConfig {
 
 /// One training sample at full size: clean pair, foggy pair, left ground truth.
 #[derive(Clone)]
-pub struct Item {
+pub(crate) struct Item {
     pub id: String,
     pub clean: (Image, Image),
     /// Pre-rendered foggy pair, if the data has one.
@@ -109,7 +114,7 @@ pub struct Item {
 
 /// The clean pool: every sample decoded once and kept in memory (training sets here are small;
 /// a large dataset is better cropped and rendered by `synth` first).
-pub struct Pool {
+pub(crate) struct Pool {
     pub items: Vec<Item>,
     /// The cameras' height above the ground where the data has one (a height fog profile
     /// without `camera_height=…` takes it): a dataset's, or FlyingShapes' at one size.
@@ -259,19 +264,29 @@ fn load_dataset(cfg: &DataConfig) -> Result<Loaded, TrainError> {
 /// and the airlight `[B, 3]` (0…1) the fog was drawn with, for networks that estimate them.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct HostBatch {
+    /// Samples in the batch (B).
     pub batch: usize,
+    /// Crop height H in pixels.
     pub height: usize,
+    /// Crop width W in pixels.
     pub width: usize,
+    /// Clean left views, `[B, 3, H, W]`.
     pub clean_left: Vec<f32>,
+    /// Clean right views, `[B, 3, H, W]`.
     pub clean_right: Vec<f32>,
+    /// Foggy left views, `[B, 3, H, W]`; the clean ones where the data has no fog.
     pub fog_left: Vec<f32>,
+    /// Foggy right views, `[B, 3, H, W]`; the clean ones where the data has no fog.
     pub fog_right: Vec<f32>,
+    /// Left-view ground-truth disparity in pixels, `[B, 1, H, W]`; 0 where not supervised.
     pub disp: Vec<f32>,
+    /// 1 where `disp` is supervised (finite and below the network's limit), else 0.
     pub valid: Vec<f32>,
     /// Empty unless every sample's fog was rendered on the fly.
     pub t_left: Vec<f32>,
     /// Empty unless every sample's fog was rendered on the fly.
     pub airlight: Vec<f32>,
+    /// Each sample's id, in batch order.
     pub ids: Vec<String>,
 }
 
@@ -383,7 +398,7 @@ impl HostBatch {
 }
 
 /// Draws batches from a pool.
-pub struct Sampler {
+pub(crate) struct Sampler {
     pub pool: Pool,
     pub fog: Option<FogPlan>,
     pub augment: AugmentConfig,

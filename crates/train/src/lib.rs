@@ -7,6 +7,7 @@
 //!
 //! A network takes part by implementing [`Task`]: its loss terms for a batch, how its weights
 //! are stored, how it is scored. This crate knows no network, no loss and no weight format.
+#![warn(missing_docs)]
 
 pub mod config;
 pub mod data;

@@ -19,13 +19,17 @@ pub type Values = Vec<(&'static str, Option<f32>)>;
 /// One logged step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepLog {
+    /// The step just completed, 1-based.
     pub step: usize,
+    /// Learning rate the step used.
     pub lr: f64,
+    /// Total loss of the step's batch.
     pub total: f32,
     /// The network's columns (loss terms, a score on the batch).
     pub values: Values,
     /// The held-out set's scores, on steps that validated (else empty).
     pub val: Values,
+    /// Wall time of the step in milliseconds, its validation included.
     pub ms: f64,
 }
 
@@ -39,6 +43,7 @@ impl StepLog {
             .and_then(|(_, v)| *v)
     }
 
+    /// Whether the step validated, filling the `val_…` columns.
     pub fn validated(&self) -> bool {
         !self.val.is_empty()
     }
@@ -77,8 +82,11 @@ pub fn row(l: &StepLog, val_names: &[&str]) -> String {
 /// A row of a log read back: step, total loss and every other numeric cell by column name.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
+    /// The step the row logs, 1-based.
     pub step: usize,
+    /// Total loss of the step's batch.
     pub total: f64,
+    /// Every other numeric cell but `lr` and `ms`; empty cells are absent.
     pub cells: BTreeMap<String, f64>,
 }
 

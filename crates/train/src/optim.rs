@@ -18,23 +18,33 @@ pub enum Schedule {
     OneCycle,
     /// `0.5·(1 + cos(π·t/T))·lr` (FFA-Net).
     Cosine,
+    /// `lr` throughout.
     Constant,
 }
 
+/// `[optim]`: AdamW's settings, the learning-rate schedule and clipping.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimConfig {
+    /// Base learning rate: the start of `step` and `cosine`, the peak of `one-cycle` (default
+    /// 4e-4).
     #[serde(default = "default_lr")]
     pub lr: f64,
+    /// AdamW's decoupled weight decay (default 1e-5).
     #[serde(default = "default_wd")]
     pub weight_decay: f64,
+    /// AdamW's ε (default 1e-8).
     #[serde(default = "default_eps")]
     pub epsilon: f64,
+    /// How `lr` moves over the run (default `step`).
     #[serde(default)]
     pub schedule: Schedule,
+    /// `step`: steps between decays (default: half the run).
     pub decay_every: Option<usize>,
+    /// `step`: factor applied at each decay (default 0.5).
     #[serde(default = "default_decay")]
     pub decay: f64,
+    /// `one-cycle`: fraction of the steps (plus 100) spent warming up (default 0.01).
     #[serde(default = "default_pct")]
     pub pct_start: f64,
     /// Global gradient-norm clip (RAFT-Stereo: 1.0); 0 disables.
@@ -97,7 +107,8 @@ impl OptimConfig {
         }
     }
 
-    pub fn check(&self) -> Result<(), TrainError> {
+    /// Errs unless `lr` is positive and finite.
+    pub(crate) fn check(&self) -> Result<(), TrainError> {
         if !(self.lr > 0.0 && self.lr.is_finite()) {
             return Err(TrainError::Config("optim.lr must be positive".into()));
         }

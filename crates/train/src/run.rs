@@ -19,14 +19,19 @@ use std::time::Instant;
 /// The loss of one batch: the total to differentiate and the values to log (in the order of
 /// [`Task::columns`]).
 pub struct Terms {
+    /// The scalar loss (shape `[1]`) the gradients are taken of.
     pub total: Tensor<1>,
+    /// The logged columns; `None` is an empty cell.
     pub values: Values,
 }
 
 /// A checkpoint read back.
 pub struct Resumed<M> {
+    /// The network, on the device it was loaded to.
     pub model: M,
+    /// AdamW's state; `None` for weights saved without it, which cannot resume exactly.
     pub optimizer: Option<OptimizerRecord>,
+    /// Steps trained when the checkpoint was written.
     pub step: usize,
     /// SHA-256 of the config the checkpoint was trained under.
     pub config_sha256: String,
@@ -140,10 +145,15 @@ pub enum Start {
 /// What a finished (or stopped) run left behind.
 #[derive(Clone, Debug)]
 pub struct Summary {
+    /// `model.cfd`, written only if the run reached its last step.
     pub weights: PathBuf,
+    /// Steps this invocation trained.
     pub steps_run: usize,
+    /// Step the invocation started from (0 unless resumed).
     pub resumed_from: usize,
+    /// Wall time of this invocation's training loop, in seconds.
     pub seconds: f64,
+    /// Log of the last step trained; `None` if none was.
     pub last: Option<StepLog>,
     /// The validated step with the lowest [`Task::val_key`] and its scores (`best.cfd`).
     pub best: Option<(usize, Values)>,
@@ -151,10 +161,13 @@ pub struct Summary {
 
 /// A prepared run: its settings, output folder and config hash.
 pub struct Run {
+    /// The shared keys, checked.
     pub cfg: RunConfig,
+    /// The output folder: checkpoint, weights, log and curves.
     pub out: PathBuf,
     /// The config file's folder, against which its paths resolve.
     pub base: PathBuf,
+    /// SHA-256 (hex) of the config text and its `--set` overrides; checkpoints record it.
     pub config_sha256: String,
 }
 
@@ -201,25 +214,29 @@ impl Run {
         }
     }
 
-    /// The resumable checkpoint, the exported weights, the best validated weights, the log and
-    /// its curves.
+    /// The resumable checkpoint: weights and optimizer state, every `checkpoint_every` steps.
     pub fn checkpoint_path(&self) -> PathBuf {
         self.out.join("checkpoint.cfd")
     }
+    /// The weights exported when the run reaches its last step.
     pub fn weights_path(&self) -> PathBuf {
         self.out.join("model.cfd")
     }
+    /// The weights of the best validated step so far.
     pub fn best_path(&self) -> PathBuf {
         self.out.join("best.cfd")
     }
-    pub fn log_path(&self) -> PathBuf {
+    /// `log.csv`, one row per step.
+    pub(crate) fn log_path(&self) -> PathBuf {
         self.out.join("log.csv")
     }
-    pub fn curves_path(&self) -> PathBuf {
+    /// `training.png`; the SVG lies beside it.
+    pub(crate) fn curves_path(&self) -> PathBuf {
         self.out.join("training.png")
     }
 
-    pub fn existing_outputs(&self) -> Vec<PathBuf> {
+    /// Which of this run's output files `out` already holds.
+    pub(crate) fn existing_outputs(&self) -> Vec<PathBuf> {
         [
             self.checkpoint_path(),
             self.weights_path(),

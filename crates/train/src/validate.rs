@@ -32,7 +32,8 @@ pub struct ValidateConfig {
 pub const MAX_HELD_OUT: usize = 1024;
 
 impl ValidateConfig {
-    pub fn check(&self) -> Result<(), TrainError> {
+    /// Errs on `every = 0` or more than [`MAX_HELD_OUT`] FlyingShapes scenes.
+    pub(crate) fn check(&self) -> Result<(), TrainError> {
         if self.every == 0 {
             return Err(TrainError::Config(
                 "validate.every must be at least 1".into(),
@@ -50,14 +51,19 @@ impl ValidateConfig {
 
 /// One held-out sample.
 pub struct Held {
+    /// The sample's id in the validation data.
     pub id: String,
+    /// Clean (left, right) pair.
     pub clean: (Image, Image),
+    /// Foggy (left, right) pair, pre-rendered or fogged once; `None` for a set without fog.
     pub fog: Option<(Image, Image)>,
+    /// Left-view ground-truth disparity in pixels; non-finite where unknown.
     pub gt: DisparityMap,
 }
 
 /// The held-out set, decoded and fogged once.
 pub struct ValSet {
+    /// The held-out samples, in the validation data's order.
     pub items: Vec<Held>,
     /// `[validate] iters`.
     pub iters: Option<usize>,
@@ -113,10 +119,12 @@ impl ValSet {
         })
     }
 
+    /// Number of held-out samples.
     pub fn len(&self) -> usize {
         self.items.len()
     }
 
+    /// Whether the set holds no sample.
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
     }
@@ -125,7 +133,9 @@ impl ValSet {
 /// EPE and bad-3 (%) of one condition over every supervised pixel of the set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Score {
+    /// Mean absolute disparity error, in pixels.
     pub epe: f32,
+    /// Share of pixels off by more than 3 px, in percent (0–100).
     pub bad3: f32,
 }
 
@@ -133,7 +143,9 @@ pub struct Score {
 /// fog.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Scores {
+    /// Score on the clean pairs; `None` if no pixel was supervised.
     pub clean: Option<Score>,
+    /// Score on the foggy pairs; `None` if the set has no fog or no supervised pixel.
     pub fog: Option<Score>,
 }
 

@@ -9,7 +9,7 @@ use burn::prelude::*;
 use netcore::conv::Conv;
 
 #[derive(Module, Debug)]
-pub struct FeatureTrunk {
+pub(crate) struct FeatureTrunk {
     pub half: ResBlock,
     pub quarter: ResBlock,
     pub refine: ResBlock,

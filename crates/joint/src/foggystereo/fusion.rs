@@ -9,7 +9,7 @@ use burn::tensor::activation::{relu, softmax};
 use netcore::norm::NormKind;
 
 #[derive(Module, Debug)]
-pub struct Fusion {
+pub(crate) struct Fusion {
     pub blocks: Vec<Block3>,
     pub cost: Conv3,
 }

@@ -33,6 +33,7 @@ pub enum AirlightTarget {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FoggyLossConfig {
+    /// The L1 disparity term.
     #[serde(default = "one")]
     pub disparity: f32,
     /// The RGB render term.
@@ -41,8 +42,10 @@ pub struct FoggyLossConfig {
     /// The grey render term.
     #[serde(default = "one")]
     pub render_grey: f32,
+    /// The L1 airlight term.
     #[serde(default = "one")]
     pub airlight: f32,
+    /// What the airlight term compares with (by default the far pixels, as the paper).
     #[serde(default = "far_pixels")]
     pub airlight_target: AirlightTarget,
     /// Pixels whose true disparity is below this are "far" (the paper: 1.5).
@@ -82,7 +85,7 @@ impl Default for FoggyLossConfig {
 
 /// The ground truth of a batch.
 #[derive(Clone, Debug)]
-pub struct FoggyTargets {
+pub(crate) struct FoggyTargets {
     /// `[B, 1, H, W]` left disparity (pixels) and its 0/1 supervision mask.
     pub disp: Tensor<4>,
     pub valid: Tensor<4>,
@@ -95,7 +98,7 @@ pub struct FoggyTargets {
 
 /// The weighted terms and their sum.
 #[derive(Clone, Debug)]
-pub struct FoggyLoss {
+pub(crate) struct FoggyLoss {
     pub total: Tensor<1>,
     pub disparity: Tensor<1>,
     pub render: Tensor<1>,
@@ -110,7 +113,7 @@ fn masked_mean(x: Tensor<4>, mask: Tensor<4>) -> Tensor<1> {
     (x * m.clone()).sum() / m.sum().clamp_min(1.0)
 }
 
-pub fn loss(
+pub(crate) fn loss(
     out: &FoggyOutput,
     t: &FoggyTargets,
     cfg: &FoggyLossConfig,

@@ -37,23 +37,25 @@ pub struct FoggyOutput {
     pub airlight: Tensor<2>,
 }
 
+/// FoggyStereo: the feature trunk and the scattering head, the aggregations of the cost and fog
+/// volumes, and their fusion.
 #[derive(Module, Debug)]
 pub struct FoggyStereo {
-    pub features: FeatureTrunk,
-    pub scattering: ScatteringHead,
-    pub cost: Aggregation,
-    pub fog: Aggregation,
-    pub fusion: Fusion,
+    pub(crate) features: FeatureTrunk,
+    pub(crate) scattering: ScatteringHead,
+    pub(crate) cost: Aggregation,
+    pub(crate) fog: Aggregation,
+    pub(crate) fusion: Fusion,
     #[module(skip)]
-    pub candidates: usize,
+    pub(crate) candidates: usize,
     #[module(skip)]
-    pub log_render: bool,
+    pub(crate) log_render: bool,
     #[module(skip)]
-    pub max_optical_depth: f32,
+    pub(crate) max_optical_depth: f32,
 }
 
 impl FoggyStereo {
-    pub fn new(c: &FoggyStereoConfig, device: &Device) -> Self {
+    pub(crate) fn new(c: &FoggyStereoConfig, device: &Device) -> Self {
         FoggyStereo {
             features: FeatureTrunk::new(c, device),
             scattering: ScatteringHead::new(c, device),

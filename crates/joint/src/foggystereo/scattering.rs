@@ -17,7 +17,7 @@ const SOFTPLUS_ONE: f32 = 0.541_324_9; // ln(e − 1)
 
 /// One decoding branch: a 3×3 convolution to half the width, LeakyReLU, a 1×1 to one map.
 #[derive(Module, Debug)]
-pub struct Branch {
+pub(crate) struct Branch {
     pub conv: Conv,
     pub out: Conv,
 }
@@ -46,7 +46,7 @@ impl Branch {
 }
 
 #[derive(Module, Debug)]
-pub struct ScatteringHead {
+pub(crate) struct ScatteringHead {
     pub convs: Vec<Conv>,
     pub norms: Vec<Norm>,
     pub airlight: Branch,

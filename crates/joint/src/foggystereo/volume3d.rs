@@ -15,7 +15,7 @@ use netcore::norm::{Norm, NormKind};
 /// A 3×3×3 convolution with zero padding 1 on every axis and no bias (a norm follows, or a
 /// softmax over disparity, which a bias cannot change); stride 1 or 2 on every axis.
 #[derive(Module, Debug)]
-pub struct Conv3 {
+pub(crate) struct Conv3 {
     /// `[3·Cout, Cin, 3, 3]`: the 2-D kernels of depth taps −1, 0, +1, in that order.
     pub taps: Conv,
     #[module(skip)]
@@ -68,7 +68,7 @@ impl Conv3 {
 
 /// A [`Conv3`] and a norm (statistics over `B·D·H·W`, as BatchNorm3d's).
 #[derive(Module, Debug)]
-pub struct Block3 {
+pub(crate) struct Block3 {
     pub conv: Conv3,
     pub norm: Norm,
 }
@@ -100,7 +100,7 @@ pub fn upsample3(x: Tensor<5>) -> Tensor<5> {
 /// Three stride-2 stages down (each two [`Block3`]s at twice the volume's channels) and three
 /// trilinear ×2 stages up, each a [`Block3`] added to the stage of its size (the skips).
 #[derive(Module, Debug)]
-pub struct Hourglass {
+pub(crate) struct Hourglass {
     pub down: Vec<Block3>,
     pub up: Vec<Block3>,
 }
@@ -141,7 +141,7 @@ impl Hourglass {
 /// Two [`Block3`]s from the volume's channels to `c`, then an [`Hourglass`]: FoggyStereo's
 /// fog-volume aggregation, used for the cost volume too.
 #[derive(Module, Debug)]
-pub struct Aggregation {
+pub(crate) struct Aggregation {
     pub pre: Vec<Block3>,
     pub hourglass: Hourglass,
 }

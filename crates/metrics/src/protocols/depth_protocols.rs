@@ -3,6 +3,7 @@
 use super::Scored;
 use crate::depth::{Binning, NAMES, binned_metrics, calc_metrics, crop, fill_prediction};
 use crate::error::{MetricsError, Result};
+use crate::info::MetricInfo;
 use crate::sample::EvalSample;
 
 /// PixelAccurateDepth's evaluation crop: top, right, bottom, left (`Evaluator.crops['rgb_left']`).
@@ -43,6 +44,21 @@ fn pred_depth(s: &EvalSample, protocol: &str) -> Result<Vec<f32>> {
             }
         })
         .collect())
+}
+
+/// PixelAccurateDepth's eleven metrics; its code stores ARD, SILog and δ ×100.
+pub(super) fn declared() -> Vec<MetricInfo> {
+    NAMES
+        .iter()
+        .map(|k| {
+            let m = MetricInfo::depth(k);
+            if matches!(*k, "ard" | "silog") || k.starts_with("delta") {
+                m.stored_percent()
+            } else {
+                m
+            }
+        })
+        .collect()
 }
 
 fn metrics_row(v: [f64; 11]) -> Vec<(String, f64)> {

@@ -7,11 +7,24 @@
 
 use super::partial::Partial;
 use super::{Scored, TAUS};
+use crate::info::MetricInfo;
 use crate::pixel::{Accum, accumulate};
 use crate::sample::EvalSample;
 
 /// OpenStereo's `max_disp` for DrivingStereo.
 pub const MAX_DISP: f32 = 192.0;
+
+/// Pooled (no suffix) and per-image (`img`) EPE, D1 and bad-1/2/3.
+pub(super) fn declared() -> Vec<MetricInfo> {
+    ["", "img"]
+        .iter()
+        .flat_map(|r| {
+            let mut m = vec![MetricInfo::epe(r), MetricInfo::d1(r)];
+            m.extend(TAUS.iter().take(3).map(|&t| MetricInfo::bad(t, r)));
+            m
+        })
+        .collect()
+}
 
 fn metrics(a: &Accum, suffix: &str) -> Vec<(String, f64)> {
     let mut m = vec![(format!("epe{suffix}"), a.epe())];

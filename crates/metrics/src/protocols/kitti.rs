@@ -6,6 +6,7 @@
 
 use super::Scored;
 use super::partial::{D1Counts, Kitti2015Counts, Partial};
+use crate::info::MetricInfo;
 use crate::sample::EvalSample;
 
 /// The prediction the devkit scores (interpolated unless the MATLAB demo is emulated, which
@@ -62,6 +63,31 @@ fn counts_2015(gt: &[f32], est: &[f32], orig_valid: &[bool], fg: Option<&[bool]>
         c.n += 1.0;
     }
     c
+}
+
+/// D1 all/bg/fg/result and EPE on occ (no suffix), the density, then the same on noc (present
+/// when the samples have `disp_noc`).
+pub(super) fn declared_2015() -> Vec<MetricInfo> {
+    let join = |a: &str, r: &str| {
+        if r.is_empty() {
+            a.to_string()
+        } else {
+            format!("{a}_{r}")
+        }
+    };
+    let d1 = |r: &str| {
+        vec![
+            MetricInfo::d1(r),
+            MetricInfo::d1(&join("bg", r)),
+            MetricInfo::d1(&join("fg", r)),
+            MetricInfo::d1(&join("result", r)),
+            MetricInfo::epe(r),
+        ]
+    };
+    let mut m = d1("");
+    m.push(MetricInfo::density(""));
+    m.extend(d1("noc"));
+    m
 }
 
 fn d1_metrics(c: &D1Counts, suffix: &str, has_fg: bool) -> Vec<(String, f64)> {
@@ -124,6 +150,18 @@ pub fn aggregate_2015(scored: &[Scored]) -> Vec<(String, f64)> {
         Partial::Kitti2015(k) => metrics_2015(&k),
         _ => vec![],
     }
+}
+
+/// Out-Noc and Out-All at 1–5 px, Avg and density, on noc then all.
+pub(super) fn declared_2012() -> Vec<MetricInfo> {
+    ["noc", "all"]
+        .iter()
+        .flat_map(|r| {
+            let mut m: Vec<MetricInfo> = (1..=5).map(|t| MetricInfo::bad(t as f32, r)).collect();
+            m.extend([MetricInfo::epe(r), MetricInfo::density(r)]);
+            m
+        })
+        .collect()
 }
 
 /// Out (|e| > τ, τ = 1…5) and Avg (mean |e|) on one GT map, plus density, per image.

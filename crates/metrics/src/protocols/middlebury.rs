@@ -2,6 +2,7 @@
 //! nonocc), per image then averaged. Invalid estimates are scored as disparity 0.
 
 use super::Scored;
+use crate::info::MetricInfo;
 use crate::pixel::accumulate;
 use crate::sample::EvalSample;
 
@@ -15,6 +16,23 @@ fn masks(s: &EvalSample) -> (Vec<bool>, Vec<bool>) {
     let noc = (0..n).map(|i| noc[i] && finite[i]).collect();
     let all = (0..n).map(|i| all[i] && finite[i]).collect();
     (noc, all)
+}
+
+/// MiddEval3's bad-2.0 and avgerr, on nonocc then all.
+pub(super) fn middlebury_declared() -> Vec<MetricInfo> {
+    ["nonocc", "all"]
+        .iter()
+        .flat_map(|r| [MetricInfo::bad(2.0, r), MetricInfo::avgerr(r)])
+        .collect()
+}
+
+/// ETH3D's bad-1, bad-2 and avgerr on nonocc.
+pub(super) fn eth3d_declared() -> Vec<MetricInfo> {
+    vec![
+        MetricInfo::bad(1.0, ""),
+        MetricInfo::bad(2.0, ""),
+        MetricInfo::avgerr(""),
+    ]
 }
 
 pub fn score_middlebury(s: &EvalSample) -> Scored {

@@ -11,6 +11,7 @@ mod sceneflow;
 
 use crate::depth::Binning;
 use crate::error::{MetricsError, Result};
+use crate::info::MetricInfo;
 use crate::report::EvalReport;
 use crate::sample::EvalSample;
 pub use partial::Partial;
@@ -20,21 +21,36 @@ use stereo_io::LayoutKind;
 /// Which of RAFT-Stereo's `evaluate_stereo.py` validators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RaftSet {
+    /// `validate_kitti`: D1-like |e| > 3 over gt > 0, pooled.
     Kitti,
+    /// `validate_things`: |e| > 1 over |gt| < 192, pooled.
     Things,
+    /// `validate_middlebury`: |e| > 2 over finite GT, per image.
     Middlebury,
+    /// `validate_eth3d`: |e| > 1 over gt < 512, per image.
     Eth3d,
 }
 
+/// An evaluation protocol: which pixels count, how invalid predictions are read, which
+/// thresholds apply and how samples aggregate. [`Protocol::NAMES`] lists them by name.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Protocol {
     /// 0 < gt < 192; EPE, bad-τ (P1 = bad1, 3px = bad3), D1; pooled over pixels.
     SceneFlow,
     /// Magicboomliu/DSSMD `utils/metric.py` as its validation loop uses it.
-    Dssmd { kitti: bool, batch: usize },
+    Dssmd {
+        /// KITTI's max disparity (320) instead of SceneFlow's (192) for the EPE mask.
+        kitti: bool,
+        /// Images per validation batch: pooled within a batch, batches averaged.
+        batch: usize,
+    },
     /// KITTI 2015 devkit: D1 bg/fg/all on occ and noc, counts pooled over images; the C++
     /// devkit interpolates missing predictions first, the MATLAB demo does not.
-    Kitti2015 { interpolate: bool },
+    Kitti2015 {
+        /// Fill invalid predictions by the devkit's background interpolation (the C++
+        /// devkit) rather than reading them as 0 (the MATLAB demo).
+        interpolate: bool,
+    },
     /// KITTI 2012 devkit: Out-Noc/Out-All at 1–5 px, Avg-Noc/Avg-All, averaged per image.
     Kitti2012,
     /// MiddEval3: bad-2.0 and avgerr on nonocc and all, per image, averaged.
@@ -48,7 +64,10 @@ pub enum Protocol {
     /// Depth metrics from disparity with the samples' calibration (no fill, no crop).
     Depth,
     /// Every disparity metric over all valid GT (optionally below a max disparity), pooled.
-    All { max_disp: Option<f32> },
+    All {
+        /// Ground truth at or above this disparity is left out (`all:max=D`).
+        max_disp: Option<f32>,
+    },
     /// DrivingStereo: EPE, D1, bad-1/2/3 over 0 < gt < 192, pooled and per image.
     DrivingStereo,
 }
@@ -56,16 +75,20 @@ pub enum Protocol {
 /// One scored sample: display metrics for the per-sample table, and what aggregation needs.
 #[derive(Clone, Debug, Default)]
 pub struct Scored {
+    /// The sample's id.
     pub id: String,
+    /// The sample's own metrics, under keys the protocol declares.
     pub metrics: Vec<(String, f64)>,
     /// What the protocol's aggregate pools of this sample.
     pub partial: Partial,
+    /// Ground-truth pixels the protocol scored in this sample.
     pub valid_pixels: usize,
 }
 
 pub(crate) const TAUS: [f32; 5] = [1.0, 2.0, 3.0, 4.0, 5.0];
 
 impl Protocol {
+    /// Every name [`Protocol::parse`] accepts without a parameter.
     pub const NAMES: [&'static str; 19] = [
         "sceneflow",
         "dssmd",
@@ -151,6 +174,7 @@ impl Protocol {
         })
     }
 
+    /// The name that parses back to this protocol, parameters included.
     pub fn name(&self) -> String {
         match self {
             Protocol::SceneFlow => "sceneflow".into(),
@@ -178,13 +202,19 @@ impl Protocol {
         }
     }
 
-    /// Metric keys the protocol reports ×100 (the others are fractions or pixels/metres).
-    pub fn percent_keys(&self) -> &'static [&'static str] {
+    /// Every metric the protocol reports, in report order, as its module declares them. A
+    /// region the data lacks (KITTI's noc without `disp_noc`) is declared but absent.
+    pub fn metrics(&self) -> Vec<MetricInfo> {
         match self {
-            Protocol::PixelAccurate(_) | Protocol::Depth => {
-                &["ard", "silog", "delta1", "delta2", "delta3"]
-            }
-            _ => &[],
+            Protocol::SceneFlow | Protocol::All { .. } => sceneflow::pooled_declared(),
+            Protocol::Dssmd { .. } => sceneflow::dssmd_declared(),
+            Protocol::Kitti2015 { .. } => kitti::declared_2015(),
+            Protocol::Kitti2012 => kitti::declared_2012(),
+            Protocol::Middlebury => middlebury::middlebury_declared(),
+            Protocol::Eth3d => middlebury::eth3d_declared(),
+            Protocol::RaftStereo(set) => raft::declared(*set),
+            Protocol::PixelAccurate(_) | Protocol::Depth => depth_protocols::declared(),
+            Protocol::DrivingStereo => drivingstereo::declared(),
         }
     }
 
@@ -234,6 +264,24 @@ impl Protocol {
             Protocol::DrivingStereo => drivingstereo::aggregate(scored),
         }
     }
+}
+
+/// Every metric any protocol declares, once per key (protocols that share a key agree on its
+/// meaning; see the test).
+pub(crate) fn every_metric() -> &'static [MetricInfo] {
+    static ALL: std::sync::OnceLock<Vec<MetricInfo>> = std::sync::OnceLock::new();
+    ALL.get_or_init(|| {
+        let mut all: Vec<MetricInfo> = Vec::new();
+        for name in Protocol::NAMES {
+            let p = Protocol::parse(name, None).expect("every listed name parses");
+            for m in p.metrics() {
+                if !all.iter().any(|a| a.key == m.key) {
+                    all.push(m);
+                }
+            }
+        }
+        all
+    })
 }
 
 /// The per-image mean of every per-sample metric (NaN entries skipped per metric).
@@ -301,6 +349,7 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
+    /// No samples yet.
     pub fn new(protocol: Protocol) -> Self {
         Accumulator {
             protocol,
@@ -309,6 +358,7 @@ impl Accumulator {
         }
     }
 
+    /// The protocol samples are scored under.
     pub fn protocol(&self) -> &Protocol {
         &self.protocol
     }
@@ -336,6 +386,7 @@ impl Accumulator {
         self.scored.len()
     }
 
+    /// Whether no sample was scored yet.
     pub fn is_empty(&self) -> bool {
         self.scored.is_empty()
     }
@@ -364,12 +415,7 @@ impl Accumulator {
             summary: self.protocol.aggregate(&self.scored),
             per_sample: self.scored.clone(),
             missing: self.missing.clone(),
-            percent_keys: self
-                .protocol
-                .percent_keys()
-                .iter()
-                .map(std::string::ToString::to_string)
-                .collect(),
+            info: self.protocol.metrics(),
         })
     }
 }

@@ -43,19 +43,24 @@ impl Partial {
 /// Sums of DSSMD's `utils/metric.py` over a batch.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DssmdCounts {
-    /// Σ|e| and count over 0 < gt < max_disp (`Disparity_EPE_Loss`).
+    /// Σ|e| over 0 < gt < max_disp (`Disparity_EPE_Loss`), pixels.
     pub epe_sum: f64,
+    /// Pixels with 0 < gt < max_disp.
     pub epe_n: f64,
-    /// |e| > 1 over every pixel, invalid GT read as 0 (`P1_metric`), and the pixel count.
+    /// Pixels with |e| > 1 over every pixel, invalid GT read as 0 (`P1_metric`).
     pub p1_all: f64,
+    /// Every pixel of the images.
     pub all: f64,
-    /// |e| > 1 over gt > 0 (`P1_Value`), D1 outliers over gt > 0, and that count.
+    /// Pixels with |e| > 1 over gt > 0 (`P1_Value`).
     pub p1_valid: f64,
+    /// D1 outliers over gt > 0.
     pub d1: f64,
+    /// Pixels with gt > 0.
     pub n_gt: f64,
 }
 
 impl DssmdCounts {
+    /// Adds another batch's sums.
     pub fn merge(&mut self, o: &DssmdCounts) {
         self.epe_sum += o.epe_sum;
         self.epe_n += o.epe_n;
@@ -71,9 +76,13 @@ impl DssmdCounts {
 /// submission had ("_result").
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct D1Region {
+    /// Outliers over every valid GT pixel.
     pub err: f64,
+    /// Valid GT pixels.
     pub n: f64,
+    /// Outliers over the pixels the submission predicted.
     pub err_result: f64,
+    /// Valid GT pixels the submission predicted.
     pub n_result: f64,
 }
 
@@ -89,14 +98,20 @@ impl D1Region {
 /// The devkit's counts on one GT map: background, foreground, all, and the summed |e|.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct D1Counts {
+    /// Background pixels (`obj_map` 0, or every pixel without one).
     pub bg: D1Region,
+    /// Foreground pixels (`obj_map` ≠ 0).
     pub fg: D1Region,
+    /// Both.
     pub all: D1Region,
+    /// Σ|e| over valid GT, pixels.
     pub abs_err_sum: f64,
+    /// Valid GT pixels.
     pub n: f64,
 }
 
 impl D1Counts {
+    /// Adds another image's counts.
     pub fn merge(&mut self, o: &D1Counts) {
         self.bg.merge(&o.bg);
         self.fg.merge(&o.fg);
@@ -106,8 +121,10 @@ impl D1Counts {
     }
 }
 
+/// The KITTI 2015 devkit's accumulators on one image or a merged set.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Kitti2015Counts {
+    /// Counts on the all-pixels GT (`disp_occ`).
     pub occ: D1Counts,
     /// Counts on the non-occluded GT; kept in a merge only when every sample has them.
     pub noc: Option<D1Counts>,
@@ -116,6 +133,7 @@ pub struct Kitti2015Counts {
 }
 
 impl Kitti2015Counts {
+    /// Adds another image's counts.
     pub fn merge(&mut self, o: &Kitti2015Counts) {
         self.occ.merge(&o.occ);
         self.noc = match (self.noc, o.noc) {

@@ -6,6 +6,7 @@
 
 use super::partial::Partial;
 use super::{RaftSet, Scored};
+use crate::info::MetricInfo;
 use crate::pixel::accumulate;
 use crate::sample::EvalSample;
 
@@ -16,6 +17,17 @@ fn rule(set: RaftSet) -> (f32, &'static str, fn(f32) -> bool) {
         RaftSet::Middlebury => (2.0, "bad2", |g| g > -1000.0),
         RaftSet::Eth3d => (1.0, "bad1", |g| g < 512.0),
     }
+}
+
+/// EPE and the validator's outlier rate, under the key its printout uses.
+pub(super) fn declared(set: RaftSet) -> Vec<MetricInfo> {
+    let (tau, key, _) = rule(set);
+    let outliers = if key == "d1" {
+        MetricInfo::d1("")
+    } else {
+        MetricInfo::bad(tau, "")
+    };
+    vec![MetricInfo::epe(""), outliers]
 }
 
 pub fn score(s: &EvalSample, set: RaftSet) -> Scored {

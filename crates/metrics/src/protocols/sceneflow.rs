@@ -2,8 +2,17 @@
 
 use super::partial::{DssmdCounts, Partial};
 use super::{Scored, TAUS};
+use crate::info::MetricInfo;
 use crate::pixel::{Accum, accumulate, scored};
 use crate::sample::EvalSample;
+
+/// What [`pooled_metrics`] reports.
+pub(super) fn pooled_declared() -> Vec<MetricInfo> {
+    let mut m = vec![MetricInfo::epe("")];
+    m.extend(TAUS.iter().map(|&t| MetricInfo::bad(t, "")));
+    m.extend([MetricInfo::d1(""), MetricInfo::rms("")]);
+    m
+}
 
 fn pooled_metrics(a: &Accum) -> Vec<(String, f64)> {
     let mut m = vec![("epe".to_string(), a.epe())];
@@ -33,6 +42,16 @@ pub fn aggregate_pooled(scored: &[Scored]) -> Vec<(String, f64)> {
         Partial::Pixels(total) => pooled_metrics(&total),
         _ => pooled_metrics(&Accum::new(TAUS.len())),
     }
+}
+
+/// What [`score_dssmd`] and [`aggregate_dssmd`] report.
+pub(super) fn dssmd_declared() -> Vec<MetricInfo> {
+    vec![
+        MetricInfo::epe(""),
+        MetricInfo::p1(""),
+        MetricInfo::p1("value"),
+        MetricInfo::d1(""),
+    ]
 }
 
 /// The DSSMD validation metrics on one image, as partial sums:

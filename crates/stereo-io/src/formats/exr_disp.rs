@@ -54,7 +54,9 @@ fn check_sizes(path: &Path) -> Result<()> {
     crate::memory::ensure_fits(total.saturating_mul(2), &path.display().to_string())
 }
 
-pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
+/// Width, height and row-major samples of the map's channel (`Z`, `Y`, `R`, `disparity`, or
+/// the only one), as stored.
+pub(crate) fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
     check_sizes(path)?;
     let image = read()
         .no_deep_data()
@@ -79,6 +81,7 @@ pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
     Ok((size.width(), size.height(), data))
 }
 
+/// Writes a single-channel `Z` map of row-major `data` atomically.
 pub fn write(path: &Path, width: usize, height: usize, data: &[f32]) -> Result<()> {
     crate::atomic::write_bytes_atomic(path, &encode(path, width, height, data)?)
 }

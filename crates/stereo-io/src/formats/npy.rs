@@ -4,10 +4,14 @@
 use crate::error::{IoError, Result};
 use std::path::Path;
 
+/// A 2-D array read as an image-sized map: shape (H, W), (1, H, W) or (H, W, 1).
 #[derive(Debug)]
 pub struct Npy {
+    /// Number of columns (W).
     pub width: usize,
+    /// Number of rows (H).
     pub height: usize,
+    /// Row-major, `width * height` values converted to f32.
     pub data: Vec<f32>,
 }
 
@@ -38,7 +42,9 @@ fn dict_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
 /// An array of any rank, row-major (C order) whatever the file's order.
 #[derive(Debug)]
 pub struct NpyArray {
+    /// Length of each axis, outermost first, as in NumPy.
     pub shape: Vec<usize>,
+    /// Every value (the product of `shape`), converted to f32.
     pub data: Vec<f32>,
 }
 
@@ -157,7 +163,8 @@ fn decode_checked(
     Ok(NpyArray { shape: dims, data })
 }
 
-pub fn decode(path: &Path, bytes: &[u8]) -> Result<Npy> {
+/// Decodes a 2-D `.npy` (`path` only names errors).
+pub(crate) fn decode(path: &Path, bytes: &[u8]) -> Result<Npy> {
     let two_d = |d: &[usize]| {
         let ok = d.len() == 2 || (d.len() == 3 && (d[0] == 1 || d[2] == 1));
         if ok {
@@ -189,7 +196,8 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Npy> {
     })
 }
 
-pub fn read(path: &Path) -> Result<Npy> {
+/// Reads a 2-D `.npy` file.
+pub(crate) fn read(path: &Path) -> Result<Npy> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
     decode(path, &bytes)
 }

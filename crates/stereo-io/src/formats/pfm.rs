@@ -9,9 +9,13 @@ use std::path::Path;
 /// Raw PFM content: rows top-to-bottom, interleaved channels, values as stored.
 #[derive(Debug)]
 pub struct Pfm {
+    /// Number of columns, in pixels.
     pub width: usize,
+    /// Number of rows, in pixels.
     pub height: usize,
+    /// 1 (`Pf`) or 3 (`PF`).
     pub channels: usize,
+    /// `width * height * channels` values.
     pub data: Vec<f32>,
 }
 
@@ -36,7 +40,8 @@ fn header_line<'a>(path: &Path, bytes: &'a [u8], pos: &mut usize, what: &str) ->
         .map_err(|_| bad(path, format!("{what} line is not text")))
 }
 
-pub fn decode(path: &Path, bytes: &[u8]) -> Result<Pfm> {
+/// Decodes PFM bytes (`path` only names errors).
+pub(crate) fn decode(path: &Path, bytes: &[u8]) -> Result<Pfm> {
     let mut pos = 0;
     let magic = header_line(path, bytes, &mut pos, "magic")?;
     let channels = match magic {
@@ -111,6 +116,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Pfm> {
     })
 }
 
+/// Reads a PFM file of either channel count; infinities are kept as stored.
 pub fn read(path: &Path) -> Result<Pfm> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
     decode(path, &bytes)

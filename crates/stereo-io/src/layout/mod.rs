@@ -27,7 +27,11 @@ pub enum LayoutKind {
     /// Flattened SceneFlow: `RGB_cleanpass/{left,right}/ID.png`, `disparity/{left,right}/ID.pfm`,
     /// `occlusion/{left,right}/ID.png` (the shared sample and several public repos).
     SceneFlowFlat,
+    /// KITTI 2012: `[training/]colored_0/1` (else `image_0/1`) `*_10.png` + `disp_occ`,
+    /// `disp_noc`, `calib/`.
     Kitti2012,
+    /// KITTI 2015: `[training/]image_2/3/*_10.png` + `disp_occ_0`, `disp_noc_0`, `obj_map`,
+    /// `calib_cam_to_cam/`.
     Kitti2015,
     /// MiddEval3 (`trainingQ/Scene/im0.png`, `disp0GT.pfm`) and full 2014 scenes (`disp0.pfm`).
     Middlebury2014,
@@ -46,7 +50,8 @@ pub enum LayoutKind {
 }
 
 impl LayoutKind {
-    pub const ALL: [LayoutKind; 11] = [
+    /// Every layout, in detection order: the first whose detector finds samples wins.
+    pub(crate) const ALL: [LayoutKind; 11] = [
         LayoutKind::FlyingShapes,
         LayoutKind::SceneFlowFlat,
         LayoutKind::SceneFlow,
@@ -60,6 +65,7 @@ impl LayoutKind {
         LayoutKind::Middlebury2006,
     ];
 
+    /// The kebab-case name `--layout` takes and `datasets/layouts.toml` is keyed by.
     pub fn name(self) -> &'static str {
         match self {
             LayoutKind::SceneFlow => "sceneflow",
@@ -76,6 +82,7 @@ impl LayoutKind {
         }
     }
 
+    /// The layout whose [`LayoutKind::name`] is `s`.
     pub fn parse(s: &str) -> std::result::Result<Self, crate::error::ParseError> {
         LayoutKind::ALL
             .into_iter()
@@ -107,7 +114,7 @@ pub enum MaskKind {
 
 /// Where a sample's calibration comes from.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub enum CalibSource {
+pub(crate) enum CalibSource {
     KittiFile(PathBuf, #[serde(skip)] KittiCameras),
     MiddleburyFile(PathBuf),
     Known(#[serde(skip)] Calibration),
@@ -117,6 +124,7 @@ pub enum CalibSource {
 /// Ground truth stored as metric depth rather than disparity (PixelAccurateDepth).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct DepthGt {
+    /// The `.npz` archive (depth in metres, 0 where unknown).
     pub path: PathBuf,
     /// Array name inside the `.npz`.
     pub array: String,
@@ -127,20 +135,25 @@ pub struct DepthGt {
 pub struct Sample {
     /// Stable identifier, unique in the dataset; predictions are matched to GT by it.
     pub id: String,
+    /// Left image file, the reference view of `disp_left`.
     pub left: PathBuf,
+    /// Right image file.
     pub right: PathBuf,
+    /// Left-view GT disparity file (all pixels), encoded as the layout says.
     pub disp_left: Option<PathBuf>,
+    /// Right-view GT disparity file, same encoding.
     pub disp_right: Option<PathBuf>,
     /// KITTI's non-occluded GT (`disp_noc`), when `disp_left` is the all-pixels map.
     pub disp_left_noc: Option<PathBuf>,
     #[serde(skip)]
-    pub disp_format: DispFormat,
-    pub mask_left: Option<(PathBuf, MaskKind)>,
-    pub mask_right: Option<(PathBuf, MaskKind)>,
+    pub(crate) disp_format: DispFormat,
+    pub(crate) mask_left: Option<(PathBuf, MaskKind)>,
+    pub(crate) mask_right: Option<(PathBuf, MaskKind)>,
     /// KITTI 2015 `obj_map` (non-zero = foreground object).
     pub obj_map: Option<PathBuf>,
+    /// Metric depth GT, for datasets that ship depth instead of disparity.
     pub depth_gt: Option<DepthGt>,
-    pub calib: CalibSource,
+    pub(crate) calib: CalibSource,
 }
 
 impl Sample {
@@ -161,10 +174,12 @@ impl Sample {
         }
     }
 
+    /// Decodes [`Sample::left`].
     pub fn read_left(&self) -> Result<Image> {
         read_image(&self.left)
     }
 
+    /// Decodes [`Sample::right`].
     pub fn read_right(&self) -> Result<Image> {
         read_image(&self.right)
     }
@@ -211,10 +226,12 @@ impl Sample {
         self.read_disp(&self.disp_left, size)
     }
 
+    /// The right-view GT disparity, checked against `size` if given.
     pub fn read_disp_right(&self, size: Option<(usize, usize)>) -> Result<Option<DisparityMap>> {
         self.read_disp(&self.disp_right, size)
     }
 
+    /// KITTI's non-occluded left GT, checked against `size` if given.
     pub fn read_disp_left_noc(&self, size: Option<(usize, usize)>) -> Result<Option<DisparityMap>> {
         self.read_disp(&self.disp_left_noc, size)
     }
@@ -265,6 +282,7 @@ impl Sample {
         read_mask(&self.mask_left)
     }
 
+    /// Non-occluded mask of the right view (true = visible in both views and valid), if known.
     pub fn read_noc_mask_right(&self) -> Result<Option<Vec<bool>>> {
         read_mask(&self.mask_right)
     }
@@ -351,8 +369,11 @@ pub fn check_same_size(
 /// All samples of one dataset under `root`, sorted by id.
 #[derive(Clone, Debug)]
 pub struct Dataset {
+    /// The layout named, or the one detected.
     pub layout: LayoutKind,
+    /// The folder given to [`discover`].
     pub root: PathBuf,
+    /// Sorted by id, ids unique; a split may have dropped some.
     pub samples: Vec<Sample>,
 }
 

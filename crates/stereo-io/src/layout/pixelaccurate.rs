@@ -11,13 +11,19 @@ use std::path::Path;
 /// The parts of a PixelAccurateDepth sample id.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PixelAccurateId {
+    /// `sceneN`, which also names the scene's depth GT file.
     pub scene: String,
+    /// `day` or `night`, as the id spells it.
     pub daytime: String,
+    /// `clear`, `fog{V}` or `rain{R}`.
     pub weather: String,
+    /// The id's trailing number.
     pub index: u32,
 }
 
 impl PixelAccurateId {
+    /// Splits an id into its four `_`-separated parts; `None` unless there are four and the
+    /// last is a number.
     pub fn parse(id: &str) -> Option<Self> {
         let parts: Vec<&str> = id.split('_').collect();
         let [scene, daytime, weather, index] = parts.as_slice() else {
@@ -37,7 +43,7 @@ impl PixelAccurateId {
     }
 }
 
-pub fn samples(root: &Path) -> Result<Vec<Sample>> {
+pub(crate) fn samples(root: &Path) -> Result<Vec<Sample>> {
     let left_dir = root.join("rgb_left_8bit");
     let right_dir = root.join("rgb_right_8bit");
     if !left_dir.is_dir() || !right_dir.is_dir() {
