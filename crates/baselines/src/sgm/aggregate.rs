@@ -10,7 +10,7 @@
 //! L_r(p, d) = C(p, d) + min(L_r(p−r, d), L_r(p−r, d±1) + P1, min_k L_r(p−r, k) + P2) − min_k L_r(p−r, k)
 //! with P2 optionally divided by 1 + |I(p) − I(p−r)| (never below P1 + 1).
 
-use super::select::{SelectParams, select_row};
+use super::select::{RightView, SelectParams, select_descending, select_row};
 
 /// Penalties and options of the aggregation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,6 +127,9 @@ pub(super) trait Kernels: Copy + Send + Sync {
         first: bool,
     ) -> u16;
     fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16;
+    /// Selects pixel `x` from its final sums `s` (its searchable disparities) and offers them
+    /// to the right view ([`select_descending`]).
+    fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32;
 }
 
 #[derive(Clone, Copy)]
@@ -150,6 +153,10 @@ impl Kernels for Plain {
     #[inline(never)]
     fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
         start_impl(cost, out, acc, first)
+    }
+    #[inline(never)]
+    fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
+        select_descending(s, x, p, right)
     }
 }
 
@@ -181,6 +188,12 @@ unsafe fn start_avx2(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool)
 }
 
 #[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn select_avx2(s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
+    select_descending(s, x, p, right)
+}
+
+#[cfg(target_arch = "x86_64")]
 impl Kernels for Avx2 {
     #[inline(always)]
     fn step(
@@ -201,6 +214,11 @@ impl Kernels for Avx2 {
     fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
         // SAFETY: as above.
         unsafe { start_avx2(cost, out, acc, first) }
+    }
+    #[inline(always)]
+    fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
+        // SAFETY: as above.
+        unsafe { select_avx2(s, x, p, right) }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Single-pass SGM, the mode that races OpenCV's `MODE_SGBM_3WAY`: every row's costs are
 //! computed, aggregated along both horizontal directions and the downward paths (from the row
 //! above: vertical, and with `paths = 5` the two downward diagonals), and its disparities
-//! selected at once, so nothing larger than one row of costs and sums per path is stored (a
+//! selected at once (each pixel as its last path, right to left, finishes its sums), so nothing larger than one row of costs and sums per path is stored (a
 //! few MB at KITTI's size, instead of 5·W·H·D bytes). No upward path exists: that is the
 //! accuracy it gives up (docs/baselines.md).
 //!
@@ -11,7 +11,7 @@
 
 use super::aggregate::{Kernels, Path, PathState, Penalties, Plain};
 use super::cost::{CostKind, RowCost};
-use super::select::{SelectParams, select_row};
+use super::select::{RightView, SelectParams, searchable};
 use crate::census::census;
 use rayon::prelude::*;
 
@@ -20,8 +20,12 @@ pub const STRIPE: usize = 64;
 /// Rows above a stripe its downward paths start from.
 pub const WARM_UP: usize = 16;
 
-/// A worker's reusable state, costs and sums of one row.
-type Buffers = (RowState, Vec<u8>, Vec<u16>);
+/// A worker's reusable state, costs and sums of one row, and the right view of the row being
+/// selected.
+type Buffers = (RowState, Vec<u8>, Vec<u16>, RightView);
+
+/// Where a row's disparities go, for a row that is selected (not a stripe's warm-up row).
+type Selection<'a> = Option<(SelectParams, &'a mut RightView, &'a mut [f32])>;
 
 /// One row's aggregation state: the downward paths' previous rows and a ping-pong buffer for
 /// the horizontal ones.
@@ -30,7 +34,8 @@ struct RowState {
     horizontal: Vec<u16>,
 }
 
-/// Aggregates row `y` (costs `cost`, W·D) into `acc` (written, not added to: no clearing).
+/// Aggregates row `y` (costs `cost`, W·D) into `acc` (written, not added to: no clearing), and
+/// with `select` picks each pixel's disparity as soon as its sums are final.
 /// `top`: the first row of this stripe's run, where the downward paths start.
 #[allow(clippy::too_many_arguments)]
 fn row<K: Kernels>(
@@ -43,6 +48,7 @@ fn row<K: Kernels>(
     pen: Penalties,
     st: &mut RowState,
     acc: &mut [u16],
+    mut select: Selection<'_>,
 ) {
     let stride = d + 2;
     let row_gray = &gray[y * w..(y + 1) * w];
@@ -87,7 +93,11 @@ fn row<K: Kernels>(
         std::mem::swap(&mut p.prev, &mut p.cur);
         std::mem::swap(&mut p.prev_min, &mut p.cur_min);
     }
-    // Right to left.
+    // Right to left, the last writer: a pixel's sums are final after its step, and are selected
+    // while they are still in L1.
+    if let Some((_, right, _)) = select.as_mut() {
+        right.reset(w);
+    }
     for (i, x) in (0..w).rev().enumerate() {
         let c = &cost[x * d..(x + 1) * d];
         let a = &mut acc[x * d..(x + 1) * d];
@@ -99,6 +109,14 @@ fn row<K: Kernels>(
             let p2 = pen.p2_at(row_gray[x], row_gray[x + 1]);
             k.step(c, prev, h_min, pen.p1, p2, cur, a, false)
         };
+        if let Some((p, right, out)) = select.as_mut() {
+            out[x] = k.select(&a[..searchable(x, d, *p)], x, *p, right);
+        }
+    }
+    if let Some((p, right, out)) = select
+        && p.lr_max_diff >= 0.0
+    {
+        right.check(out, p);
     }
 }
 
@@ -113,6 +131,7 @@ fn run_row(
     pen: Penalties,
     st: &mut RowState,
     acc: &mut [u16],
+    select: Selection<'_>,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -126,9 +145,10 @@ fn run_row(
             pen,
             st,
             acc,
+            select,
         );
     }
-    row(Plain, cost, gray, y, top, size, pen, st, acc);
+    row(Plain, cost, gray, y, top, size, pen, st, acc, select);
 }
 
 /// Left disparities (NaN where rejected) of grey images `l`, `r` (w×h), `d` disparities of
@@ -164,9 +184,9 @@ pub fn single_pass_select(
                 static BUFFERS: std::cell::RefCell<Option<Buffers>> =
                     const { std::cell::RefCell::new(None) };
             }
-            let (mut st, mut cost, mut acc) = BUFFERS
+            let (mut st, mut cost, mut acc, mut right) = BUFFERS
                 .with(|b| b.borrow_mut().take())
-                .filter(|(st, cost, _)| {
+                .filter(|(st, cost, _, _)| {
                     // The same W and D (so the same sentinels) and the same paths.
                     cost.len() == w * d
                         && st.horizontal.len() == 2 * (d + 2)
@@ -176,15 +196,31 @@ pub fn single_pass_select(
                             .map(|p| p.path)
                             .eq(down.iter().map(|&dx| Path::Previous(dx)))
                 })
-                .unwrap_or_else(|| (row_state(down, w, d), vec![0u8; w * d], vec![0u16; w * d]));
+                .unwrap_or_else(|| {
+                    (
+                        row_state(down, w, d),
+                        vec![0u8; w * d],
+                        vec![0u16; w * d],
+                        RightView::default(),
+                    )
+                });
             for y in start..y1 {
                 costs.fill_row((&cl, &cr), (l, r), w, y, &mut cost);
-                run_row(&cost, l, y, y == start, (w, d), pen, &mut st, &mut acc);
-                if y >= y0 {
-                    select_row(&acc, w, d, sel, &mut out[(y - y0) * w..(y - y0 + 1) * w]);
-                }
+                let select =
+                    (y >= y0).then(|| (sel, &mut right, &mut out[(y - y0) * w..(y - y0 + 1) * w]));
+                run_row(
+                    &cost,
+                    l,
+                    y,
+                    y == start,
+                    (w, d),
+                    pen,
+                    &mut st,
+                    &mut acc,
+                    select,
+                );
             }
-            BUFFERS.with(|b| *b.borrow_mut() = Some((st, cost, acc)));
+            BUFFERS.with(|b| *b.borrow_mut() = Some((st, cost, acc, right)));
         });
     disp
 }
@@ -224,6 +260,7 @@ pub fn single_pass_volume(
             pen,
             &mut st,
             &mut out[span],
+            None,
         );
     }
     out
@@ -300,5 +337,59 @@ mod tests {
         };
         assert_eq!(run(1), run(2));
         assert_eq!(run(1), run(3));
+    }
+
+    #[test]
+    fn selecting_during_the_last_path_equals_selecting_whole_rows() {
+        // One stripe (h ≤ STRIPE): its sums are the volume's from the top, so selecting each
+        // row of `single_pass_volume` with `select_row` must give the fused selection's output,
+        // for each selection setting (ties are common with these images' repeating texture).
+        let (w, h, d) = (53, STRIPE - 3, 32);
+        let img = |s: usize| -> Vec<u8> {
+            (0..w * h)
+                .map(|i| ((i * 29 + s + (i / w) * 7) % 61 * 4) as u8)
+                .collect()
+        };
+        let (l, r) = (img(0), img(5));
+        let pen = Penalties {
+            p1: 6,
+            p2: 40,
+            adaptive_p2: false,
+        };
+        let cost = super::super::cost::cost_volume(&l, &r, w, h, d, CostKind::Census, (7, 7));
+        for diagonals in [false, true] {
+            let vol = single_pass_volume(&cost, &l, (w, h, d), pen, diagonals);
+            for (uniqueness, lr_max_diff, subpixel, max_disp) in [
+                (0, -1.0, false, 32),
+                (5, 1.0, true, 32),
+                (15, 0.0, false, 20),
+            ] {
+                let sel = SelectParams {
+                    uniqueness,
+                    lr_max_diff,
+                    subpixel,
+                    max_disp,
+                };
+                let mut rows = vec![0f32; w * h];
+                for (y, out) in rows.chunks_mut(w).enumerate() {
+                    let sums = &vol[y * w * d..(y + 1) * w * d];
+                    super::super::select::select_row(sums, w, d, sel, out);
+                }
+                let fused = single_pass_select(
+                    &l,
+                    &r,
+                    (w, h),
+                    (d, d),
+                    CostKind::Census,
+                    (7, 7),
+                    pen,
+                    diagonals,
+                    sel,
+                );
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fused), bits(&rows), "{sel:?}, diagonals {diagonals}");
+                assert!(rows.iter().filter(|v| v.is_nan()).count() < w * h / 2);
+            }
+        }
     }
 }
