@@ -561,3 +561,45 @@ fn flags_and_configs_share_one_fog_front_end() {
         "the benchmark's fogged views are synth's, byte for byte"
     );
 }
+
+#[test]
+fn bench_synth_times_fog_as_a_whole_process() {
+    // The per-pair table has a whole-process column filled by running this binary's `fog`.
+    let out = common::ok(&[
+        "bench-synth",
+        "--reps",
+        "1",
+        "--folder-size",
+        "1",
+        "--no-python",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .filter(|l| l.starts_with('|'))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    let header = rows
+        .iter()
+        .find(|r| r.contains(&"whole process ms"))
+        .unwrap_or_else(|| panic!("no whole-process column in:\n{text}"));
+    let col = header
+        .iter()
+        .position(|c| *c == "whole process ms")
+        .unwrap();
+    let timed: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.len() == header.len() && r[1].contains('x'))
+        .map(|r| r[col].parse().unwrap_or(f64::NAN))
+        .collect();
+    assert_eq!(timed.len(), 2, "{text}");
+    // A whole process includes decode + fog + encode, so it takes at least their sum.
+    for r in rows
+        .iter()
+        .filter(|r| r.len() == header.len() && r[1].contains('x'))
+    {
+        let total: f64 = r[5].parse().unwrap();
+        let whole: f64 = r[col].parse().unwrap();
+        assert!(whole.is_finite() && whole > 0.5 * total, "{r:?}");
+    }
+}

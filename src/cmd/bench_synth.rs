@@ -22,6 +22,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         reps: a.reps,
         folder_size: a.folder_size,
         python: !a.no_python,
+        // This binary, timed as a user runs it: `fogbench fog` on one pair, start to exit.
+        exe: std::env::current_exe().ok(),
     };
     let report = speed::bench_synth::run(&assets::base()?, &o)?;
     super::print_report(&report);

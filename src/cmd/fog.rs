@@ -93,14 +93,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     calib.validate()?;
-    let left = read_image(&a.left)?;
-    let right = read_image(&a.right)?;
-    let dl = read_disparity(&a.disp_left, a.disp_format)?;
-    let dr = a
-        .disp_right
-        .as_ref()
-        .map(|p| read_disparity(p, a.disp_format))
-        .transpose()?;
+    // One pair is decode- and encode-bound: the four files are read, and the two written, in
+    // parallel (each PNG codec is single-threaded).
+    let ((left, right), (dl, dr)) = rayon::join(
+        || rayon::join(|| read_image(&a.left), || read_image(&a.right)),
+        || {
+            rayon::join(
+                || read_disparity(&a.disp_left, a.disp_format),
+                || {
+                    a.disp_right
+                        .as_ref()
+                        .map(|p| read_disparity(p, a.disp_format))
+                        .transpose()
+                },
+            )
+        },
+    );
+    let (left, right, dl, dr) = (left?, right?, dl?, dr?);
     let params = FogParams { beta, airlight };
     let fogged = fogsynth::fog_pair(
         &fogsynth::PairInput {
@@ -115,8 +124,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         a.seed,
     )
     .with_context(|| format!("fogging {} / {}", a.left.display(), a.right.display()))?;
-    write_image(&a.out_left, &fogged.left)?;
-    write_image(&a.out_right, &fogged.right)?;
+    let (wl, wr) = rayon::join(
+        || write_image(&a.out_left, &fogged.left),
+        || write_image(&a.out_right, &fogged.right),
+    );
+    wl?;
+    wr?;
     println!(
         "fogged pair: beta {beta} (visibility {:.1} m), right disparity {:?} -> {}, {}",
         fogsynth::params::visibility_from_beta(beta),

@@ -20,6 +20,8 @@ pub struct Options {
     pub folder_size: usize,
     /// Also time `benches/synth_numpy.py` (python3 with numpy and OpenCV).
     pub python: bool,
+    /// A fogbench binary to time as a whole process (`fog` on the pair, start to exit).
+    pub exe: Option<PathBuf>,
 }
 
 /// One timed pair: a sample folder under `datasets/samples` and the calibration it is fogged
@@ -83,15 +85,31 @@ pub fn run(base: &Path, o: &Options) -> Result<Report> {
             ms(t.total),
             format!("{:.0} %", 100.0 * t.fog / (t.decode + t.encode)),
         ];
+        let whole = match &o.exe {
+            Some(exe) => Some(whole_process(
+                exe,
+                s,
+                dense_refs,
+                case,
+                scratch.path(),
+                o.reps,
+            )?),
+            None => None,
+        };
+        row.push(whole.map_or_else(|| "-".into(), ms));
         if o.python {
             match python_pair(base, s, dense_refs, case, o.reps) {
-                Ok(py) => row.extend([ms(py), format!("{:.2}", t.total / py)]),
+                Ok(py) => row.extend([
+                    ms(py),
+                    format!("{:.2}", t.total / py),
+                    whole.map_or_else(|| "-".into(), |w| format!("{:.2}", w / py)),
+                ]),
                 Err(e) => {
                     report.warnings.push(format!(
                         "numpy + OpenCV comparison skipped: {}",
                         e.with_causes()
                     ));
-                    row.extend(["-".into(), "-".into()]);
+                    row.extend(["-".into(), "-".into(), "-".into()]);
                 }
             }
         }
@@ -116,13 +134,18 @@ pub fn run(base: &Path, o: &Options) -> Result<Report> {
         "encode ms",
         "total ms",
         "fog / (decode+encode)",
+        "whole process ms",
     ];
     if o.python {
-        header.extend(["numpy+OpenCV ms", "fogbench / numpy"]);
+        header.extend([
+            "numpy+OpenCV ms",
+            "fogbench / numpy",
+            "whole process / numpy",
+        ]);
     }
     report.tables.push(Table {
         caption: format!(
-            "Per stereo pair (median of {} runs; both views, PNG in, PNG out; KITTI from densified left and right disparity):",
+            "Per stereo pair (median of {} runs; both views, PNG in, PNG out; KITTI from densified left and right disparity; whole process: `fogbench fog` on the pair from start to exit, against the script's in-process time):",
             o.reps
         ),
         header: header.into_iter().map(String::from).collect(),
@@ -139,6 +162,54 @@ pub fn run(base: &Path, o: &Options) -> Result<Report> {
         rows: thr_rows,
     });
     Ok(report)
+}
+
+/// The median seconds of `exe fog` on the pair (β = 0.05, A = 0.9, as [`time_pair`]), start
+/// to exit: what a user running one pair waits for.
+fn whole_process(
+    exe: &Path,
+    s: &Sample,
+    dense: Option<(&Path, &Path)>,
+    case: &Case,
+    scratch: &Path,
+    reps: usize,
+) -> Result<f64> {
+    let (dl, dr) = match dense {
+        Some((l, r)) => (l.to_path_buf(), Some(r.to_path_buf())),
+        None => (
+            s.disp_left
+                .clone()
+                .ok_or_else(|| BenchError::NoGroundTruth {
+                    sample: s.id.clone(),
+                })?,
+            s.disp_right.clone(),
+        ),
+    };
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps {
+        let mut cmd = std::process::Command::new(exe);
+        cmd.arg("fog")
+            .arg("--left")
+            .arg(&s.left)
+            .arg("--right")
+            .arg(&s.right)
+            .arg("--disp-left")
+            .arg(&dl);
+        if let Some(dr) = &dr {
+            cmd.arg("--disp-right").arg(dr);
+        }
+        cmd.args(["--focal", &case.focal.to_string()])
+            .args(["--baseline", &case.baseline.to_string()])
+            .args(["--beta", "0.05", "--airlight", "0.9"])
+            .arg("--out-left")
+            .arg(scratch.join("whole_l.png"))
+            .arg("--out-right")
+            .arg(scratch.join("whole_r.png"));
+        let t0 = std::time::Instant::now();
+        run_script(cmd, exe)?;
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    Ok(crate::perf::median(&times))
 }
 
 /// The median seconds per pair of `benches/synth_numpy.py`.

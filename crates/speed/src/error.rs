@@ -63,7 +63,7 @@ pub enum BenchError {
     /// of what it printed there.
     #[error("{} failed ({status}): {stderr}", script.display())]
     ScriptFailed {
-        /// The script under `benches/`.
+        /// The script under `benches/`, or the fogbench binary timed as a whole process.
         script: PathBuf,
         /// Its exit status.
         status: ExitStatus,

@@ -31,6 +31,7 @@ fn synth_report_has_the_pair_and_throughput_tables() {
         reps: 1,
         folder_size: 1,
         python: false,
+        exe: None,
     };
     let r = speed::bench_synth::run(&base(), &o).unwrap();
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
@@ -55,6 +56,7 @@ fn a_missing_reference_script_is_a_warning_with_its_path() {
         reps: 1,
         folder_size: 1,
         python: true,
+        exe: None,
     };
     let r = speed::bench_synth::run(tmp.path(), &o).unwrap();
     assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);

@@ -53,25 +53,24 @@ fn wta(s: &[u16], uniqueness: u32) -> (usize, bool) {
     for (j, &v) in s[full * L..].iter().enumerate() {
         lane_add(&mut m1, &mut m2, &mut i1, j, (full * L + j) as u16, v);
     }
+    // The reductions are written lane-wise and branch-free so that they stay vector code (a
+    // per-lane `filter` compiles to 16 compare-and-branch steps, which cost more than the pass).
     let bv = m1.iter().copied().min().unwrap_or(u16::MAX);
-    let best = (0..L)
-        .filter(|&j| m1[j] == bv)
-        .map(|j| usize::from(i1[j]))
-        .min()
-        .unwrap_or(0);
+    let mut first = [u16::MAX; L];
+    for ((f, &m), &i) in first.iter_mut().zip(&m1).zip(&i1) {
+        *f = if m == bv { i } else { u16::MAX };
+    }
+    // Some lane holds bv, so this is a real index.
+    let best = usize::from(first.iter().copied().min().unwrap_or(0));
     if uniqueness == 0 {
         return (best, true);
     }
-    let far = (0..L)
-        .map(|j| {
-            if usize::from(i1[j]).abs_diff(best) > 1 {
-                m1[j]
-            } else {
-                m2[j]
-            }
-        })
-        .min()
-        .unwrap_or(u16::MAX);
+    let b16 = best as u16;
+    let mut away = [u16::MAX; L];
+    for (((a, &m), &n), &i) in away.iter_mut().zip(&m1).zip(&m2).zip(&i1) {
+        *a = if i.abs_diff(b16) > 1 { m } else { n };
+    }
+    let far = away.iter().copied().min().unwrap_or(u16::MAX);
     let unique = far == u16::MAX || u32::from(bv) * 100 <= u32::from(far) * (100 - uniqueness);
     (best, unique)
 }
