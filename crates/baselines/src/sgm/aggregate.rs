@@ -93,6 +93,59 @@ fn step_impl(
     m.into_iter().min().unwrap_or(u16::MAX)
 }
 
+/// One path's side of a step: the previous pixel's sums (D + 2 values with sentinels), their
+/// minimum, and the P2 between the two pixels.
+#[derive(Clone, Copy)]
+pub(super) struct Prior<'a> {
+    pub(super) prev: &'a [u16],
+    pub(super) min: u16,
+    pub(super) p2: u16,
+}
+
+/// Two paths' steps at one pixel in one pass over its costs: [`step_impl`] for `a` (writing
+/// `acc`) and for `b` (adding to it), with one load of the costs and one store of `acc`.
+/// Returns both minima.
+#[inline(always)]
+fn step2_impl(
+    cost: &[u8],
+    a: Prior,
+    b: Prior,
+    p1: u16,
+    out_a: &mut [u16],
+    out_b: &mut [u16],
+    acc: &mut [u16],
+) -> (u16, u16) {
+    let n = cost.len();
+    debug_assert_eq!(n % LANES, 0);
+    let (big_a, big_b) = (a.min.saturating_add(a.p2), b.min.saturating_add(b.p2));
+    let (mut ma, mut mb) = ([u16::MAX; LANES], [u16::MAX; LANES]);
+    let chunk =
+        |v: &[u16], at: usize| -> [u16; LANES] { v[at..at + LANES].try_into().expect("chunk") };
+    for c in 0..n / LANES {
+        let o = c * LANES;
+        let (lo_a, mid_a, hi_a) = (chunk(a.prev, o), chunk(a.prev, o + 1), chunk(a.prev, o + 2));
+        let (lo_b, mid_b, hi_b) = (chunk(b.prev, o), chunk(b.prev, o + 1), chunk(b.prev, o + 2));
+        let cc: &[u8; LANES] = cost[o..o + LANES].try_into().expect("chunk");
+        let (mut va, mut vb) = ([0u16; LANES], [0u16; LANES]);
+        for j in 0..LANES {
+            let nb = lo_a[j].min(hi_a[j]).saturating_add(p1);
+            va[j] = mid_a[j].min(nb).min(big_a) - a.min + u16::from(cc[j]);
+            let nb = lo_b[j].min(hi_b[j]).saturating_add(p1);
+            vb[j] = mid_b[j].min(nb).min(big_b) - b.min + u16::from(cc[j]);
+            ma[j] = ma[j].min(va[j]);
+            mb[j] = mb[j].min(vb[j]);
+        }
+        out_a[o + 1..o + 1 + LANES].copy_from_slice(&va);
+        out_b[o + 1..o + 1 + LANES].copy_from_slice(&vb);
+        let s: &mut [u16; LANES] = (&mut acc[o..o + LANES]).try_into().expect("chunk");
+        for j in 0..LANES {
+            s[j] = va[j].wrapping_add(vb[j]);
+        }
+    }
+    let min = |m: [u16; LANES]| m.into_iter().min().unwrap_or(u16::MAX);
+    (min(ma), min(mb))
+}
+
 /// The first pixel of a path: L = C.
 #[inline(always)]
 fn start_impl(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
@@ -127,6 +180,17 @@ pub(super) trait Kernels: Copy + Send + Sync {
         first: bool,
     ) -> u16;
     fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16;
+    /// Two paths' steps in one pass ([`step2_impl`]): `a` writes `acc`, `b` adds to it.
+    fn step2(
+        self,
+        cost: &[u8],
+        a: Prior,
+        b: Prior,
+        p1: u16,
+        out_a: &mut [u16],
+        out_b: &mut [u16],
+        acc: &mut [u16],
+    ) -> (u16, u16);
     /// Selects pixel `x` from its final sums `s` (its searchable disparities) and offers them
     /// to the right view ([`select_descending`]).
     fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32;
@@ -158,6 +222,19 @@ impl Kernels for Plain {
     fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
         select_descending(s, x, p, right)
     }
+    #[inline(never)]
+    fn step2(
+        self,
+        cost: &[u8],
+        a: Prior,
+        b: Prior,
+        p1: u16,
+        out_a: &mut [u16],
+        out_b: &mut [u16],
+        acc: &mut [u16],
+    ) -> (u16, u16) {
+        step2_impl(cost, a, b, p1, out_a, out_b, acc)
+    }
 }
 
 /// AVX2 kernels; only constructed after the CPU was found to support AVX2.
@@ -185,6 +262,20 @@ unsafe fn step_avx2(
 #[target_feature(enable = "avx2")]
 unsafe fn start_avx2(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
     start_impl(cost, out, acc, first)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn step2_avx2(
+    cost: &[u8],
+    a: Prior,
+    b: Prior,
+    p1: u16,
+    out_a: &mut [u16],
+    out_b: &mut [u16],
+    acc: &mut [u16],
+) -> (u16, u16) {
+    step2_impl(cost, a, b, p1, out_a, out_b, acc)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -219,6 +310,20 @@ impl Kernels for Avx2 {
     fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
         // SAFETY: as above.
         unsafe { select_avx2(s, x, p, right) }
+    }
+    #[inline(always)]
+    fn step2(
+        self,
+        cost: &[u8],
+        a: Prior,
+        b: Prior,
+        p1: u16,
+        out_a: &mut [u16],
+        out_b: &mut [u16],
+        acc: &mut [u16],
+    ) -> (u16, u16) {
+        // SAFETY: as above.
+        unsafe { step2_avx2(cost, a, b, p1, out_a, out_b, acc) }
     }
 }
 

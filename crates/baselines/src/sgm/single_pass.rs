@@ -9,7 +9,7 @@
 //! start [`WARM_UP`] rows above it (those rows are aggregated, not selected). Stripes follow
 //! from the image height alone, so the output is the same whatever the thread count.
 
-use super::aggregate::{Kernels, Path, PathState, Penalties, Plain};
+use super::aggregate::{Kernels, Path, PathState, Penalties, Plain, Prior};
 use super::cost::{CostKind, RowCost};
 use super::select::{RightView, SelectParams, searchable};
 use crate::census::census;
@@ -59,13 +59,40 @@ fn row<K: Kernels>(
         // Left to right, the first writer of the pixel's sums.
         let (lo, hi) = st.horizontal.split_at_mut(stride);
         let (prev, cur) = if x % 2 == 0 { (&*hi, lo) } else { (&*lo, hi) };
-        h_min = if x == 0 {
-            k.start(c, cur, a, true)
+        // The first downward path (vertical with 3 paths) steps with the horizontal one in one
+        // pass over the pixel's costs and sums, where both continue a path.
+        let first_down = st.down.first().and_then(|p| match p.path {
+            Path::Previous(dx) => {
+                let fx = x as isize + dx;
+                (x > 0 && !top && fx >= 0 && fx < w as isize).then_some(fx as usize)
+            }
+            Path::Horizontal => None,
+        });
+        let skip = if let Some(fx) = first_down {
+            let p = &mut st.down[0];
+            let h = Prior {
+                prev,
+                min: h_min,
+                p2: pen.p2_at(row_gray[x], row_gray[x - 1]),
+            };
+            let v = Prior {
+                prev: &p.prev[fx * stride..(fx + 1) * stride],
+                min: p.prev_min[fx],
+                p2: pen.p2_at(row_gray[x], gray[(y - 1) * w + fx]),
+            };
+            let out_v = &mut p.cur[x * stride..(x + 1) * stride];
+            (h_min, p.cur_min[x]) = k.step2(c, h, v, pen.p1, cur, out_v, a);
+            1
         } else {
-            let p2 = pen.p2_at(row_gray[x], row_gray[x - 1]);
-            k.step(c, prev, h_min, pen.p1, p2, cur, a, true)
+            h_min = if x == 0 {
+                k.start(c, cur, a, true)
+            } else {
+                let p2 = pen.p2_at(row_gray[x], row_gray[x - 1]);
+                k.step(c, prev, h_min, pen.p1, p2, cur, a, true)
+            };
+            0
         };
-        for p in st.down.iter_mut() {
+        for p in st.down.iter_mut().skip(skip) {
             let Path::Previous(dx) = p.path else {
                 continue;
             };
