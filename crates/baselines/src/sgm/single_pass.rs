@@ -32,6 +32,16 @@ type Selection<'a> = Option<(SelectParams, &'a mut RightView, &'a mut [f32])>;
 struct RowState {
     down: Vec<PathState>,
     horizontal: Vec<u16>,
+    /// One pixel's new sums of an in-place path, before they replace its previous ones.
+    scratch: Vec<u16>,
+}
+
+/// Whether a downward path from (x + dx, y − 1) can keep one row of sums, updated in place:
+/// scanning x upwards, a pixel reads x + dx ≥ x, which no earlier pixel of the row has
+/// overwritten. That halves the state of the vertical path (and of one diagonal with 5 paths),
+/// which keeps more of a row's working set in L2.
+fn in_place(dx: isize) -> bool {
+    dx >= 0
 }
 
 /// Aggregates row `y` (costs `cost`, W·D) into `acc` (written, not added to: no clearing), and
@@ -80,8 +90,14 @@ fn row<K: Kernels>(
                 min: p.prev_min[fx],
                 p2: pen.p2_at(row_gray[x], gray[(y - 1) * w + fx]),
             };
-            let out_v = &mut p.cur[x * stride..(x + 1) * stride];
-            (h_min, p.cur_min[x]) = k.step2(c, h, v, pen.p1, cur, out_v, a);
+            let out_v = if p.cur.is_empty() {
+                &mut st.scratch[..]
+            } else {
+                &mut p.cur[x * stride..(x + 1) * stride]
+            };
+            let (hm, vm) = k.step2(c, h, v, pen.p1, cur, out_v, a);
+            h_min = hm;
+            finish_down(p, &st.scratch, x, stride, vm);
             1
         } else {
             h_min = if x == 0 {
@@ -97,8 +113,12 @@ fn row<K: Kernels>(
                 continue;
             };
             let fx = x as isize + dx;
-            let out = &mut p.cur[x * stride..(x + 1) * stride];
-            p.cur_min[x] = if top || fx < 0 || fx >= w as isize {
+            let out = if p.cur.is_empty() {
+                &mut st.scratch[..]
+            } else {
+                &mut p.cur[x * stride..(x + 1) * stride]
+            };
+            let m = if top || fx < 0 || fx >= w as isize {
                 k.start(c, out, a, false)
             } else {
                 let fx = fx as usize;
@@ -114,9 +134,10 @@ fn row<K: Kernels>(
                     false,
                 )
             };
+            finish_down(p, &st.scratch, x, stride, m);
         }
     }
-    for p in st.down.iter_mut() {
+    for p in st.down.iter_mut().filter(|p| !p.cur.is_empty()) {
         std::mem::swap(&mut p.prev, &mut p.cur);
         std::mem::swap(&mut p.prev_min, &mut p.cur_min);
     }
@@ -144,6 +165,18 @@ fn row<K: Kernels>(
         && p.lr_max_diff >= 0.0
     {
         right.check(out, p);
+    }
+}
+
+/// Stores pixel `x`'s new minimum `m` of a downward path, and for an in-place path its new
+/// sums from `scratch` over the previous ones (sentinels untouched).
+#[inline(always)]
+fn finish_down(p: &mut PathState, scratch: &[u16], x: usize, stride: usize, m: u16) {
+    if p.cur.is_empty() {
+        p.prev[x * stride + 1..(x + 1) * stride - 1].copy_from_slice(&scratch[1..stride - 1]);
+        p.prev_min[x] = m;
+    } else {
+        p.cur_min[x] = m;
     }
 }
 
@@ -259,9 +292,17 @@ fn row_state(down: &[isize], w: usize, d: usize) -> RowState {
     RowState {
         down: down
             .iter()
-            .map(|&dx| PathState::new(Path::Previous(dx), w, d))
+            .map(|&dx| {
+                let mut p = PathState::new(Path::Previous(dx), w, d);
+                if in_place(dx) {
+                    p.cur = Vec::new();
+                    p.cur_min = Vec::new();
+                }
+                p
+            })
             .collect(),
         horizontal: vec![super::aggregate::FAR; 2 * (d + 2)],
+        scratch: vec![super::aggregate::FAR; d + 2],
     }
 }
 
