@@ -36,7 +36,8 @@ pub struct FfaConverter {
 pub enum Converter {
     /// [`ConverterKind::Paper`]: full-width convs, no bottleneck.
     Paper(PaperConverter),
-    /// [`ConverterKind::Ffa`]: attention through 1×1 bottlenecks narrowed by `converter_reduction`.
+    /// [`ConverterKind::Ffa`]: attention through 1×1 bottlenecks `C / converter_reduction`
+    /// channels wide (at least 1).
     Ffa(FfaConverter),
 }
 

@@ -40,7 +40,7 @@ pub enum CfdError {
     Detect {
         /// The `.pth` file.
         path: PathBuf,
-        /// The key or shape that did not fit.
+        /// The missing key, the unexpected shape, or why the detected configuration fails.
         #[source]
         source: DetectError,
     },
@@ -74,13 +74,14 @@ pub enum DetectError {
     /// A key every RAFT-Stereo state dict has is missing.
     #[error("no {key}: not a RAFT-Stereo state dict")]
     MissingKey {
-        /// Without the `module.` prefix that `DataParallel` checkpoints add.
+        /// The key (for `context_zqr_convs`, its prefix), without the `module.` prefix that
+        /// `DataParallel` checkpoints add.
         key: &'static str,
     },
     /// A mask head whose width no downsampling factor gives.
     #[error("mask head has {outputs} outputs: no known downsampling")]
     MaskHead {
-        /// Output channels of `update_block.mask.2` (9·f² for a factor f of 2, 4 or 8).
+        /// Output channels of `update_block.mask.2`: not 9·f² for any factor f of 2, 4 or 8.
         outputs: usize,
     },
     /// A motion encoder that sees another number of correlation planes than the defaults give.

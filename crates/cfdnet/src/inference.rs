@@ -26,11 +26,12 @@ pub fn detect_config(state: &BTreeMap<String, PthTensor>) -> Result<RaftStereoCo
     let mask = key("update_block.mask.2.weight").ok_or(DetectError::MissingKey {
         key: "update_block.mask.2.weight",
     })?;
-    let f2 = mask.shape[0] / 9;
+    // 9·f² outputs exactly: a width between two factors is no RAFT-Stereo mask head.
+    let f2 = (mask.shape[0] % 9 == 0).then_some(mask.shape[0] / 9);
     cfg.n_downsample = match f2 {
-        4 => 1,
-        16 => 2,
-        64 => 3,
+        Some(4) => 1,
+        Some(16) => 2,
+        Some(64) => 3,
         _ => {
             return Err(DetectError::MaskHead {
                 outputs: mask.shape[0],
@@ -245,7 +246,32 @@ impl Matcher for NetMatcher {
 
 #[cfg(test)]
 mod tests {
-    use super::padding;
+    use super::{DetectError, PthTensor, detect_config, padding};
+
+    #[test]
+    fn a_mask_head_between_two_factors_is_refused() {
+        // 9·4 = 36 outputs is factor 2; 37 and 40 are no factor (integer division took them
+        // for 2 before).
+        for (outputs, ok) in [(36, true), (37, false), (40, false), (144, true)] {
+            let mut state = std::collections::BTreeMap::new();
+            let t = |shape: Vec<usize>| PthTensor {
+                data: vec![0.0; shape.iter().product()],
+                shape,
+                dtype: "FloatStorage".into(),
+            };
+            state.insert(
+                "update_block.mask.2.weight".into(),
+                t(vec![outputs, 1, 1, 1]),
+            );
+            state.insert("context_zqr_convs.0.weight".into(), t(vec![3 * 8, 1, 1, 1]));
+            let r = detect_config(&state);
+            assert_eq!(
+                !matches!(r, Err(DetectError::MaskHead { .. })),
+                ok,
+                "{outputs} outputs: {r:?}"
+            );
+        }
+    }
 
     #[test]
     fn padding_matches_raft_stereo_input_padder() {

@@ -48,7 +48,7 @@ fn scalar(t: &Tensor<1>) -> f32 {
     t.clone().into_scalar()
 }
 
-/// EPE of the last iteration over the supervised pixels of the batch (every trained domain).
+/// A network error as the shared training loop reports it.
 fn net_error(e: CfdError) -> TrainError {
     TrainError::network(e)
 }

@@ -30,7 +30,8 @@ pub enum FogError {
     Fitted {
         /// `FILE` as given after `fitted:`.
         path: PathBuf,
-        /// What the file lacks (a column, any `ok` row) or where its CSV breaks.
+        /// Why: too large, a missing column, a field that is not a number, no `ok` row, or
+        /// broken CSV (with its line).
         reason: String,
     },
     /// A row of a `fitted:FILE` manifest that is not valid fog.

@@ -44,7 +44,7 @@ pub struct Row {
     pub out_right: String,
     /// Attenuation β in 1/m (1/scene unit).
     pub beta: String,
-    /// ln 20 / β in metres, rounded to the millimetre; `inf` for β = 0.
+    /// ln 20 / β in metres (or scene units), rounded to the millimetre; `inf` for β = 0.
     pub visibility_m: String,
     /// Red airlight, 0–1.
     pub airlight_r: String,
@@ -54,13 +54,15 @@ pub struct Row {
     pub airlight_b: String,
     /// The sky policy's text form (`infinite`, `clamp:D`, `nearest`).
     pub sky: String,
-    /// The plan's seed, from which with the sample id its fog was drawn.
+    /// The plan's seed, which with the sample id decides the sample's draw (under a parameter
+    /// list, only its noise salt).
     pub seed: String,
     /// [`FogOptions::describe`](crate::FogOptions::describe) of the run.
     pub options: String,
     /// `given` or `warped`: where the right view's depth came from.
     pub right_disparity: String,
-    /// Focal length the fog used, in pixels: the sample's own or the one the plan fixes.
+    /// Focal length the fog used, in pixels: the sample's own, or the one the plan or the
+    /// parameter list fixes.
     pub focal: String,
     /// Baseline the fog used, in metres (or the dataset's scene unit).
     pub baseline: String,

@@ -27,7 +27,8 @@ pub struct PairInput<'a> {
     pub disp_left: &'a DisparityMap,
     /// Right-view disparity; `None` forward-warps `disp_left` to the right view.
     pub disp_right: Option<&'a DisparityMap>,
-    /// Focal length, baseline, `doffs` and principal point turning both maps into depth.
+    /// Focal length, baseline and `doffs` turn both maps into depth; the principal point aims
+    /// the viewing rays (ray distance, height and noise profiles).
     pub calib: &'a Calibration,
 }
 

@@ -59,11 +59,13 @@ pub fn transmission_path(out: &Path, id: &str, left: bool) -> PathBuf {
 pub struct SynthReport {
     /// Samples fogged and written by this run.
     pub fogged: usize,
-    /// Samples whose outputs already matched the manifest (kept, not rewritten).
+    /// Samples whose recorded row (manifest or journal) still matched their settings, inputs
+    /// and output files (kept, not rewritten).
     pub skipped: usize,
     /// Samples left out because the parameter list does not name them.
     pub unlisted: usize,
-    /// (sample id, error message) of each sample that failed.
+    /// (sample id, error message) of each sample that failed; only with `keep_going`, since
+    /// otherwise the run returns the first error instead.
     pub failed: Vec<(String, String)>,
     /// Path of the manifest written under OUT.
     pub manifest: PathBuf,

@@ -18,8 +18,8 @@ const FAMILY: Family = Family {
     not_ours: "not a fogbench joint-network weight file (trained by `fogbench train` with network = \"sdnet\", \"ssmdnet\" or \"foggystereo\")",
 };
 
-/// What a joint-network file records besides the weights: configuration, step, seed, config
-/// hash.
+/// What a joint-network file records besides the weights: format, configuration, step, seed,
+/// config hash.
 pub type Meta = TrainedMeta<JointConfig>;
 /// A read joint-network file: its [`Meta`], the network built from it, and any optimizer state.
 pub type Loaded = netcore::family::Loaded<JointConfig, JointNet>;

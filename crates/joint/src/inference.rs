@@ -27,7 +27,7 @@ pub struct Estimate {
 pub struct JointMatcher {
     pub(crate) name: String,
     pub(crate) network: JointNet,
-    /// The configuration the network was built from (what its file records).
+    /// The configuration the network was built from (its file's, or the training run's).
     pub config: JointConfig,
     pub(crate) device: Device,
     pub(crate) path: PathBuf,

@@ -98,7 +98,8 @@ pub struct JointBatch {
     pub left: Tensor<4>,
     /// `[B, 3, H, W]` foggy right view, 0…1.
     pub right: Tensor<4>,
-    /// `[B, 3, H, W]` clean left view, 0…1 (the re-hazing and render terms' target).
+    /// `[B, 3, H, W]` clean left view, 0…1: re-hazed and compared with `left` (SDNet, SSMDNet);
+    /// the render terms' target (FoggyStereo).
     pub clean: Tensor<4>,
     /// `[B, 1, H, W]` left disparity, pixels.
     pub disp: Tensor<4>,
@@ -106,7 +107,7 @@ pub struct JointBatch {
     pub valid: Tensor<4>,
     /// `[B, 1, H, W]` left transmission of the rendered fog, 0…1.
     pub transmission: Tensor<4>,
-    /// `[B, 3]` RGB airlight of the rendered fog.
+    /// `[B, 3]` RGB airlight of the rendered fog, 0…1.
     pub airlight: Tensor<2>,
 }
 
@@ -191,8 +192,8 @@ impl Trainer {
         Ok(Trainer { run, network, loss })
     }
 
-    /// Trains from `start`; `stop_after` ends it after that many steps of this call, and
-    /// `on_step` sees every step's log.
+    /// Trains, fresh or resumed as `start` says; `stop_after` ends it after that many steps of
+    /// this call (without exporting the weights), and `on_step` sees every step's log.
     pub fn run(
         &self,
         start: Start,

@@ -53,7 +53,7 @@ impl DepthMetrics {
         ]
     }
 
-    /// The inverse of [`DepthMetrics::values`].
+    /// The inverse of [`DepthMetrics::values`], with the pixel count it leaves out.
     pub fn from_values(v: [f64; 11], pixels: usize) -> Self {
         DepthMetrics {
             rmse: v[0],

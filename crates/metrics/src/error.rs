@@ -14,7 +14,7 @@ pub enum MetricsError {
     UnknownProtocol {
         /// The name as given.
         name: String,
-        /// Every name that parses.
+        /// [`crate::Protocol::NAMES`]: the names that parse without a parameter.
         known: &'static [&'static str],
     },
     /// No prediction file for a sample, and missing ones are not allowed.
@@ -24,7 +24,7 @@ pub enum MetricsError {
     MissingPrediction {
         /// The sample without a prediction.
         id: String,
-        /// The file names tried.
+        /// The paths looked for, as a pattern (`DIR/<id>.{pfm,png,…}`).
         looked: String,
     },
     /// A prediction whose size is not its ground truth's.
@@ -32,7 +32,8 @@ pub enum MetricsError {
     WrongSize {
         /// The sample.
         id: String,
-        /// The prediction's file.
+        /// The prediction's file; just `prediction` when [`crate::Protocol::score`] finds the
+        /// mismatch in memory.
         path: PathBuf,
         /// Prediction width, pixels.
         pw: usize,
@@ -43,12 +44,13 @@ pub enum MetricsError {
         /// Ground-truth height, pixels.
         gh: usize,
     },
-    /// A protocol that needs data the sample lacks (a calibration, metric depth).
+    /// A protocol that needs data the sample lacks (ground-truth disparity, a calibration,
+    /// metric depth).
     #[error("sample {id}: protocol {protocol} needs {what}")]
     Needs {
         /// The sample.
         id: String,
-        /// The protocol's name.
+        /// The protocol's name; `any` for what every protocol needs (ground-truth disparity).
         protocol: String,
         /// What is missing, in words.
         what: String,
@@ -66,7 +68,7 @@ pub enum MetricsError {
     /// A fog estimate whose map is not the size of the fog it is scored against.
     #[error("{what}: the estimate is {ew}x{eh} but the truth is {tw}x{th}")]
     EstimateSize {
-        /// Which estimate (the sample and file).
+        /// The caller's name for the pair (the suite passes `sample ID`).
         what: String,
         /// Estimate width, pixels.
         ew: usize,
@@ -80,10 +82,11 @@ pub enum MetricsError {
     /// A colour map name that is none of `kitti`, `turbo`, `magma`, `jet`.
     #[error("unknown colour map {0:?} (kitti, turbo, magma, jet)")]
     UnknownColormap(String),
-    /// No sample to score, every prediction missing, or no valid ground-truth pixel left.
+    /// Nothing to score: no sample, every prediction missing, no valid pixel left, or images
+    /// that image quality cannot compare (sizes differ, empty, under 11×11 for SSIM).
     #[error("nothing to evaluate: {0}")]
     Empty(String),
 }
 
-/// This crate's results.
+/// This crate's results, failing with [`MetricsError`].
 pub type Result<T, E = MetricsError> = std::result::Result<T, E>;

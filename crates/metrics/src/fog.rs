@@ -9,7 +9,7 @@ use stereo_io::DisparityMap;
 /// One image's transmission errors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TransmissionErrors {
-    /// Mean absolute error of the transmission (unitless, in [0, 1]).
+    /// Mean absolute error of the transmission (unitless; T itself lies in [0, 1]).
     pub mae: f64,
     /// Root-mean-square error of the transmission.
     pub rmse: f64,
@@ -70,7 +70,8 @@ pub struct FogMeans {
     pub transmission_mae: f64,
     /// The same for the transmission RMSE.
     pub transmission_rmse: f64,
-    /// The same for the airlight's mean absolute error (linear RGB in [0, 1]).
+    /// The same for the airlight's error ([`airlight_error`], channels on the 0–1 scale the
+    /// fog was rendered with).
     pub airlight: f64,
     /// Images added.
     pub samples: usize,

@@ -15,7 +15,7 @@ pub enum Unit {
     Metres,
     /// A share of the evaluated pixels (bad-τ, D1, P1, δ, density): shown in percent.
     Rate,
-    /// A ratio without unit (SRD, log RMSE, ARD, SILog).
+    /// Relative or log errors (log RMSE, ARD, SILog), and SRD, which is strictly in metres.
     Ratio,
 }
 
@@ -96,7 +96,8 @@ impl MetricInfo {
         )
     }
 
-    /// KITTI's outlier rate: |e| > 3 px and > 5 % of the ground truth.
+    /// KITTI's outlier rate: |e| > 3 px and > 5 % of the ground truth (RAFT-Stereo's KITTI
+    /// `d1` is |e| > 3 px alone).
     pub(crate) fn d1(region: &str) -> Self {
         Self::new("d1", "D1", region, Unit::Rate, Better::Lower)
     }

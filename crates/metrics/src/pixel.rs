@@ -30,7 +30,8 @@ impl Accum {
         }
     }
 
-    /// Adds one pixel (the prediction as [`scored`] reads it) against `thresholds`.
+    /// Adds one pixel against `thresholds`; `pred` is taken as given, so pass it through
+    /// [`scored`] first, as [`accumulate`] does.
     #[inline]
     pub fn add(&mut self, pred: f32, gt: f32, thresholds: &[f32]) {
         let e = (pred - gt).abs();

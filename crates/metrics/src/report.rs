@@ -12,7 +12,7 @@ pub struct EvalReport {
     pub protocol: String,
     /// The aggregate metrics, keyed and ordered as the protocol declares them.
     pub summary: Vec<(String, f64)>,
-    /// Every scored sample, in id order.
+    /// Every scored sample, in the order scored: the ids' order for [`crate::evaluate`].
     pub per_sample: Vec<Scored>,
     /// Samples skipped because their prediction was missing (`--allow-missing`).
     pub missing: Vec<String>,
@@ -126,7 +126,7 @@ impl EvalReport {
     }
 
     /// What `key` means in this report (its label, unit, scale and direction), as its protocol
-    /// declared it.
+    /// declared it; else as any protocol declares it, else [`MetricInfo::undeclared`].
     pub fn info(&self, key: &str) -> MetricInfo {
         self.info
             .iter()

@@ -7,7 +7,7 @@ use stereo_io::{Calibration, DisparityMap};
 pub struct EvalSample {
     /// The sample's id in its dataset (`000046_10`, `TEST/A/0000/0006`).
     pub id: String,
-    /// The prediction: left-view disparity in pixels, or depth when `pred_is_depth`.
+    /// The prediction: left-view disparity in pixels, or depth in metres when `pred_is_depth`.
     pub pred: DisparityMap,
     /// All-pixels ground truth (KITTI `disp_occ`, Middlebury `disp0GT`, SceneFlow, …).
     pub gt: DisparityMap,

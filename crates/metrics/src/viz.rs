@@ -7,11 +7,11 @@
 pub enum Colormap {
     /// The KITTI devkit's `writeFalseColors`.
     Kitti,
-    /// Google's Turbo.
+    /// Google's Turbo, from 17 samples of matplotlib's table, interpolated linearly.
     Turbo,
-    /// matplotlib's magma.
+    /// matplotlib's magma, from 17 samples, interpolated linearly.
     Magma,
-    /// MATLAB's jet.
+    /// jet (matplotlib's, after MATLAB's), from 17 samples, interpolated linearly.
     Jet,
 }
 

@@ -15,7 +15,8 @@ pub struct ChannelAttention {
 }
 
 impl ChannelAttention {
-    /// `reduction`: 8 in the blocks; the fusion of the groups uses its own (dim·3 → dim/16).
+    /// `hidden` channels between the two 1×1 convs: C/8 in the blocks; the fusion of the groups
+    /// uses its own (dim·3 → dim/16).
     pub fn new(channels: usize, hidden: usize, device: &Device) -> Self {
         ChannelAttention {
             down: Conv::new([channels, hidden], 1, 1, None, device),

@@ -27,7 +27,8 @@ use std::sync::atomic::{AtomicU8, Ordering};
 /// transforms, not the products, dominate.
 pub const WINOGRAD_MIN_CHANNELS: usize = 16;
 
-/// Which convolution inference on the CPU uses for the 3×3 stride-1 layers.
+/// Which convolution the CPU uses for the 3×3 stride-1 layers, in inference and training (both
+/// gradients).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CpuConv {
     /// burn-flex's own conv2d (im2col and a matrix product).

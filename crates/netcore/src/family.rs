@@ -67,7 +67,7 @@ impl ConfigError {
 
 /// A file family: what its files start with and say when they are not ours.
 pub struct Family {
-    /// The first 16 bytes of every file of the family (`FOGBENCH-DEHAZE\n`).
+    /// The first 16 bytes of every file of the family (`FOGBENCH-DEHAZE\n`, `FOGBENCH-JOINT\n\n`).
     pub magic: &'static [u8; 16],
     /// The newest format this build writes and reads.
     pub format: u32,
@@ -98,7 +98,7 @@ pub struct Loaded<N, M> {
     pub meta: TrainedMeta<N>,
     /// Built from `meta.network`, with the file's weights applied.
     pub network: M,
-    /// `None` for exported weights, saved without an optimizer state.
+    /// `None` for a file saved without one: exported weights and the best-validation copy.
     pub optimizer: Option<OptimizerRecord>,
 }
 

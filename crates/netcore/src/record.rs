@@ -384,7 +384,7 @@ pub fn save<M: Module>(
 pub struct Sections<'a> {
     /// The JSON metadata, as written.
     pub meta: &'a [u8],
-    /// For [`decode_weights`].
+    /// The weights section as [`encode_weights`] wrote it; parse it with [`decode_weights`].
     pub weights: &'a [u8],
     pub(crate) optimizer: &'a [u8],
     /// Everything before the trailer (what the checksum covers).

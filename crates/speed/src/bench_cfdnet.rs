@@ -23,7 +23,8 @@ pub struct PyTorch {
 /// What `bench-cfdnet` measures (sizes are height × width).
 #[derive(Clone, Debug)]
 pub struct Options {
-    /// CFDNet / RAFT-Stereo preset names (default [`DEFAULT_PRESETS`]), one row pair each.
+    /// CFDNet / RAFT-Stereo preset names (default [`DEFAULT_PRESETS`]), each an inference row
+    /// and a train-step row.
     pub presets: Vec<String>,
     /// Inference input (batch 1).
     pub infer_size: (usize, usize),

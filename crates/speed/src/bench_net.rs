@@ -31,7 +31,8 @@ pub struct Options {
     pub model: String,
     /// Left and right images (none: [`default_pairs`]).
     pub pairs: Vec<(PathBuf, PathBuf)>,
-    /// Recurrent iterations, one row per value and pair.
+    /// Recurrent iterations, each substituted for `{iters}` in `model`; one row per value and
+    /// pair.
     pub iters: Vec<usize>,
     /// Timed runs after one warm-up.
     pub reps: usize,

@@ -32,7 +32,7 @@ pub const DEFAULT_MODELS: [&str; 5] = ["sgm", "sgm:paths=4", "sgm:paths=5", "sgm
 
 /// One sample folder under `datasets/samples`.
 pub(crate) struct Case {
-    /// The row label.
+    /// The `pair` cell of its rows.
     pub name: &'static str,
     /// The folder under `datasets/samples`; it also picks the scoring protocol.
     pub root: &'static str,

@@ -31,7 +31,7 @@ pub struct Case {
     pub(crate) root: &'static str,
     /// Focal length in pixels.
     pub(crate) focal: f64,
-    /// Baseline in metres.
+    /// Baseline in metres (for SceneFlow, the DSSMD fog lists' convention).
     pub(crate) baseline: f64,
 }
 

@@ -11,7 +11,8 @@ pub enum BenchError {
     /// A sample, image or disparity that could not be read or written.
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
-    /// Fog that could not be synthesised (bench-sgm's foggy inputs, bench-synth).
+    /// Fog that could not be synthesised, or GT that could not be densified for it (bench-sgm's
+    /// foggy inputs, bench-synth).
     #[error(transparent)]
     Fog(#[from] fogsynth::FogError),
     /// A model that could not produce a disparity.
@@ -20,7 +21,7 @@ pub enum BenchError {
     /// A model spec that does not build.
     #[error(transparent)]
     Models(#[from] models::ModelsError),
-    /// A protocol that does not parse, or a frame it cannot score.
+    /// A protocol that does not parse, or a frame it cannot read or score.
     #[error(transparent)]
     Metrics(#[from] metrics::MetricsError),
     /// The burn device of a network (`cpu`) could not be opened.
@@ -32,7 +33,7 @@ pub enum BenchError {
     /// A file or folder of the experiment (copies, scratch output) could not be made.
     #[error("{}", path.display())]
     File {
-        /// The file or folder written (or, for a copy, read).
+        /// The folder being made, the source of a failed copy, or bench-synth's scratch folder.
         path: PathBuf,
         /// The operating system's error.
         #[source]
@@ -112,7 +113,7 @@ pub enum BenchError {
     /// An input size the network cannot take.
     #[error("size {h}x{w}: {network} needs multiples of {multiple}")]
     Size {
-        /// The preset's name.
+        /// The CFDNet preset, or the joint architecture's name (`sdnet`, `foggystereo`, …).
         network: String,
         /// Height asked for, in pixels.
         h: usize,
@@ -124,27 +125,27 @@ pub enum BenchError {
     /// A network configuration its network cannot build (its own validation's error).
     #[error("{network}: {source}")]
     InvalidConfig {
-        /// The preset, or the architecture's name (`ffa-net`, `aod-net`).
+        /// The dehaze preset (bench-dehaze), or the architecture's name (`ffa-net`, `sdnet`, …).
         network: String,
-        /// The dehazer configuration's validation error.
+        /// The configuration's validation error (dehazer or joint network).
         #[source]
         source: dehaze::ConfigError,
     },
     /// A joint network's training setup that cannot be used (its `[loss]` table).
     #[error("{network}: {source}")]
     Joint {
-        /// The configuration's name.
+        /// The architecture's name (`sdnet`, `ssmdnet`, `foggystereo`).
         network: String,
-        /// The joint crate's error.
+        /// Why the default (empty) `[loss]` table was refused.
         #[source]
         source: Box<joint::JointError>,
     },
     /// A training step whose loss could not be computed (the network's own error).
     #[error("{network}: training step: {source}")]
     Loss {
-        /// The configuration's name.
+        /// The architecture's name (`sdnet`, `ssmdnet`, `foggystereo`).
         network: String,
-        /// The joint crate's error.
+        /// The loss computation's error.
         #[source]
         source: Box<joint::JointError>,
     },

@@ -11,7 +11,8 @@ pub struct Table {
     pub caption: String,
     /// Column titles.
     pub header: Vec<String>,
-    /// Cells, each row as long as the header.
+    /// Cells in the header's column order; a row whose reference run failed may be shorter
+    /// (bench-net's `PyTorch failed` cell).
     pub rows: Vec<Vec<String>>,
 }
 

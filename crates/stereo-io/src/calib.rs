@@ -25,8 +25,7 @@ pub struct Calibration {
 }
 
 impl Calibration {
-    /// A calibration whose principal point is unknown (NaN): focal in pixels, baseline in
-    /// metres, `doffs` in pixels, `source` saying where they came from.
+    /// A calibration with an unknown principal point (`cx`, `cy` NaN); units as the fields say.
     pub fn new(focal: f64, baseline: f64, doffs: f64, source: impl Into<String>) -> Self {
         Calibration {
             focal,

@@ -9,7 +9,7 @@ const TOML: &str = include_str!("../../../datasets/layouts.toml");
 /// One layout's table in `datasets/layouts.toml`; a key the table lacks is `None`.
 #[derive(Clone, Debug, Default, PartialEq, serde::Deserialize)]
 pub struct Descriptor {
-    /// The dataset and its folder tree, for people.
+    /// A short human-readable name of the dataset (`KITTI Stereo 2015`).
     pub description: String,
     /// Largest disparity in pixels, bounding matching and the metrics' masks.
     pub max_disp: Option<usize>,
@@ -17,7 +17,7 @@ pub struct Descriptor {
     pub camera_height: Option<f64>,
     /// Camera pitch in degrees, positive looking down.
     pub pitch: Option<f64>,
-    /// Metric protocol `fogbench eval` uses unless told otherwise.
+    /// Metric protocol `fogbench eval` and `fogbench bench` use unless told otherwise.
     pub protocol: Option<String>,
     /// Fog preset of the paper's protocol for this dataset.
     pub preset: Option<String>,

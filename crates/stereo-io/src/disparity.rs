@@ -112,7 +112,8 @@ pub enum DispFormat {
     },
     /// NumPy `.npy`, float32 written (float64, uint8, uint16 read too), NaN invalid.
     Npy,
-    /// OpenEXR float32 channel `Z`, NaN invalid.
+    /// OpenEXR float32, written as channel `Z` (read from `Z`, `Y`, `R`, `disparity` or the only
+    /// channel); NaN or ±inf invalid.
     Exr,
 }
 

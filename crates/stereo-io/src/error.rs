@@ -39,7 +39,7 @@ pub enum IoError {
         #[source]
         source: image::ImageError,
     },
-    /// A malformed PFM file (header, size, truncated data).
+    /// A malformed PFM file (header, size, data length).
     #[error("{path}: bad PFM file: {reason}")]
     Pfm {
         /// The PFM file.
@@ -126,7 +126,7 @@ pub enum IoError {
         b_h: usize,
     },
     /// A dataset root that cannot be enumerated (not a folder, no layout found, duplicate ids, an
-    /// unknown pass) or a split that selects nothing.
+    /// unknown pass), or a split that does not parse or selects nothing.
     #[error("{root}: {reason}")]
     Dataset {
         /// The dataset's root folder.
@@ -140,7 +140,7 @@ pub enum IoError {
         /// The output path as given.
         path: PathBuf,
     },
-    /// A request this process cannot serve, such as a buffer larger than the free memory.
+    /// A buffer larger than the memory this process can still get (`memory::ensure_fits`).
     #[error("{path}: {reason}")]
     Invalid {
         /// What made the request: a file, or a label such as `left`.
@@ -152,7 +152,7 @@ pub enum IoError {
     /// silently produce nothing from it.
     #[error("{path}: ground truth has no valid pixel ({width}x{height}, all invalid)")]
     NoValidPixels {
-        /// The ground-truth file.
+        /// The ground-truth file: a disparity map, a depth `.npz`, or a densified map.
         path: PathBuf,
         /// Map width in pixels.
         width: usize,
@@ -172,8 +172,8 @@ pub enum ParseError {
         /// Every layout name, comma-separated.
         known: String,
     },
-    /// A disparity format name that is none of `pfm`, `kitti`, `png16:S`, `mb2006:S`, `npy`,
-    /// `exr` (the text given).
+    /// A disparity format name that is none of `pfm`, `kitti` (or `png`), `png16:S`, `mb2006:S`,
+    /// `npy`, `exr` (the text given).
     #[error("unknown disparity format {0:?} (pfm, kitti, png16:SCALE, mb2006:SCALE, npy, exr)")]
     UnknownDispFormat(String),
     /// `png16:S` whose scale is not a positive number (the text given).

@@ -31,13 +31,13 @@ pub struct BenchConfig {
     /// The `[[model]]` tables: at least one, labels unique; one table row each (per seed).
     #[serde(default, rename = "model")]
     pub models: Vec<ModelEntry>,
-    /// `[tables]`.
+    /// `[tables]`: the ablation table's rows.
     #[serde(default)]
     pub tables: TablesConfig,
-    /// `[figures]`.
+    /// `[figures]`: the qualitative grids and the robustness curves.
     #[serde(default)]
     pub figures: FiguresConfig,
-    /// `[output]`.
+    /// `[output]`: whether the predictions are copied into the results folder.
     #[serde(default)]
     pub output: OutputConfig,
 }
@@ -101,7 +101,7 @@ pub struct FlyingShapesEntry {
     /// Generator seed (the scenes), not the fog seed.
     #[serde(default)]
     pub seed: u64,
-    /// Largest disparity of an object in pixels (default: the generator's for the width).
+    /// Largest disparity of an object in pixels (default: the generator's, width / 5).
     #[serde(default)]
     pub max_disp: Option<f64>,
 }
@@ -178,7 +178,7 @@ pub struct TrainEntry {
     pub seeds: Vec<u64>,
 }
 
-/// `[tables]`: tables besides the per-dataset ones.
+/// `[tables]`: the models the ablation table shows; the other tables need no settings.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TablesConfig {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 /// Why a run stopped, or why one prediction, score or figure failed (then kept as text in its
-/// cell).
+/// cell, or in the report for a figure).
 #[derive(Debug, thiserror::Error)]
 pub enum SuiteError {
     /// A benchmark config file that cannot be read.
@@ -93,10 +93,11 @@ pub enum SuiteError {
     /// A sample, image or disparity that could not be read or written.
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
-    /// A results folder that cannot be made, or a prediction that cannot be copied into it.
+    /// A results folder that cannot be made, or a cached prediction that cannot be read to copy
+    /// it there.
     #[error("cannot write {path}: {reason}")]
     Write {
-        /// The folder, or the prediction file being copied.
+        /// The results folder, or the cached prediction file being copied.
         path: PathBuf,
         /// The operating system's error, in words.
         reason: String,

@@ -39,8 +39,8 @@ pub struct ModelInfo {
     /// The config entry this row is one training seed of.
     pub group: Option<String>,
     pub(crate) spec: String,
-    /// Name, parameters and the hash of every file the spec names: what its predictions are
-    /// cached under.
+    /// Name, parameters and the hash of every file the spec names; with the input images'
+    /// hashes and `max_disp`, the key its predictions are cached under.
     pub identity: String,
     /// Why the model did not build (its error with causes); None when it built.
     pub build_error: Option<String>,
@@ -245,7 +245,7 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
 /// What one shard did.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ShardReport {
-    /// Predictions computed, found in the cache, and failed.
+    /// Predictions computed by this shard (not found in the cache).
     pub computed: usize,
     /// Predictions already in the cache.
     pub cached: usize,

@@ -13,8 +13,8 @@ pub type Col = (usize, usize);
 pub struct Table {
     pub(crate) kind: &'static str,
     pub(crate) title: String,
-    /// Position of its dataset in the run (the first recorded visibility for a
-    /// real-visibility table).
+    /// Position of its dataset in the run (for a real-visibility table, the dataset with the
+    /// lowest recorded visibility).
     pub dataset: usize,
     /// Column groups: (dataset, condition) → metric keys. Most tables hold one dataset; the
     /// real-visibility table one dataset per recorded visibility.
@@ -74,7 +74,8 @@ pub(crate) fn stat(r: &Results, col: Col, row: &Row, key: &str) -> Stat {
     }
 }
 
-/// What `key` means (label, unit, direction), as the protocols that report it declare it.
+/// What `key` means (label, unit, direction), as the protocols that report it declare it; a key
+/// none declares is shown under its own name, unitless, lower better.
 fn info(key: &str) -> metrics::MetricInfo {
     metrics::MetricInfo::lookup(key).unwrap_or_else(|| metrics::MetricInfo::undeclared(key))
 }

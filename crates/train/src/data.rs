@@ -32,14 +32,15 @@ pub struct DataConfig {
     /// FlyingShapes: scene height in pixels (default 128).
     #[serde(default = "default_height")]
     pub height: usize,
-    /// FlyingShapes: seed of the scenes; for `[validate.data]` also of the held-out fog.
+    /// FlyingShapes: seed of the scenes; under `[validate.data]` also the seed of the held-out
+    /// fog, whatever the source.
     #[serde(default)]
     pub seed: u64,
     /// FlyingShapes: scene `i` takes size `sizes[i % len]` (`[width, height]` each) instead of
     /// `width × height`. Disparities scale with the width (up to W/5), so a network meant for
     /// large images must see large scenes too.
     pub sizes: Option<Vec<[usize; 2]>>,
-    /// Datasets: root folder (relative to the config file's folder).
+    /// Datasets: root folder; a relative path resolves against the config file's folder.
     pub root: Option<PathBuf>,
     /// Datasets: layout name; detected from `root` when absent.
     pub layout: Option<String>,

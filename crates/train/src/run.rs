@@ -214,7 +214,8 @@ impl Run {
         }
     }
 
-    /// The resumable checkpoint: weights and optimizer state, every `checkpoint_every` steps.
+    /// The resumable checkpoint: weights and optimizer state, every `checkpoint_every` steps
+    /// and at the last step of each invocation.
     pub fn checkpoint_path(&self) -> PathBuf {
         self.out.join("checkpoint.cfd")
     }

@@ -33,7 +33,7 @@ pub enum AirlightTarget {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FoggyLossConfig {
-    /// The L1 disparity term.
+    /// Weight of the L1 disparity term (over the supervised pixels).
     #[serde(default = "one")]
     pub disparity: f32,
     /// The RGB render term.
@@ -42,10 +42,10 @@ pub struct FoggyLossConfig {
     /// The grey render term.
     #[serde(default = "one")]
     pub render_grey: f32,
-    /// The L1 airlight term.
+    /// Weight of the L1 airlight term.
     #[serde(default = "one")]
     pub airlight: f32,
-    /// What the airlight term compares with (by default the far pixels, as the paper).
+    /// What the airlight term compares with (by default the far pixels, as in the paper).
     #[serde(default = "far_pixels")]
     pub airlight_target: AirlightTarget,
     /// Pixels whose true disparity is below this are "far" (the paper: 1.5).

@@ -203,7 +203,7 @@ impl Protocol {
     }
 
     /// Every metric the protocol reports, in report order, as its module declares them. A
-    /// region the data lacks (KITTI's noc without `disp_noc`) is declared but absent.
+    /// region the data lacks (KITTI 2015's noc without `disp_noc`) is declared but absent.
     pub fn metrics(&self) -> Vec<MetricInfo> {
         match self {
             Protocol::SceneFlow | Protocol::All { .. } => sceneflow::pooled_declared(),

@@ -163,7 +163,7 @@ fn decode_checked(
     Ok(NpyArray { shape: dims, data })
 }
 
-/// Decodes a 2-D `.npy` (`path` only names errors).
+/// Decodes a `.npy` map of shape (H, W), (1, H, W) or (H, W, 1) (`path` only names errors).
 pub(crate) fn decode(path: &Path, bytes: &[u8]) -> Result<Npy> {
     let two_d = |d: &[usize]| {
         let ok = d.len() == 2 || (d.len() == 3 && (d[0] == 1 || d[2] == 1));
@@ -196,7 +196,7 @@ pub(crate) fn decode(path: &Path, bytes: &[u8]) -> Result<Npy> {
     })
 }
 
-/// Reads a 2-D `.npy` file.
+/// Reads a `.npy` map file, shaped as [`decode`] takes.
 pub(crate) fn read(path: &Path) -> Result<Npy> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
     decode(path, &bytes)
