@@ -174,7 +174,15 @@ pub fn run(base: &Path, o: &Options, child: &dyn Fn() -> Command) -> Result<Tabl
                     format!("{:.2}×", ours.peak_rss_mb / t.peak_rss_mb),
                     diff.map_or_else(|| "-".into(), |d| format!("{d:.1e}")),
                 ]),
-                Some(Err(e)) => row.push(format!("PyTorch failed: {}", e.with_causes())),
+                // The reason in the first PyTorch column, the other four empty: rows stay as
+                // long as the header.
+                Some(Err(e)) => row.extend([
+                    format!("PyTorch failed: {}", e.with_causes()),
+                    "-".into(),
+                    "-".into(),
+                    "-".into(),
+                    "-".into(),
+                ]),
                 None => {}
             }
             rows.push(row);

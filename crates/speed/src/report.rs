@@ -11,8 +11,8 @@ pub struct Table {
     pub caption: String,
     /// Column titles.
     pub header: Vec<String>,
-    /// Cells in the header's column order; a row whose reference run failed may be shorter
-    /// (bench-net's `PyTorch failed` cell).
+    /// Cells in the header's column order, as many as the header has (a failed reference run
+    /// fills its columns with its reason and `-`).
     pub rows: Vec<Vec<String>>,
 }
 

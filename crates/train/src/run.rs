@@ -452,8 +452,14 @@ impl Run {
                                 .map(std::string::ToString::to_string)
                         })
                         .unwrap_or_else(|| "unknown panic".into());
+                    // The devices the step ran on: the `devices` list when given.
+                    let on = if self.cfg.devices.is_empty() {
+                        self.cfg.device.as_str().to_string()
+                    } else {
+                        self.cfg.devices.join(", ")
+                    };
                     return Err(TrainError::Device(
-                        self.cfg.device.as_str().into(),
+                        on,
                         format!("the backend failed in training step {}: {why}", step + 1),
                     ));
                 }
