@@ -163,13 +163,48 @@ fn start_impl(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16
     m.into_iter().min().unwrap_or(u16::MAX)
 }
 
-/// The per-pixel kernels, compiled once per instruction set. They are separate (not inlined)
-/// functions on purpose: as function arguments the slices keep their no-alias guarantee, which
-/// is what lets the loops vectorise.
-#[allow(clippy::too_many_arguments)]
-pub(super) trait Kernels: Copy + Send + Sync {
+/// Declares the per-pixel kernels once and compiles them once per instruction set: the
+/// [`Kernels`] trait, its plain implementation and, on x86-64, its AVX2 one (each method a
+/// `#[target_feature]` function). They are separate (not inlined) functions on purpose: as
+/// function arguments the slices keep their no-alias guarantee, which is what lets the loops
+/// vectorise.
+macro_rules! kernels {
+    ($($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $imp:ident;)*) => {
+        #[allow(clippy::too_many_arguments)]
+        pub(super) trait Kernels: Copy + Send + Sync {
+            $($(#[$doc])* fn $name(self, $($arg: $ty),*) -> $ret;)*
+        }
+
+        impl Kernels for Plain {
+            $(
+                #[inline(never)]
+                fn $name(self, $($arg: $ty),*) -> $ret {
+                    $imp($($arg),*)
+                }
+            )*
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        impl Kernels for Avx2 {
+            $(
+                #[inline(always)]
+                fn $name(self, $($arg: $ty),*) -> $ret {
+                    #[target_feature(enable = "avx2")]
+                    #[allow(clippy::too_many_arguments)]
+                    unsafe fn avx2($($arg: $ty),*) -> $ret {
+                        $imp($($arg),*)
+                    }
+                    // SAFETY: an `Avx2` value exists only when the CPU supports AVX2.
+                    unsafe { avx2($($arg),*) }
+                }
+            )*
+        }
+    };
+}
+
+kernels! {
+    /// One path step ([`step_impl`]).
     fn step(
-        self,
         cost: &[u8],
         prev: &[u16],
         prev_min: u16,
@@ -178,11 +213,11 @@ pub(super) trait Kernels: Copy + Send + Sync {
         out: &mut [u16],
         acc: &mut [u16],
         first: bool,
-    ) -> u16;
-    fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16;
+    ) -> u16 = step_impl;
+    /// A path's first pixel ([`start_impl`]).
+    fn start(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 = start_impl;
     /// Two paths' steps in one pass ([`step2_impl`]): `a` writes `acc`, `b` adds to it.
     fn step2(
-        self,
         cost: &[u8],
         a: Prior,
         b: Prior,
@@ -190,142 +225,20 @@ pub(super) trait Kernels: Copy + Send + Sync {
         out_a: &mut [u16],
         out_b: &mut [u16],
         acc: &mut [u16],
-    ) -> (u16, u16);
+    ) -> (u16, u16) = step2_impl;
     /// Selects pixel `x` from its final sums `s` (its searchable disparities) and offers them
     /// to the right view ([`select_descending`]).
-    fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32;
+    fn select(s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 = select_descending;
 }
 
+/// The kernels as the compiler builds them for any CPU.
 #[derive(Clone, Copy)]
 pub(super) struct Plain;
-
-impl Kernels for Plain {
-    #[inline(never)]
-    fn step(
-        self,
-        cost: &[u8],
-        prev: &[u16],
-        prev_min: u16,
-        p1: u16,
-        p2: u16,
-        out: &mut [u16],
-        acc: &mut [u16],
-        first: bool,
-    ) -> u16 {
-        step_impl(cost, prev, prev_min, p1, p2, out, acc, first)
-    }
-    #[inline(never)]
-    fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
-        start_impl(cost, out, acc, first)
-    }
-    #[inline(never)]
-    fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
-        select_descending(s, x, p, right)
-    }
-    #[inline(never)]
-    fn step2(
-        self,
-        cost: &[u8],
-        a: Prior,
-        b: Prior,
-        p1: u16,
-        out_a: &mut [u16],
-        out_b: &mut [u16],
-        acc: &mut [u16],
-    ) -> (u16, u16) {
-        step2_impl(cost, a, b, p1, out_a, out_b, acc)
-    }
-}
 
 /// AVX2 kernels; only constructed after the CPU was found to support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(super) struct Avx2(pub(super) ());
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn step_avx2(
-    cost: &[u8],
-    prev: &[u16],
-    prev_min: u16,
-    p1: u16,
-    p2: u16,
-    out: &mut [u16],
-    acc: &mut [u16],
-    first: bool,
-) -> u16 {
-    step_impl(cost, prev, prev_min, p1, p2, out, acc, first)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn start_avx2(cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
-    start_impl(cost, out, acc, first)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn step2_avx2(
-    cost: &[u8],
-    a: Prior,
-    b: Prior,
-    p1: u16,
-    out_a: &mut [u16],
-    out_b: &mut [u16],
-    acc: &mut [u16],
-) -> (u16, u16) {
-    step2_impl(cost, a, b, p1, out_a, out_b, acc)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn select_avx2(s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
-    select_descending(s, x, p, right)
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Kernels for Avx2 {
-    #[inline(always)]
-    fn step(
-        self,
-        cost: &[u8],
-        prev: &[u16],
-        prev_min: u16,
-        p1: u16,
-        p2: u16,
-        out: &mut [u16],
-        acc: &mut [u16],
-        first: bool,
-    ) -> u16 {
-        // SAFETY: an `Avx2` value exists only when the CPU supports AVX2.
-        unsafe { step_avx2(cost, prev, prev_min, p1, p2, out, acc, first) }
-    }
-    #[inline(always)]
-    fn start(self, cost: &[u8], out: &mut [u16], acc: &mut [u16], first: bool) -> u16 {
-        // SAFETY: as above.
-        unsafe { start_avx2(cost, out, acc, first) }
-    }
-    #[inline(always)]
-    fn select(self, s: &[u16], x: usize, p: SelectParams, right: &mut RightView) -> f32 {
-        // SAFETY: as above.
-        unsafe { select_avx2(s, x, p, right) }
-    }
-    #[inline(always)]
-    fn step2(
-        self,
-        cost: &[u8],
-        a: Prior,
-        b: Prior,
-        p1: u16,
-        out_a: &mut [u16],
-        out_b: &mut [u16],
-        acc: &mut [u16],
-    ) -> (u16, u16) {
-        // SAFETY: as above.
-        unsafe { step2_avx2(cost, a, b, p1, out_a, out_b, acc) }
-    }
-}
 
 /// Where a path comes from, in the sweep's (possibly flipped) coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
