@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::Parser;
-use metrics::load::{PRED_EXTS, find_prediction, from_dataset, from_files};
+use metrics::load::{PRED_EXTS, find_prediction, from_dataset, from_files, prediction_pattern};
 use metrics::{Protocol, evaluate};
 use std::path::{Path, PathBuf};
 use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
@@ -169,7 +169,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 None if missing_ok => Ok(None),
                 None => Err(metrics::MetricsError::MissingPrediction {
                     id: id.to_string(),
-                    looked: format!("{}/{id}.{{{}}}", a.pred.display(), PRED_EXTS.join(",")),
+                    looked: prediction_pattern(&a.pred, id),
                 }),
             }
         };
@@ -215,7 +215,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     None if missing_ok => Ok(None),
                     None => Err(metrics::MetricsError::MissingPrediction {
                         id: id.to_string(),
-                        looked: format!("{}/{id}.{{{}}}", a.pred.display(), PRED_EXTS.join(",")),
+                        looked: prediction_pattern(&a.pred, id),
                     }),
                 }
             };

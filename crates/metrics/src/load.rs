@@ -10,6 +10,19 @@ use stereo_io::{Calibration, DispFormat, DisparityMap, Sample, read_disparity};
 /// Prediction file extensions [`find_prediction`] tries, in this order.
 pub const PRED_EXTS: [&str; 5] = ["pfm", "png", "npy", "exr", "npz"];
 
+/// Where [`find_prediction`] looks for sample `id`'s prediction, as an error message shows it:
+/// `DIR/<id>.{pfm,png,…}`, and `DIR/<last id component>.{…}` when the id has folders.
+pub fn prediction_pattern(dir: &Path, id: &str) -> String {
+    let exts = PRED_EXTS.join(",");
+    let last = id.rsplit('/').next().unwrap_or(id);
+    let at = |stem: &str| format!("{}/{stem}.{{{exts}}}", dir.display());
+    if last == id {
+        at(id)
+    } else {
+        format!("{} or {}", at(id), at(last))
+    }
+}
+
 /// The prediction of sample `id` in `dir`: `DIR/<id>.<ext>`, else `DIR/<last id component>.<ext>`
 /// (KITTI submissions are flat `disp_0/000046_10.png`), for ext in pfm, png, npy, exr, npz.
 /// Two candidates under the same stem (`000000.pfm` and `000000.npy`) are an error: picking one
@@ -118,4 +131,29 @@ pub fn from_files(
     e.pred_is_depth = is_depth;
     e.calib = calib.cloned();
     Ok(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pattern_names_both_places_find_prediction_looks() {
+        let dir = Path::new("preds");
+        assert_eq!(
+            prediction_pattern(dir, "000046_10"),
+            "preds/000046_10.{pfm,png,npy,exr,npz}"
+        );
+        assert_eq!(
+            prediction_pattern(dir, "TEST/A/0000/0006"),
+            "preds/TEST/A/0000/0006.{pfm,png,npy,exr,npz} or preds/0006.{pfm,png,npy,exr,npz}"
+        );
+        // Both are where find_prediction finds a file.
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::write(tmp.path().join("0006.pfm"), b"").unwrap();
+        assert_eq!(
+            find_prediction(tmp.path(), "TEST/A/0000/0006").unwrap(),
+            Some(tmp.path().join("0006.pfm"))
+        );
+    }
 }
