@@ -41,13 +41,7 @@ fn installed(exe: &Path, work: &Path, cache: &Path, args: &[&str]) -> Output {
         .env_remove("FOGBENCH_ASSETS")
         .output()
         .expect("the copied binary runs");
-    assert!(
-        out.status.success(),
-        "installed fogbench {args:?} failed:\nstdout: {}\nstderr: {}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    succeeded(out, "installed fogbench", args)
 }
 
 #[test]

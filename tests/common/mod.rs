@@ -22,9 +22,15 @@ pub fn ok(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("fogbench runs");
+    succeeded(out, "fogbench", args)
+}
+
+/// `out` of `what` run with `args`, after asserting that it succeeded (its output in the panic
+/// message when not).
+pub fn succeeded(out: Output, what: &str, args: &[&str]) -> Output {
     assert!(
         out.status.success(),
-        "fogbench {args:?} failed:\nstdout: {}\nstderr: {}",
+        "{what} {args:?} failed:\nstdout: {}\nstderr: {}",
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );

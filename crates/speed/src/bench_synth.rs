@@ -164,6 +164,25 @@ pub fn run(base: &Path, o: &Options) -> Result<Report> {
     Ok(report)
 }
 
+/// The disparity maps a pair is fogged from: the densified left and right maps when there are
+/// any, else the sample's own (the right one only if the dataset has it).
+fn pair_disparities(
+    s: &Sample,
+    dense: Option<(&Path, &Path)>,
+) -> Result<(PathBuf, Option<PathBuf>)> {
+    Ok(match dense {
+        Some((l, r)) => (l.to_path_buf(), Some(r.to_path_buf())),
+        None => (
+            s.disp_left
+                .clone()
+                .ok_or_else(|| BenchError::NoGroundTruth {
+                    sample: s.id.clone(),
+                })?,
+            s.disp_right.clone(),
+        ),
+    })
+}
+
 /// The median seconds of `exe fog` on the pair (β = 0.05, A = 0.9, as [`time_pair`]), start
 /// to exit: what a user running one pair waits for.
 fn whole_process(
@@ -174,17 +193,7 @@ fn whole_process(
     scratch: &Path,
     reps: usize,
 ) -> Result<f64> {
-    let (dl, dr) = match dense {
-        Some((l, r)) => (l.to_path_buf(), Some(r.to_path_buf())),
-        None => (
-            s.disp_left
-                .clone()
-                .ok_or_else(|| BenchError::NoGroundTruth {
-                    sample: s.id.clone(),
-                })?,
-            s.disp_right.clone(),
-        ),
-    };
+    let (dl, dr) = pair_disparities(s, dense)?;
     let mut times = Vec::with_capacity(reps);
     for _ in 0..reps {
         let mut cmd = std::process::Command::new(exe);
@@ -220,21 +229,11 @@ fn python_pair(
     case: &Case,
     reps: usize,
 ) -> Result<f64> {
-    let (dl, dr) = match dense {
-        Some((l, r)) => (l.display().to_string(), r.display().to_string()),
-        None => (
-            s.disp_left
-                .as_ref()
-                .ok_or_else(|| BenchError::NoGroundTruth {
-                    sample: s.id.clone(),
-                })?
-                .display()
-                .to_string(),
-            s.disp_right
-                .as_ref()
-                .map_or_else(|| "-".into(), |p| p.display().to_string()),
-        ),
-    };
+    let (dl, dr) = pair_disparities(s, dense)?;
+    let (dl, dr) = (
+        dl.display().to_string(),
+        dr.map_or_else(|| "-".into(), |p| p.display().to_string()),
+    );
     let script = base.join("benches/synth_numpy.py");
     let mut cmd = std::process::Command::new("python3");
     cmd.arg(&script).args([
