@@ -198,7 +198,7 @@ fn bad_model_names_and_pairs_are_clear_errors() {
     let out = dir.path().join("o.pfm");
     for (model, needle) in [
         ("sgn", "unknown model"),
-        ("sgm:paths=6", "paths must be 8 or 4"),
+        ("sgm:paths=6", "paths must be 5 or 3"),
         ("sgm:pathz=8", "unknown parameter"),
         ("sgm:p1=x", "not a valid value"),
         ("foo+sgm", "unknown pre-processing stage"),

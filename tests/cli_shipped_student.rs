@@ -77,7 +77,7 @@ fn the_shipped_student_beats_sgm_on_fresh_scenes() {
             count,
         );
         let sgm = epe(
-            "sgm:disp=128",
+            "sgm:paths=8,disp=128",
             images,
             &fs,
             &dir.path().join(format!("s-{name}")),

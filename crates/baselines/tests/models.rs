@@ -34,20 +34,24 @@ fn accuracy(pred: &[f32], p: &flyingshapes::Pair) -> (f64, f64) {
 
 #[test]
 fn sgm_recovers_flyingshapes_disparity() {
-    let sgm = Sgm::new(SgmParams {
-        max_disp: 64,
-        ..Default::default()
-    });
-    for index in 0..3 {
-        let p = pair(index);
-        let mut input = StereoInput::new(&p.left, &p.right);
-        input.max_disp = Some(64);
-        let d = sgm.predict(&input).unwrap();
-        let (bad3, density) = accuracy(&d.data, &p);
-        assert!(
-            bad3 < 0.05 && density > 0.6,
-            "scene {index}: bad-3 {bad3:.4}, density {density:.3}"
-        );
+    // The default single pass and the two-sweep 8 paths.
+    for paths in [SgmParams::default().paths, 8] {
+        let sgm = Sgm::new(SgmParams {
+            max_disp: 64,
+            paths,
+            ..Default::default()
+        });
+        for index in 0..3 {
+            let p = pair(index);
+            let mut input = StereoInput::new(&p.left, &p.right);
+            input.max_disp = Some(64);
+            let d = sgm.predict(&input).unwrap();
+            let (bad3, density) = accuracy(&d.data, &p);
+            assert!(
+                bad3 < 0.05 && density > 0.6,
+                "{paths} paths, scene {index}: bad-3 {bad3:.4}, density {density:.3}"
+            );
+        }
     }
 }
 

@@ -106,8 +106,13 @@ pub struct CommandModel {
 }
 
 impl Matcher for CommandModel {
+    /// The template and, when not `.pfm`, the output's extension (the command may write a
+    /// different map for another format).
     fn name(&self) -> String {
-        format!("cmd:{}", self.template)
+        match self.out_ext.as_str() {
+            "pfm" => format!("cmd:{}", self.template),
+            ext => format!("cmd[ext={ext}]:{}", self.template),
+        }
     }
 
     /// The declared files, then the words of the command that are files (the script it runs).

@@ -90,6 +90,40 @@ mod tests {
     }
 
     #[test]
+    fn every_setting_that_can_change_a_map_changes_the_identity() {
+        let id = |s: &str| identity(s, Some(crate::build_str(s).unwrap().as_ref()));
+        // The defaults spelled out are the same model.
+        assert_eq!(id("sgm"), id("sgm:paths=5,disp=192,p1=6,p2=40,subpixel=1"));
+        let settings = [
+            "paths=8",
+            "paths=3",
+            "disp=128",
+            "window=5x5",
+            "cost=adcensus",
+            "p1=7",
+            "p2=41",
+            "adaptive=1",
+            "uniq=6",
+            "lr=2",
+            "speckle=50",
+            "speckle_range=3",
+            "median=0",
+            "subpixel=0",
+        ];
+        let mut seen = vec![id("sgm")];
+        for s in settings {
+            let i = id(&format!("sgm:{s}"));
+            assert!(!seen.contains(&i), "sgm:{s} shares an identity: {i}");
+            seen.push(i);
+        }
+        for s in ["radius=3", "cost=census", "uniq=11", "disp=64"] {
+            assert_ne!(id("bm"), id(&format!("bm:{s}")), "bm:{s}");
+        }
+        assert_ne!(id("cmd:true"), id("cmd[ext=png]:true"));
+        assert_eq!(id("cmd:true"), id("cmd[timeout=5]:true"));
+    }
+
+    #[test]
     fn device_goes_to_networks_only() {
         assert_eq!(
             on_device("cfdnet:w.cfd", "wgpu").as_deref(),

@@ -82,7 +82,7 @@ pub const MODEL_NAMES: [&str; 12] = [
 pub fn describe() -> Vec<(&'static str, &'static str)> {
     vec![
         (
-            "sgm[:paths=8|4|5|3,disp=192,window=7x7,cost=census|adcensus,p1=6,p2=40,adaptive=0,uniq=5,lr=1,speckle=100,speckle_range=2,median=1,subpixel=1]",
+            "sgm[:paths=5|3|8|4,disp=192,window=7x7,cost=census|adcensus,p1=6,p2=40,adaptive=0,uniq=5,lr=1,speckle=100,speckle_range=2,median=1,subpixel=1]",
             "semi-global matching (Hirschmüller 2008) on census costs",
         ),
         (
@@ -174,7 +174,7 @@ fn sgm(spec: &ModelSpec) -> Result<Sgm, ModelsError> {
     if ![8, 4, 5, 3].contains(&paths) {
         return Err(bad(
             spec,
-            "paths must be 8 or 4 (two sweeps), or 5 or 3 (one pass, a few MB)",
+            "paths must be 5 or 3 (one pass, a few MB), or 8 or 4 (two sweeps over a 5·W·H·D-byte volume)",
         ));
     }
     let window = match spec.params.get("window") {

@@ -28,7 +28,7 @@ pub struct Options {
 }
 
 /// The models compared by default.
-pub const DEFAULT_MODELS: [&str; 5] = ["sgm", "sgm:paths=4", "sgm:paths=5", "sgm:paths=3", "bm"];
+pub const DEFAULT_MODELS: [&str; 5] = ["sgm", "sgm:paths=3", "sgm:paths=8", "sgm:paths=4", "bm"];
 
 /// One sample folder under `datasets/samples`.
 pub(crate) struct Case {

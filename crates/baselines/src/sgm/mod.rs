@@ -1,15 +1,16 @@
 //! Semi-global matching (Hirschmüller, TPAMI 2008) on census or AD-census costs.
 //!
-//! `paths = 8` or `4`: cost volume (u8) → aggregation along 8 or 4 paths in two parallel sweeps
-//! (u16) → winner-takes-all with uniqueness ratio and parabola sub-pixel fit → left–right check
-//! → speckle filter → 3×3 median. Invalid pixels are NaN. Memory: the u8 cost volume (W·H·D
-//! bytes) and two u16 partial sums (2 × 2·W·H·D bytes), 5·W·H·D bytes in all: 447 MB for
-//! 1242×375×192 (a KITTI frame at 192 disparities). The buffers are kept by the calling thread
-//! and reused by its next call of the same or smaller size.
+//! `paths = 5` (the default) or `3`: the single pass of [`single_pass`] (both horizontal
+//! directions and the downward paths, row by row in stripes), a few MB whatever the size.
 //!
-//! `paths = 3` or `5`: the single pass of [`single_pass`] (both horizontal directions and the
-//! downward paths, row by row in stripes; the same selection and filters), a few MB whatever
-//! the size.
+//! `paths = 8` or `4`: cost volume (u8) → aggregation along 8 or 4 paths in two parallel sweeps
+//! (u16). The u8 cost volume (W·H·D bytes) and two u16 partial sums (2 × 2·W·H·D bytes) are
+//! 5·W·H·D bytes in all: 447 MB for 1242×375×192 (a KITTI frame at 192 disparities). The
+//! buffers are kept by the calling thread and reused by its next call of the same or smaller
+//! size.
+//!
+//! Both then select alike: winner-takes-all with uniqueness ratio and parabola sub-pixel fit →
+//! left–right check → speckle filter → 3×3 median. Invalid pixels are NaN.
 
 pub mod aggregate;
 pub mod cost;
@@ -31,9 +32,9 @@ use stereo_io::DisparityMap;
 pub struct SgmParams {
     /// Disparities searched: 0 … max_disp − 1.
     pub max_disp: usize,
-    /// 8 (all directions) or 4 (horizontal and vertical), in two sweeps over a stored volume;
-    /// 3 (both horizontal directions and top-down) or 5 (and the two downward diagonals) in one
-    /// pass, row by row.
+    /// 5 (the default: both horizontal directions, top-down and the two downward diagonals) or
+    /// 3 (without the diagonals) in one pass, row by row; 8 (all directions) or 4 (horizontal
+    /// and vertical) in two sweeps over a stored volume.
     pub paths: usize,
     /// Census window (width, height) in pixels; odd, at most 65 pixels in all.
     pub census: (usize, usize),
@@ -63,7 +64,10 @@ impl Default for SgmParams {
     fn default() -> Self {
         SgmParams {
             max_disp: 192,
-            paths: 8,
+            // OpenCV SGBM's default directions in one pass: a few MB at any size. The two-sweep
+            // `paths = 8` is about 1–2 D1 points better and needs 5·W·H·D bytes
+            // (docs/baselines.md).
+            paths: 5,
             census: (7, 7),
             cost: CostKind::Census,
             // Tuned on the four shipped samples (docs/baselines.md); Hirschmüller's
@@ -168,14 +172,20 @@ impl Sgm {
 }
 
 impl Matcher for Sgm {
+    /// Every parameter, in `--model` syntax: the cache identity of the predictions, so two
+    /// settings that can give different maps never share a name.
     fn name(&self) -> String {
         let p = &self.params;
         let cost = match p.cost {
             CostKind::Census => "census".to_string(),
-            CostKind::AdCensus { .. } => "adcensus".to_string(),
+            CostKind::AdCensus {
+                lambda_census,
+                lambda_ad,
+            } => format!("adcensus({lambda_census},{lambda_ad})"),
         };
         format!(
-            "sgm:cost={cost},disp={},lr={},median={},p1={},p2={},paths={},speckle={},uniq={},window={}x{}",
+            "sgm:adaptive={},cost={cost},disp={},lr={},median={},p1={},p2={},paths={},speckle={},speckle_range={},subpixel={},uniq={},window={}x{}",
+            u8::from(p.adaptive_p2),
             p.max_disp,
             p.lr_max_diff,
             u8::from(p.median),
@@ -183,6 +193,8 @@ impl Matcher for Sgm {
             p.p2,
             p.paths,
             p.speckle_size,
+            p.speckle_range,
+            u8::from(p.subpixel),
             p.uniqueness,
             p.census.0,
             p.census.1
