@@ -72,6 +72,15 @@ fn four_paths_and_ad_census_also_work() {
             },
             ..Default::default()
         },
+        SgmParams {
+            max_disp: 64,
+            paths: 8,
+            cost: baselines::sgm::cost::CostKind::AdCensus {
+                lambda_census: 30.0,
+                lambda_ad: 10.0,
+            },
+            ..Default::default()
+        },
     ] {
         let d = Sgm::new(params.clone())
             .predict(&StereoInput::new(&p.left, &p.right))
@@ -84,44 +93,49 @@ fn four_paths_and_ad_census_also_work() {
 #[test]
 fn left_right_check_marks_occlusions() {
     let p = pair(1);
-    let with = Sgm::new(SgmParams {
-        max_disp: 64,
-        speckle_size: 0,
-        median: false,
-        ..Default::default()
-    });
-    let d = with.predict(&StereoInput::new(&p.left, &p.right)).unwrap();
-    let frac = |occ: bool| {
-        let (mut n, mut inv) = (0, 0);
-        for (i, &o) in p.occ_left.iter().enumerate() {
-            // Skip the left border, where nothing can match.
-            if o == occ && i % 256 >= 64 {
-                n += 1;
-                inv += usize::from(d.data[i].is_nan());
+    // The default single pass and the two-sweep 8 paths select alike.
+    for paths in [SgmParams::default().paths, 8] {
+        let with = Sgm::new(SgmParams {
+            max_disp: 64,
+            paths,
+            speckle_size: 0,
+            median: false,
+            ..Default::default()
+        });
+        let d = with.predict(&StereoInput::new(&p.left, &p.right)).unwrap();
+        let frac = |occ: bool| {
+            let (mut n, mut inv) = (0, 0);
+            for (i, &o) in p.occ_left.iter().enumerate() {
+                // Skip the left border, where nothing can match.
+                if o == occ && i % 256 >= 64 {
+                    n += 1;
+                    inv += usize::from(d.data[i].is_nan());
+                }
             }
-        }
-        inv as f64 / f64::from(n)
-    };
-    let (occluded, visible) = (frac(true), frac(false));
-    assert!(
-        occluded > 0.5 && occluded > 3.0 * visible,
-        "invalid: occluded {occluded:.3}, visible {visible:.3}"
-    );
-    let without = Sgm::new(SgmParams {
-        max_disp: 64,
-        lr_max_diff: -1.0,
-        uniqueness: 0,
-        speckle_size: 0,
-        median: false,
-        ..Default::default()
-    });
-    let d2 = without
-        .predict(&StereoInput::new(&p.left, &p.right))
-        .unwrap();
-    assert!(
-        d2.data.iter().skip(64).all(|v| v.is_finite()),
-        "without checks every pixel gets a disparity"
-    );
+            inv as f64 / f64::from(n)
+        };
+        let (occluded, visible) = (frac(true), frac(false));
+        assert!(
+            occluded > 0.5 && occluded > 3.0 * visible,
+            "{paths} paths: invalid: occluded {occluded:.3}, visible {visible:.3}"
+        );
+        let without = Sgm::new(SgmParams {
+            max_disp: 64,
+            paths,
+            lr_max_diff: -1.0,
+            uniqueness: 0,
+            speckle_size: 0,
+            median: false,
+            ..Default::default()
+        });
+        let d2 = without
+            .predict(&StereoInput::new(&p.left, &p.right))
+            .unwrap();
+        assert!(
+            d2.data.iter().skip(64).all(|v| v.is_finite()),
+            "{paths} paths: without checks every pixel gets a disparity"
+        );
+    }
 }
 
 #[test]

@@ -7,7 +7,8 @@ use matcher::{Matcher, StereoInput};
 use pyo3::prelude::*;
 
 /// A ready model: model.predict(left, right, *, max_disp=None, clean=None, id=None) gives the
-/// left view's disparity; model.name is its identity (parameters and weight files).
+/// left view's disparity; model.name names it with every parameter (the cache identity adds
+/// the weight files' hashes).
 #[pyclass(frozen, name = "Model", module = "fogbench.models")]
 pub struct PyModel {
     model: Box<dyn Matcher>,
@@ -16,7 +17,8 @@ pub struct PyModel {
 
 #[pymethods]
 impl PyModel {
-    /// The model's identity (its parameters and weight files), as tables and caches name it.
+    /// The model's name with every parameter, as tables name it (caches add its weight files'
+    /// hashes).
     #[getter]
     fn name(&self) -> String {
         self.model.name()

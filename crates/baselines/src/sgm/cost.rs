@@ -78,6 +78,7 @@ impl RightPlanes {
 #[target_feature(enable = "avx2,popcnt")]
 unsafe fn census_planes_avx2(rp: &RightPlanes, cr: &[u64], c: u64, x: usize, out: &mut [u8]) {
     use std::arch::x86_64::*;
+    debug_assert!(out.len() <= x + 1 && cr.len() == rp.w);
     let start = rp.w - 1 - x;
     // Popcounts of the 16 nibbles, in both 128-bit lanes.
     let lut = _mm256_setr_epi8(
@@ -295,7 +296,15 @@ mod tests {
                 cr[w / 2] = cl[w - 1]; // a zero cost
                 let rc = RowCost::new(CostKind::Census, window, w, w);
                 let planes = RightPlanes::new(&cr, rc.planes);
-                for hw in [Popcount(0), has_popcnt()] {
+                // Every level this CPU runs: AVX-512 CPUs run the AVX2 planes too.
+                let mut levels = vec![Popcount(0), has_popcnt()];
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("popcnt")
+                {
+                    levels.push(Popcount(1));
+                }
+                for hw in levels {
                     for x in 0..w {
                         for reach in [0, x / 2, x + 1] {
                             let mut out = vec![0xAA; reach];

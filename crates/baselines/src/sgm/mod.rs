@@ -65,7 +65,7 @@ impl Default for SgmParams {
         SgmParams {
             max_disp: 192,
             // OpenCV SGBM's default directions in one pass: a few MB at any size. The two-sweep
-            // `paths = 8` is about 1–2 D1 points better and needs 5·W·H·D bytes
+            // `paths = 8` is up to about 1.6 D1 points better and needs 5·W·H·D bytes
             // (docs/baselines.md).
             paths: 5,
             census: (7, 7),
@@ -172,8 +172,8 @@ impl Sgm {
 }
 
 impl Matcher for Sgm {
-    /// Every parameter, in `--model` syntax: the cache identity of the predictions, so two
-    /// settings that can give different maps never share a name.
+    /// Every parameter as `key=value` (AD-census with its two λ): the cache identity of the
+    /// predictions, so two settings that can give different maps never share a name.
     fn name(&self) -> String {
         let p = &self.params;
         let cost = match p.cost {
