@@ -135,7 +135,7 @@ def score(protocol, pred, gt, extra):
     if protocol.startswith("raft-stereo:"):
         which = protocol.split(":")[1]
         tau, key, valid = {
-            "kitti": (3.0, "d1", fin & (gt > 0)),
+            "kitti": (3.0, "bad3", fin & (gt > 0)),  # its printout says D1: > 3 px only
             "things": (1.0, "bad1", fin & (np.abs(np.where(fin, gt, 0)) < 192)),
             "middlebury": (2.0, "bad2", fin),
             "eth3d": (1.0, "bad1", fin & (np.where(fin, gt, 1e9) < 512)),

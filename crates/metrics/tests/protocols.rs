@@ -88,13 +88,14 @@ fn raft_stereo_averages_epe_per_image_but_pools_outliers() {
         "per image: 1/4 and 0/1"
     );
     let r = run(&Protocol::RaftStereo(RaftSet::Kitti), two_images());
-    assert!(close(get(&r, "d1"), 1.0 / 5.0));
-    // RAFT's KITTI "D1" has no 5 % term: 3.5 px on 100 px counts.
+    assert!(close(get(&r, "bad3"), 1.0 / 5.0));
+    // RAFT's KITTI "D1" has no 5 % term (so it is `bad3`): 3.5 px on 100 px counts, where
+    // the devkit's D1 does not count it.
     let s = EvalSample::new("k", map(1, &[103.5]), map(1, &[100.0]));
     assert!(close(
         get(
             &run(&Protocol::RaftStereo(RaftSet::Kitti), vec![s.clone()]),
-            "d1"
+            "bad3"
         ),
         1.0
     ));
