@@ -45,7 +45,9 @@ impl FileHashes {
     }
 }
 
-/// Cache key of a model on a pair (with the clean pair for models that need it).
+/// Cache key of a model on a pair (with the clean pair for models that need it). Identities
+/// name parameters and weight files, not code: a change that alters a model's maps under the
+/// same parameters must bump the version line below, or caches serve the old maps.
 pub fn cache_key(
     model: &BenchModel,
     max_disp: Option<usize>,
