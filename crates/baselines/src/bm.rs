@@ -128,12 +128,14 @@ fn pick(s: &[f32], uniqueness: u32) -> f32 {
 
 impl Matcher for BlockMatching {
     fn name(&self) -> String {
-        let p = &self.params;
-        format!(
-            "bm:cost={:?},disp={},radius={},uniq={}",
-            p.cost, p.max_disp, p.radius, p.uniqueness
-        )
-        .to_lowercase()
+        // Destructured without `..`: a new parameter does not compile until it is named here.
+        let BmParams {
+            max_disp,
+            radius,
+            cost,
+            uniqueness,
+        } = &self.params;
+        format!("bm:cost={cost:?},disp={max_disp},radius={radius},uniq={uniqueness}").to_lowercase()
     }
 
     fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {

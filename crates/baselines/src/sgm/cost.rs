@@ -129,6 +129,7 @@ fn census_costs(
         (1, Some(rp)) => return unsafe { census_planes_avx2(rp, cr, cl[x], x, out) },
         _ => {}
     }
+    #[cfg(not(target_arch = "x86_64"))]
     let _ = planes;
     census_row(cl, cr, x, out);
 }

@@ -175,8 +175,23 @@ impl Matcher for Sgm {
     /// Every parameter as `key=value` (AD-census with its two λ): the cache identity of the
     /// predictions, so two settings that can give different maps never share a name.
     fn name(&self) -> String {
-        let p = &self.params;
-        let cost = match p.cost {
+        // Destructured without `..`: a new parameter does not compile until it is named here.
+        let SgmParams {
+            max_disp,
+            paths,
+            census,
+            cost,
+            p1,
+            p2,
+            adaptive_p2,
+            uniqueness,
+            lr_max_diff,
+            subpixel,
+            speckle_size,
+            speckle_range,
+            median,
+        } = &self.params;
+        let cost = match cost {
             CostKind::Census => "census".to_string(),
             CostKind::AdCensus {
                 lambda_census,
@@ -184,20 +199,12 @@ impl Matcher for Sgm {
             } => format!("adcensus({lambda_census},{lambda_ad})"),
         };
         format!(
-            "sgm:adaptive={},cost={cost},disp={},lr={},median={},p1={},p2={},paths={},speckle={},speckle_range={},subpixel={},uniq={},window={}x{}",
-            u8::from(p.adaptive_p2),
-            p.max_disp,
-            p.lr_max_diff,
-            u8::from(p.median),
-            p.p1,
-            p.p2,
-            p.paths,
-            p.speckle_size,
-            p.speckle_range,
-            u8::from(p.subpixel),
-            p.uniqueness,
-            p.census.0,
-            p.census.1
+            "sgm:adaptive={},cost={cost},disp={max_disp},lr={lr_max_diff},median={},p1={p1},p2={p2},paths={paths},speckle={speckle_size},speckle_range={speckle_range},subpixel={},uniq={uniqueness},window={}x{}",
+            u8::from(*adaptive_p2),
+            u8::from(*median),
+            u8::from(*subpixel),
+            census.0,
+            census.1
         )
     }
 
