@@ -38,6 +38,81 @@ height = 48
 seed = 77
 "#;
 
+/// The step `train` reports as best, and the log's validated rows as (step, EPE clean, EPE fog).
+fn best_and_log(text: &str, out: &Path) -> (usize, Vec<(usize, f64, f64)>) {
+    let best = text
+        .split("best validation at step ")
+        .nth(1)
+        .and_then(|t| t.split(':').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let mut lines = log.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (c, f) = (col("val_epe_clean"), col("val_epe_fog"));
+    let rows = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| !r[c].is_empty())
+        .map(|r| {
+            (
+                r[0].parse().unwrap(),
+                r[c].parse().unwrap(),
+                r[f].parse().unwrap(),
+            )
+        })
+        .collect();
+    (best, rows)
+}
+
+#[test]
+fn best_weights_are_chosen_on_the_pairs_validate_best_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("sdnet.toml");
+    std::fs::write(&cfg, CFG).unwrap();
+    let argmin = |rows: &[(usize, f64, f64)], key: &dyn Fn(&(usize, f64, f64)) -> f64| {
+        rows.iter()
+            .min_by(|a, b| key(a).total_cmp(&key(b)))
+            .unwrap()
+            .0
+    };
+    let mut picked = vec![];
+    for (best, key) in [
+        (
+            "all",
+            &(|r: &(usize, f64, f64)| r.1 + r.2) as &dyn Fn(&(usize, f64, f64)) -> f64,
+        ),
+        ("fog", &|r: &(usize, f64, f64)| r.2),
+        ("clean", &|r: &(usize, f64, f64)| r.1),
+    ] {
+        let out = dir.path().join(best);
+        let text = stdout(&ok(&[
+            "train",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out),
+            "--set",
+            "validate.every=1",
+            "--set",
+            "steps=6",
+            "--set",
+            "optim.lr=3e-3",
+            "--set",
+            "validate.fog={visibility=15.0}",
+            "--set",
+            &format!("validate.best=\"{best}\""),
+        ]));
+        let (step, rows) = best_and_log(&text, &out);
+        assert_eq!(rows.len(), 6, "{text}");
+        assert_eq!(step, argmin(&rows, key), "best = {best}: {rows:?}");
+        picked.push(step);
+    }
+    // Under these settings the foggy EPE falls while the clean one rises (deterministic, but
+    // by fractions of a percent: new numerics may need other settings), so the choices differ.
+    assert_ne!(picked[0], picked[1], "all and fog picked the same step");
+}
+
 #[test]
 fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
     let dir = tempfile::tempdir().unwrap();

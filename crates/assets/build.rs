@@ -4,11 +4,14 @@
 use std::path::{Path, PathBuf};
 
 /// Folders embedded whole, relative to the repository.
-const FOLDERS: [&str; 5] = [
+const FOLDERS: [&str; 8] = [
     "datasets/samples",
     "weights/cfdnet-small-flyingshapes",
     "weights/ffa-tiny-flyingshapes",
     "weights/aod-net-flyingshapes",
+    "weights/sdnet-tiny-flyingshapes",
+    "weights/ssmdnet-tiny-flyingshapes",
+    "weights/foggystereo-tiny-flyingshapes",
     "benches",
 ];
 

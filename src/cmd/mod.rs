@@ -79,7 +79,7 @@ pub enum Command {
     Predict(Box<predict::Args>),
     /// List the models `--model` accepts, with their parameters.
     Models,
-    /// Train CFDNet (teacher or a student variant), RAFT-Stereo, AOD-Net or FFA-Net from a TOML config.
+    /// Train CFDNet (teacher or a student variant), RAFT-Stereo, AOD-Net, FFA-Net, SDNet, SSMDNet or FoggyStereo from a TOML config.
     Train(train::Args),
     /// Convert an official RAFT-Stereo .pth to fogbench's .cfd weight format.
     ConvertWeights(convert_weights::Args),

@@ -48,7 +48,7 @@ pub struct Shipped {
 }
 
 /// The shipped weights; the first of each network is what its name alone means.
-pub const SHIPPED: [Shipped; 4] = [
+pub const SHIPPED: [Shipped; 7] = [
     Shipped {
         spec: "cfdnet",
         file: "weights/cfdnet-small-flyingshapes/student.cfd",
@@ -68,6 +68,21 @@ pub const SHIPPED: [Shipped; 4] = [
         spec: "aod:tiny",
         file: "weights/aod-net-flyingshapes/aod.cfd",
         what: "AOD-Net dehazer (FlyingShapes fog), for aod:W+MODEL",
+    },
+    Shipped {
+        spec: "sdnet",
+        file: "weights/sdnet-tiny-flyingshapes/sdnet.cfd",
+        what: "SDNet tiny (foggy FlyingShapes only): disparity, transmission and airlight; fails on clean pairs",
+    },
+    Shipped {
+        spec: "ssmdnet",
+        file: "weights/ssmdnet-tiny-flyingshapes/ssmdnet.cfd",
+        what: "SSMDNet tiny (foggy FlyingShapes only): disparity, transmission and airlight; fails on clean pairs",
+    },
+    Shipped {
+        spec: "foggystereo",
+        file: "weights/foggystereo-tiny-flyingshapes/foggystereo.cfd",
+        what: "FoggyStereo tiny (foggy FlyingShapes only, 1000 steps): disparity, extinction and airlight",
     },
 ];
 

@@ -99,15 +99,15 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         ),
         (
             "sdnet:WEIGHTS[,device=cpu]",
-            "SDNet (Song et al. 2018, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight",
+            "SDNet (Song et al. 2018, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight; `sdnet` alone is the shipped tiny one",
         ),
         (
             "ssmdnet:WEIGHTS[,device=cpu]",
-            "SSMDNet (Song et al. 2020, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight",
+            "SSMDNet (Song et al. 2020, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight; `ssmdnet` alone is the shipped tiny one",
         ),
         (
             "foggystereo:WEIGHTS[,device=cpu]",
-            "FoggyStereo (Yao & Yu 2022, re-implemented from its supplement) trained by `fogbench train`: cost and fog volumes, disparity, extinction and airlight",
+            "FoggyStereo (Yao & Yu 2022, re-implemented from its supplement) trained by `fogbench train`: cost and fog volumes, disparity, extinction and airlight; `foggystereo` alone is the shipped tiny one",
         ),
         (
             "dcp+MODEL",

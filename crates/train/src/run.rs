@@ -358,6 +358,8 @@ impl Run {
                 for p in [&mut vd.root, &mut vd.fog_root].into_iter().flatten() {
                     *p = self.resolve(p);
                 }
+                let network = self.cfg.network.as_deref().unwrap_or("this network");
+                v.best.check(&task.val_columns(), network)?;
                 Some(ValSet::build(v, vd, self.cfg.fog.as_ref())?)
             }
             None => None,
@@ -385,6 +387,14 @@ impl Run {
             (task.init(init.as_deref(), &device)?, None, 0)
         };
         let (columns, val_columns) = (task.columns(), task.val_columns());
+        // What `best.cfd` is chosen on: the task's key over the scores `[validate] best` keeps.
+        let choice = self
+            .cfg
+            .validate
+            .as_ref()
+            .map(|v| v.best)
+            .unwrap_or_default();
+        let key_of = |v: &Values| task.val_key(&choice.select(v));
         // The best validation so far, as the kept rows of the log say (a resumed run goes on
         // comparing with it).
         let mut best = if start > 0 {
@@ -393,7 +403,7 @@ impl Run {
                     .into_iter()
                     .filter(|r| r.step <= start)
                     .collect();
-                let key = |r: &log::Row| task.val_key(&r.val(&val_columns));
+                let key = |r: &log::Row| key_of(&r.val(&val_columns));
                 let step = log::best(&rows, &key)?;
                 let r = rows.iter().find(|r| r.step == step)?;
                 Some((step, r.val(&val_columns)))
@@ -474,10 +484,7 @@ impl Run {
             let val = match (&valset, validates) {
                 (Some(set), true) => {
                     let v = task.validate(model.clone().valid(), set, &device)?;
-                    let better = match (
-                        task.val_key(&v),
-                        best.as_ref().and_then(|b| task.val_key(&b.1)),
-                    ) {
+                    let better = match (key_of(&v), best.as_ref().and_then(|b| key_of(&b.1))) {
                         (Some(k), Some(b)) => k < b,
                         (Some(_), None) => true,
                         _ => false,

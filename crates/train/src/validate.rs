@@ -26,6 +26,64 @@ pub struct ValidateConfig {
     pub fog: Option<FogSpec>,
     /// Refinement iterations, for networks that iterate (default: the network's).
     pub iters: Option<usize>,
+    /// Which scores choose `best.cfd` (default: all of them).
+    #[serde(default, skip_serializing_if = "Best::is_all")]
+    pub best: Best,
+}
+
+/// `[validate] best`: the scores `best.cfd` is chosen on. A network trained on fog only (the
+/// joint dehaze-and-match models) is chosen on its foggy pairs: its clean scores say how far it
+/// transfers, and averaged in they would pick the step that transfers best.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Best {
+    /// Every score the network logs (a stereo network: the mean EPE of clean and foggy pairs).
+    #[default]
+    All,
+    /// The scores of the clean pairs (columns ending in `_clean`).
+    Clean,
+    /// The scores of the foggy pairs (columns ending in `_fog`).
+    Fog,
+}
+
+impl Best {
+    fn is_all(&self) -> bool {
+        *self == Best::All
+    }
+
+    /// The column suffix this choice keeps (`None`: every column).
+    fn suffix(self) -> Option<&'static str> {
+        match self {
+            Best::All => None,
+            Best::Clean => Some("_clean"),
+            Best::Fog => Some("_fog"),
+        }
+    }
+
+    /// The scores this choice compares.
+    pub fn select(self, val: &crate::log::Values) -> crate::log::Values {
+        match self.suffix() {
+            None => val.clone(),
+            Some(s) => val
+                .iter()
+                .filter(|(n, _)| n.ends_with(s))
+                .copied()
+                .collect(),
+        }
+    }
+
+    /// Errs when the network logs no score this choice could compare (a dehazer's PSNR has
+    /// neither a clean nor a foggy half).
+    pub fn check(self, columns: &[&str], network: &str) -> Result<(), TrainError> {
+        match self.suffix() {
+            Some(s) if !columns.iter().any(|c| c.ends_with(s)) => Err(TrainError::Config(format!(
+                "validate.best = \"{}\": {network}'s validation logs no such scores (it logs {})",
+                &s[1..],
+                columns.join(", ")
+            ))),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// Held-out scenes at most (the set is decoded and kept in memory).
@@ -112,6 +170,11 @@ impl ValSet {
                 fog,
                 gt: it.disp_left,
             });
+        }
+        if cfg.best == Best::Fog && items.iter().all(|h| h.fog.is_none()) {
+            return Err(TrainError::Config(
+                "validate.best = \"fog\" but the held-out pairs have no fog: add [fog], validate.fog or validate.data.fog_root".into(),
+            ));
         }
         Ok(ValSet {
             items,
@@ -239,5 +302,47 @@ mod tests {
         let s = finish(acc).unwrap();
         assert_eq!((s.epe, s.bad3), (2.25, 50.0));
         assert_eq!(finish([0.0; 3]), None);
+    }
+
+    #[test]
+    fn best_compares_only_the_pairs_it_names() {
+        let val = Scores {
+            clean: Some(Score {
+                epe: 30.0,
+                bad3: 95.0,
+            }),
+            fog: Some(Score {
+                epe: 4.0,
+                bad3: 30.0,
+            }),
+        }
+        .values();
+        // Over every pair a step that transfers well to clean pairs wins; on fog, the foggy EPE.
+        assert_eq!(mean_epe(&Best::All.select(&val)), Some(17.0));
+        assert_eq!(mean_epe(&Best::Fog.select(&val)), Some(4.0));
+        assert_eq!(mean_epe(&Best::Clean.select(&val)), Some(30.0));
+        let cols = Scores::COLUMNS;
+        assert!(Best::Fog.check(&cols, "sdnet").is_ok());
+        // A dehazer logs neither half.
+        let e = Best::Fog
+            .check(&["val_psnr", "val_ssim"], "ffa")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("validate.best = \"fog\"") && e.contains("val_psnr"),
+            "{e}"
+        );
+        assert!(Best::All.check(&["val_psnr"], "ffa").is_ok());
+    }
+
+    #[test]
+    fn best_reads_from_the_config_and_defaults_to_all() {
+        let parse = |t: &str| toml::from_str::<ValidateConfig>(t);
+        let data = "[data]\ncount = 2\nseed = 1\n";
+        let cfg = parse(&format!("every = 5\nbest = \"fog\"\n{data}")).unwrap();
+        assert_eq!(cfg.best, Best::Fog);
+        let cfg = parse(&format!("every = 5\n{data}")).unwrap();
+        assert_eq!(cfg.best, Best::All);
+        assert!(parse(&format!("every = 5\nbest = \"foggy\"\n{data}")).is_err());
     }
 }
