@@ -6,10 +6,6 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 const CONFIG: &str = r#"
 title = "tiny"
 seed = 3

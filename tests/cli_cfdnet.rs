@@ -4,10 +4,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// A 96×64 FlyingShapes set under `dir/fs`.
 fn flyingshapes(dir: &Path, count: usize, seed: u64) -> std::path::PathBuf {
     let fs = dir.join("fs");

@@ -7,10 +7,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 const CFG: &str = r#"
 steps = 6
 batch = 2

@@ -5,16 +5,6 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let mut a = args.to_vec();
-    a.extend(["--json", "-"]);
-    serde_json::from_slice(&ok(&a).stdout).unwrap()
-}
-
 #[test]
 fn kitti2015_devkit_demo_numbers() {
     let d = samples().join("kitti2015/devkit/matlab/data");

@@ -5,10 +5,6 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn flyingshapes(dir: &Path, count: usize, size: &str) -> PathBuf {
     let root = dir.join("fs");
     ok(&[

@@ -8,10 +8,6 @@ use common::*;
 use std::collections::HashMap;
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// The manifest's rows as maps from column name to value.
 fn manifest(dir: &Path) -> Vec<HashMap<String, String>> {
     let bytes = std::fs::read(dir.join("fog_manifest.csv")).unwrap();

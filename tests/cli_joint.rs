@@ -7,10 +7,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 const CFG: &str = r#"
 network = "sdnet"
 steps = 4
@@ -70,21 +66,12 @@ fn best_weights_are_chosen_on_the_pairs_validate_best_names() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("sdnet.toml");
     std::fs::write(&cfg, CFG).unwrap();
-    let argmin = |rows: &[(usize, f64, f64)], key: &dyn Fn(&(usize, f64, f64)) -> f64| {
-        rows.iter()
-            .min_by(|a, b| key(a).total_cmp(&key(b)))
-            .unwrap()
-            .0
-    };
+    // Each choice with the score it should minimise over (step, EPE clean, EPE fog).
+    type Row = (usize, f64, f64);
+    type Key = fn(&Row) -> f64;
+    let choices: [(&str, Key); 3] = [("all", |r| r.1 + r.2), ("fog", |r| r.2), ("clean", |r| r.1)];
     let mut picked = vec![];
-    for (best, key) in [
-        (
-            "all",
-            &(|r: &(usize, f64, f64)| r.1 + r.2) as &dyn Fn(&(usize, f64, f64)) -> f64,
-        ),
-        ("fog", &|r: &(usize, f64, f64)| r.2),
-        ("clean", &|r: &(usize, f64, f64)| r.1),
-    ] {
+    for (best, key) in choices {
         let out = dir.path().join(best);
         let text = stdout(&ok(&[
             "train",
@@ -105,7 +92,12 @@ fn best_weights_are_chosen_on_the_pairs_validate_best_names() {
         ]));
         let (step, rows) = best_and_log(&text, &out);
         assert_eq!(rows.len(), 6, "{text}");
-        assert_eq!(step, argmin(&rows, key), "best = {best}: {rows:?}");
+        let argmin = rows
+            .iter()
+            .min_by(|a, b| key(a).total_cmp(&key(b)))
+            .unwrap()
+            .0;
+        assert_eq!(step, argmin, "best = {best}: {rows:?}");
         picked.push(step);
     }
     // Under these settings the foggy EPE falls while the clean one rises (deterministic, but

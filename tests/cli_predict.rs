@@ -5,10 +5,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// `predict --model MODEL` on one pair, expected to fail; its stderr.
 fn predict_fails(model: &str, l: &Path, r: &Path, out: &str) -> String {
     fails(&[

@@ -6,10 +6,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 const SEQ: &str = "2018-10-25-07-37-26";
 const W: u32 = 24;
 const H: u32 = 12;

@@ -3,7 +3,9 @@
 //! uses, scored as a user would (`synth --write-transmission`, `predict --aux`, `eval`):
 //! each matches the foggy pairs better than SGM, each transmission map follows the depth
 //! better than the best constant map (the true transmission's own median, which no estimator
-//! could know), and each airlight is closer than the middle of the airlight range.
+//! could know), and each airlight is closer than the middle of the airlight range. A regression
+//! check on these scenes, not a general claim: on two other fresh sets (docs/joint.md) SSMDNet
+//! falls behind SGM at 640×384 and its airlight behind the constant at 448×320.
 
 mod common;
 use common::*;
@@ -11,16 +13,6 @@ use std::path::{Path, PathBuf};
 
 /// `--model NAME` alone is the shipped weights (`weights/NAME-tiny-flyingshapes/NAME.cfd`).
 const SHIPPED: [&str; 3] = ["sdnet", "ssmdnet", "foggystereo"];
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let mut a = args.to_vec();
-    a.extend(["--json", "-"]);
-    serde_json::from_str(&stdout(&ok(&a))).unwrap()
-}
 
 /// Predicts every pair of the fogged set; `aux` gets the fog estimates of models that make them.
 fn predict(model: &str, fogged: &Path, out: &Path, aux: Option<&Path>) {
@@ -37,20 +29,6 @@ fn predict(model: &str, fogged: &Path, out: &Path, aux: Option<&Path>) {
         args.extend(["--aux", s(a)]);
     }
     ok(&args);
-}
-
-fn epe(pred: &Path, fs: &Path, count: usize) -> f64 {
-    let v = json(&[
-        "eval",
-        "--pred",
-        s(pred),
-        "--gt",
-        s(&fs.join("disparity/left")),
-        "--protocol",
-        "sceneflow",
-    ]);
-    assert_eq!(v["samples"], count as u64, "{v}");
-    v["epe"].as_f64().unwrap()
 }
 
 #[test]
@@ -78,7 +56,7 @@ fn the_shipped_joint_networks_beat_sgm_and_constant_fog_estimates() {
     ]);
     let sgm_pred = dir.path().join("sgm");
     predict("sgm:paths=8,disp=128", &fogged, &sgm_pred, None);
-    let sgm = epe(&sgm_pred, &fs, count);
+    let sgm = sceneflow_epe(&sgm_pred, &fs, count);
 
     // The best constant transmission map for the MAE (each image's true median everywhere)
     // and the middle of the airlight range.
@@ -97,7 +75,7 @@ fn the_shipped_joint_networks_beat_sgm_and_constant_fog_estimates() {
         stereo_io::fog_estimate::write_airlight(&ap, [0.9; 3]).unwrap();
     }
     let fog_scores = |est: &Path| {
-        let v = json(&[
+        let v = json_of(&[
             "eval",
             "--protocol",
             "fog",
@@ -117,7 +95,7 @@ fn the_shipped_joint_networks_beat_sgm_and_constant_fog_estimates() {
             dir.path().join(format!("{name}-fog")),
         );
         predict(name, &fogged, &pred, Some(&aux));
-        let net = epe(&pred, &fs, count);
+        let net = sceneflow_epe(&pred, &fs, count);
         let (mae, air) = fog_scores(&aux);
         eprintln!(
             "{name}: EPE {net:.3} px (SGM {sgm:.3}); transmission MAE {mae:.4} (constant {base_mae:.4}); airlight error {air:.4} (constant {base_air:.4})"

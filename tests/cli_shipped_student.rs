@@ -8,10 +8,6 @@ use std::path::{Path, PathBuf};
 
 const STUDENT: &str = "weights/cfdnet-small-flyingshapes/student.cfd";
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// EPE of `model` on the views under `images` (FlyingShapes layout) against `fs`'s GT.
 fn epe(model: &str, images: &Path, fs: &Path, out: &Path, count: usize) -> f64 {
     std::fs::create_dir_all(out).unwrap();
@@ -31,20 +27,7 @@ fn epe(model: &str, images: &Path, fs: &Path, out: &Path, count: usize) -> f64 {
             s(&pred),
         ]);
     }
-    let o = ok(&[
-        "eval",
-        "--pred",
-        s(out),
-        "--gt",
-        s(&fs.join("disparity/left")),
-        "--protocol",
-        "sceneflow",
-        "--json",
-        "-",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    assert_eq!(v["samples"], count as u64, "{v}");
-    v["epe"].as_f64().unwrap()
+    sceneflow_epe(out, fs, count)
 }
 
 #[test]

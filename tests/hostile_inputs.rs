@@ -8,10 +8,6 @@ use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn sha(p: &Path) -> String {
     let d = Sha256::digest(std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
     d.iter().map(|b| format!("{b:02x}")).collect()

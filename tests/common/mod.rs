@@ -16,6 +16,34 @@ pub fn samples() -> PathBuf {
     repo().join("datasets/samples")
 }
 
+/// A path as the `&str` the binary's arguments take.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("a UTF-8 path")
+}
+
+/// Runs fogbench with `args` and `--json -`; its report.
+pub fn json_of(args: &[&str]) -> serde_json::Value {
+    let mut a = args.to_vec();
+    a.extend(["--json", "-"]);
+    serde_json::from_slice(&ok(&a).stdout).expect("a JSON report")
+}
+
+/// `eval --protocol sceneflow` of the predictions in `pred` against the FlyingShapes ground truth
+/// under `fs`: the EPE, after checking that all `count` samples were scored.
+pub fn sceneflow_epe(pred: &Path, fs: &Path, count: usize) -> f64 {
+    let v = json_of(&[
+        "eval",
+        "--pred",
+        s(pred),
+        "--gt",
+        s(&fs.join("disparity/left")),
+        "--protocol",
+        "sceneflow",
+    ]);
+    assert_eq!(v["samples"], count as u64, "{v}");
+    v["epe"].as_f64().expect("an EPE")
+}
+
 /// Runs fogbench with `args`; panics with its output if it fails.
 pub fn ok(args: &[&str]) -> Output {
     let out = Command::new(bin())

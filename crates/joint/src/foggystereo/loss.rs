@@ -240,23 +240,38 @@ mod tests {
         Tensor::from_data(TensorData::new(v.to_vec(), [1, 1, 1, 2]), dev)
     }
 
+    /// `J·T + L∞·(1 − T)` with `T = e^(−τ)`.
+    fn fogged(j: f32, a: f32, tau: f32) -> f32 {
+        j * (-tau).exp() + a * (1.0 - (-tau).exp())
+    }
+
+    /// The targets of a 1×2 image, both pixels supervised, grey airlight `a`.
+    fn targets(
+        disp: [f32; 2],
+        clean: [f32; 2],
+        foggy: [f32; 2],
+        a: f32,
+        dev: &Device,
+    ) -> FoggyTargets {
+        FoggyTargets {
+            disp: row(disp, dev),
+            valid: row([1.0, 1.0], dev),
+            clean: img(clean, dev),
+            foggy: img(foggy, dev),
+            airlight: Tensor::full([1, 3], a, dev),
+        }
+    }
+
     #[test]
     fn the_loss_of_hand_built_maps_is_the_hand_computed_sum() {
         let dev = Device::flex();
         // One 1×2 image: a near pixel (8 px) and a far one (1 px, the far-pixel set).
-        let (img, row) = (|v| img(v, &dev), |v| row(v, &dev));
+        let row = |v| row(v, &dev);
         // True fog: L∞ = 0.9, β·f·b = 8: T = e^(−1) at 8 px, e^(−8) → clamped τ 5 at 1 px.
         let (a, j) = (0.9f32, [0.2f32, 0.5]);
         let tau = [1.0f32, 5.0];
-        let fog = |k: usize| j[k] * (-tau[k]).exp() + a * (1.0 - (-tau[k]).exp());
-        let foggy = [fog(0), fog(1)];
-        let t = FoggyTargets {
-            disp: row([8.0, 1.0]),
-            valid: row([1.0, 1.0]),
-            clean: img(j),
-            foggy: img(foggy),
-            airlight: Tensor::full([1, 3], a, &dev),
-        };
+        let foggy = [fogged(j[0], a, tau[0]), fogged(j[1], a, tau[1])];
+        let t = targets([8.0, 1.0], j, foggy, a, &dev);
         let close = |x: f32, y: f32| assert!((x - y).abs() < 1e-4, "{x} vs {y}");
         // The true fog and disparity: every term 0 but the airlight's (far pixel grey vs 0.9);
         // the far pixel (τ clamped, I within 3/255 of L∞) is left out of the render terms.
@@ -290,11 +305,13 @@ mod tests {
         close(scalar(l.total), 0.75 + 0.5 + 2.0 * 0.5);
         // Light fog (τ 0.25 and 2): both pixels count; β·f·b 1 instead of 2 gives τ̂ 1/8 and 1,
         // render errors 0.125 and 1.
-        let light = |k: usize, tau: f32| j[k] * (-tau).exp() + a * (1.0 - (-tau).exp());
-        let t2 = FoggyTargets {
-            foggy: img([light(0, 0.25), light(1, 2.0)]),
-            ..t.clone()
-        };
+        let t2 = targets(
+            [8.0, 1.0],
+            j,
+            [fogged(j[0], a, 0.25), fogged(j[1], a, 2.0)],
+            a,
+            &dev,
+        );
         let guess = FoggyOutput {
             beta: Tensor::full([1, 1], 1.0, &dev),
             ..exact.clone()
@@ -306,17 +323,11 @@ mod tests {
     #[test]
     fn the_rehazed_form_compares_the_clean_view_fogged_by_the_estimate_with_the_foggy_one() {
         let dev = Device::flex();
-        let (img, row) = (|v| img(v, &dev), |v| row(v, &dev));
+        let row = |v| row(v, &dev);
         // Pixels at 8 and 1 px, L∞ = 0.9, true β·f·b = 2: τ 0.25 and 2.
         let (a, j) = (0.9f32, [0.2f32, 0.5]);
-        let fog = |k: usize, tau: f32| j[k] * (-tau).exp() + a * (1.0 - (-tau).exp());
-        let t = FoggyTargets {
-            disp: row([8.0, 1.0]),
-            valid: row([1.0, 1.0]),
-            clean: img(j),
-            foggy: img([fog(0, 0.25), fog(1, 2.0)]),
-            airlight: Tensor::full([1, 3], a, &dev),
-        };
+        let foggy = [fogged(j[0], a, 0.25), fogged(j[1], a, 2.0)];
+        let t = targets([8.0, 1.0], j, foggy, a, &dev);
         let cfg = FoggyLossConfig {
             render_form: RenderForm::Rehaze,
             ..Default::default()
@@ -339,19 +350,13 @@ mod tests {
     #[test]
     fn buried_pixels_give_the_log_form_a_local_minimum_and_not_the_rehazed_one() {
         let dev = Device::flex();
-        let (img, row) = (|v| img(v, &dev), |v| row(v, &dev));
+        let row = |v| row(v, &dev);
         // True β·f·b 16, L∞ 0.9: a near pixel at 16 px (τ 1) and a background one at 2 px
         // (τ 8, buried: I within 0.0002 of L∞). The airlight estimate is 0.05 low.
         let (a, j) = (0.9f32, [0.2f32, 0.5]);
         let tau = [1.0f32, 8.0];
-        let fog = |k: usize| j[k] * (-tau[k]).exp() + a * (1.0 - (-tau[k]).exp());
-        let t = FoggyTargets {
-            disp: row([16.0, 2.0]),
-            valid: row([1.0, 1.0]),
-            clean: img(j),
-            foggy: img([fog(0), fog(1)]),
-            airlight: Tensor::full([1, 3], a, &dev),
-        };
+        let foggy = [fogged(j[0], a, tau[0]), fogged(j[1], a, tau[1])];
+        let t = targets([16.0, 2.0], j, foggy, a, &dev);
         let curve = |form: RenderForm| -> Vec<f32> {
             let cfg = FoggyLossConfig {
                 render_form: form,
