@@ -92,16 +92,24 @@ fn sweep_once(dir: &Path) {
     }
 }
 
+/// The longest file name most file systems take (Linux's NAME_MAX, in bytes).
+const NAME_MAX: usize = 255;
+
 fn temp_name(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(
-        ".{name}.tmp{}-{n}-{}",
-        std::process::id(),
-        host_tag()
-    ))
+    let suffix = format!(".tmp{}-{n}-{}", std::process::id(), host_tag());
+    // A final name of up to NAME_MAX bytes must still have a temporary name: the name part is
+    // cut (at a character boundary) so that `.`, name and suffix fit; the suffix alone keeps
+    // temporaries apart.
+    let room = NAME_MAX - 1 - suffix.len();
+    let mut cut = name.len().min(room);
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    path.with_file_name(format!(".{}{suffix}", &name[..cut]))
 }
 
 /// Writes `path` through `fill`, atomically: the destination folder is created if needed.
@@ -128,6 +136,102 @@ where
         let _ = fs::remove_file(&tmp);
         return Err(IoError::write(path, e));
     }
+    Ok(())
+}
+
+/// Writes several files that must agree (a manifest and its summary, a pair's two views) so
+/// that either all of them are replaced or none is: every file goes to a temporary name first,
+/// and only when all are complete are they renamed over their final names. A failed write
+/// leaves the old set as it was.
+pub fn write_set_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut temps: Vec<PathBuf> = Vec::with_capacity(files.len());
+    let cleanup = |temps: &[PathBuf]| {
+        for t in temps {
+            let _ = fs::remove_file(t);
+        }
+    };
+    for (path, bytes) in files {
+        let parent = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if let Err(e) = fs::create_dir_all(parent) {
+            cleanup(&temps);
+            return Err(IoError::write(parent, e));
+        }
+        sweep_once(parent);
+        let tmp = temp_name(path);
+        temps.push(tmp.clone());
+        if let Err(e) = fs::write(&tmp, bytes) {
+            cleanup(&temps);
+            return Err(IoError::write(*path, e));
+        }
+    }
+    for (i, ((path, _), tmp)) in files.iter().zip(&temps).enumerate() {
+        if let Err(e) = fs::rename(tmp, path) {
+            // Renames within a folder whose temporaries were just created fail only in
+            // extraordinary cases; what is not renamed yet is removed.
+            cleanup(&temps[i..]);
+            return Err(IoError::write(*path, e));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `dir`, given as `flag`, may receive a command's outputs: it does not exist yet,
+/// is an empty folder, or holds one of `markers` (the record that command keeps there: its
+/// manifest, its ledger). Anything else (a file, another dataset, another tool's folder) is
+/// refused unless `overwrite`, so that a command never writes into what is not its own.
+pub fn ensure_output_folder(
+    dir: &Path,
+    flag: &str,
+    markers: &[&str],
+    overwrite: bool,
+) -> Result<()> {
+    let meta = match fs::metadata(dir) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(IoError::open(dir, e)),
+    };
+    if !meta.is_dir() {
+        return Err(IoError::Invalid {
+            path: dir.to_path_buf(),
+            reason: format!("{flag} must be a folder; this exists and is not one"),
+        });
+    }
+    let mut entries = fs::read_dir(dir).map_err(|e| IoError::open(dir, e))?;
+    let empty = entries.next().is_none();
+    if empty || overwrite || markers.iter().any(|m| dir.join(m).is_file()) {
+        return Ok(());
+    }
+    Err(IoError::Invalid {
+        path: dir.to_path_buf(),
+        reason: format!(
+            "{flag}: holds files this command did not write (no {}); choose another {flag} \
+             or pass --overwrite",
+            markers.join(" or ")
+        ),
+    })
+}
+
+/// Checks, before a long run, that its results can be written into `dir` (given as `flag`):
+/// a folder, or a path one can be created at, in which a file can be created. The probe file
+/// is removed again; a folder this creates is left (the run writes into it).
+pub fn ensure_writable_folder(dir: &Path, flag: &str) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(IoError::Invalid {
+            path: dir.to_path_buf(),
+            reason: format!("{flag} must be a folder; this exists and is not one"),
+        });
+    }
+    let fail = |e: std::io::Error| IoError::Invalid {
+        path: dir.to_path_buf(),
+        reason: format!("{flag}: cannot write into this folder: {e}"),
+    };
+    fs::create_dir_all(dir).map_err(fail)?;
+    let probe = temp_name(&dir.join("write-probe"));
+    fs::write(&probe, b"").map_err(fail)?;
+    let _ = fs::remove_file(&probe);
     Ok(())
 }
 
@@ -210,6 +314,59 @@ mod tests {
             assert!(!dead.exists(), "a dead writer's temporary is removed");
         }
         assert!(live.exists() && other.exists(), "others are left alone");
+    }
+
+    #[test]
+    fn long_names_get_temporary_names_within_name_max() {
+        let dir = tempfile::tempdir().unwrap();
+        for len in [200, 244, 251] {
+            let name = format!("{}.pfm", "é".repeat(len / 2));
+            let p = dir.path().join(&name);
+            assert!(name.len() <= NAME_MAX);
+            let t = temp_name(&p);
+            let tn = t.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(tn.len() <= NAME_MAX, "{} bytes", tn.len());
+            assert_eq!(temp_owner(&tn), Some(std::process::id()));
+            write_bytes_atomic(&p, b"ok").unwrap();
+            assert_eq!(fs::read(&p).unwrap(), b"ok");
+        }
+    }
+
+    #[test]
+    fn a_set_is_replaced_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.csv"), dir.path().join("sub/b.json"));
+        write_set_atomic(&[(&a, b"1"), (&b, b"1")]).unwrap();
+        // The second file cannot be written (its folder is a file): the first stays old.
+        let blocked = dir.path().join("blocked");
+        fs::write(&blocked, b"").unwrap();
+        let c = blocked.join("c.json");
+        assert!(write_set_atomic(&[(&a, b"2"), (&c, b"2")]).is_err());
+        assert_eq!(fs::read(&a).unwrap(), b"1");
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            3,
+            "no temporary left"
+        );
+    }
+
+    #[test]
+    fn output_folders_must_be_ours() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        assert!(ensure_output_folder(&d.join("new"), "--out", &["m.csv"], false).is_ok());
+        assert!(
+            ensure_output_folder(d, "--out", &["m.csv"], false).is_ok(),
+            "empty"
+        );
+        fs::write(d.join("x.png"), b"").unwrap();
+        let e = ensure_output_folder(d, "--out", &["m.csv"], false).unwrap_err();
+        assert!(e.to_string().contains("--overwrite"), "{e}");
+        assert!(ensure_output_folder(d, "--out", &["m.csv"], true).is_ok());
+        fs::write(d.join("m.csv"), b"").unwrap();
+        assert!(ensure_output_folder(d, "--out", &["m.csv"], false).is_ok());
+        let e = ensure_output_folder(&d.join("x.png"), "--out", &[], false).unwrap_err();
+        assert!(e.to_string().contains("not one"), "{e}");
     }
 
     #[test]

@@ -85,7 +85,8 @@ fn bad(path: &Path, reason: impl Into<String>) -> IoError {
 }
 
 fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| IoError::open(path, e))
+    crate::bounded::read_text_bounded(path, crate::bounded::CONFIG_CAP)
+        .map_err(|e| IoError::open(path, e))
 }
 
 /// The 12 numbers of a KITTI projection-matrix line `KEY: p00 … p23`.

@@ -39,7 +39,8 @@ pub fn read_airlight(path: &Path) -> Result<[f32; 3]> {
             meta.len()
         )));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::open(path, e))?;
+    let text = crate::bounded::read_text_bounded(path, crate::bounded::CONFIG_CAP)
+        .map_err(|e| IoError::open(path, e))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
     let a = v

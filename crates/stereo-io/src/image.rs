@@ -197,11 +197,59 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image> {
             reason: "unrecognised image format".into(),
         });
     }
+    // The JPEG decoder fills the rows of a stream cut short with grey and reports success;
+    // a cut file is an error here, as a cut PNG already is.
+    if reader.format() == Some(image::ImageFormat::Jpeg) && !jpeg_is_complete(bytes) {
+        return Err(IoError::Image {
+            path: path.to_path_buf(),
+            reason: "truncated JPEG: the data ends before the end-of-image marker (FF D9)".into(),
+        });
+    }
     let img = reader.decode().map_err(|e| IoError::ImageDecode {
         path: path.to_path_buf(),
         source: e,
     })?;
     Ok(from_dynamic(img))
+}
+
+/// Whether a JPEG stream reaches its end-of-image marker after its first scan. Marker segments
+/// are walked up to the first start-of-scan (so that an EXIF thumbnail's own EOI does not
+/// count); inside entropy-coded data a 0xFF byte is always followed by 0x00 or a restart
+/// marker, so an `FF D9` after the scan header can only be the real end. Bytes after it (camera
+/// trailers) are allowed.
+fn jpeg_is_complete(b: &[u8]) -> bool {
+    if b.len() < 4 || b[0] != 0xFF || b[1] != 0xD8 {
+        return false;
+    }
+    let mut i = 2;
+    loop {
+        // Fill bytes (0xFF) may precede a marker.
+        while i < b.len() && b[i] == 0xFF {
+            i += 1;
+        }
+        let Some(&m) = b.get(i) else { return false };
+        i += 1;
+        match m {
+            0xD9 => return false, // an image that ends before any scan
+            0x01 | 0xD0..=0xD7 => continue,
+            _ => {}
+        }
+        let Some(len) = b
+            .get(i..i + 2)
+            .map(|l| usize::from(u16::from_be_bytes([l[0], l[1]])))
+        else {
+            return false;
+        };
+        i += len;
+        if m == 0xDA {
+            break;
+        }
+        if i > b.len() {
+            return false;
+        }
+    }
+    b.get(i..)
+        .is_some_and(|rest| rest.windows(2).any(|w| w == [0xFF, 0xD9]))
 }
 
 fn from_dynamic(img: DynamicImage) -> Image {
@@ -483,6 +531,30 @@ mod tests {
         assert!(e.contains("t.png"), "{e}");
         std::fs::write(&p, b"not an image at all").unwrap();
         assert!(read_image(&p).is_err());
+    }
+
+    #[test]
+    fn truncated_jpeg_is_an_error_naming_the_file() {
+        let img = Image::from_vec(
+            64,
+            48,
+            3,
+            (0..64 * 48 * 3).map(|i| (i % 251) as f32 / 255.0).collect(),
+        );
+        let bytes = encode_image(&img, ImageFormat::Jpeg).unwrap();
+        assert!(jpeg_is_complete(&bytes));
+        let p = Path::new("cut.jpg");
+        assert!(decode_image(p, &bytes).is_ok());
+        let mut trailer = bytes.clone();
+        trailer.extend_from_slice(b"camera trailer");
+        assert!(
+            decode_image(p, &trailer).is_ok(),
+            "bytes after EOI are allowed"
+        );
+        for keep in [bytes.len() - 2, bytes.len() * 2 / 3, bytes.len() / 2] {
+            let e = decode_image(p, &bytes[..keep]).unwrap_err().to_string();
+            assert!(e.contains("cut.jpg") && e.contains("truncated JPEG"), "{e}");
+        }
     }
 
     #[test]

@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod bounded;
 pub mod calib;
 pub mod csv;
 pub mod descriptor;

@@ -47,7 +47,9 @@ pub enum Status {
 pub struct Ledger {
     path: PathBuf,
     entries: Mutex<BTreeMap<String, Entry>>,
-    file: Mutex<std::fs::File>,
+    /// Opened at the first [`Ledger::record`]: a run refused before it writes anything leaves
+    /// no ledger (nor folder) behind.
+    file: Mutex<Option<std::fs::File>>,
 }
 
 /// SHA-256 (hex) of a byte string.
@@ -107,33 +109,47 @@ fn read_entries(path: &Path) -> Result<BTreeMap<String, Entry>> {
 }
 
 impl Ledger {
-    /// Opens (or starts) the ledger of folder `dir`, creating the folder.
+    /// Opens the ledger of folder `dir` (reading what it records); nothing is created until
+    /// the first row is recorded.
     pub fn open(dir: &Path) -> Result<Ledger> {
-        std::fs::create_dir_all(dir).map_err(|e| IoError::write(dir, e))?;
         let path = dir.join(LEDGER);
         let entries = read_entries(&path)?;
-        let needs_newline = std::fs::read(&path)
+        Ok(Ledger {
+            path,
+            entries: Mutex::new(entries),
+            file: Mutex::new(None),
+        })
+    }
+
+    /// The ledger's file, opened for appending (creating the folder and the header, closing a
+    /// torn last line) on first use.
+    fn append_file(&self, slot: &mut Option<std::fs::File>) -> Result<()> {
+        if slot.is_some() {
+            return Ok(());
+        }
+        let path = &self.path;
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| IoError::write(dir, e))?;
+        }
+        let needs_newline = std::fs::read(path)
             .ok()
             .is_some_and(|b| b.last().is_some_and(|&c| c != b'\n'));
         let mut file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
-            .open(&path)
-            .map_err(|e| IoError::write(&path, e))?;
+            .open(path)
+            .map_err(|e| IoError::write(path, e))?;
         let start = if needs_newline {
             "\n".to_string()
-        } else if entries.is_empty() && std::fs::metadata(&path).is_ok_and(|m| m.len() == 0) {
+        } else if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
             crate::csv::line(&HEADER)
         } else {
             String::new()
         };
         file.write_all(start.as_bytes())
-            .map_err(|e| IoError::write(&path, e))?;
-        Ok(Ledger {
-            path,
-            entries: Mutex::new(entries),
-            file: Mutex::new(file),
-        })
+            .map_err(|e| IoError::write(path, e))?;
+        *slot = Some(file);
+        Ok(())
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<String, Entry>> {
@@ -172,10 +188,14 @@ impl Ledger {
         };
         let line = crate::csv::line(&[rel, producer, inputs, output]);
         {
-            let mut f = self
+            let mut slot = self
                 .file
                 .lock()
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
+            self.append_file(&mut slot)?;
+            let f = slot.as_mut().ok_or_else(|| {
+                IoError::write(&self.path, std::io::Error::other("ledger not open"))
+            })?;
             f.write_all(line.as_bytes())
                 .and_then(|_| f.flush())
                 .map_err(|err| IoError::write(&self.path, err))?;
@@ -187,6 +207,10 @@ impl Ledger {
     /// Rewrites the ledger sorted by file, one row per file (the latest).
     pub fn finish(self) -> Result<()> {
         let entries = self.lock().clone();
+        // Nothing recorded and no ledger there: nothing to write (and no folder to create).
+        if entries.is_empty() && !self.path.exists() {
+            return Ok(());
+        }
         let mut text = crate::csv::line(&HEADER);
         for (file, e) in &entries {
             text.push_str(&crate::csv::line(&[
@@ -210,6 +234,10 @@ mod tests {
         let f = dir.path().join("a,\nb.pfm");
         let rel = "a,\nb.pfm";
         let l = Ledger::open(dir.path()).unwrap();
+        assert!(
+            !dir.path().join(LEDGER).exists(),
+            "no ledger before a record"
+        );
         assert_eq!(l.status(rel, &f, "sgm", "in1"), Status::Missing);
         std::fs::write(&f, b"map").unwrap();
         assert!(matches!(

@@ -76,7 +76,7 @@ pub fn apply(ds: &mut Dataset, spec: &str) -> Result<()> {
         ds.samples.truncate(n);
     } else {
         let path = Path::new(spec);
-        let text = std::fs::read_to_string(path).map_err(|e| IoError::Dataset {
+        let text = crate::bounded::read_text_bounded(path, crate::bounded::CONFIG_CAP).map_err(|e| IoError::Dataset {
             root: ds.root.clone(),
             reason: format!(
                 "split {spec:?} is neither a known rule (sceneflow-test, sceneflow-train, weather:NAME, first:N) nor a readable file: {e}"
