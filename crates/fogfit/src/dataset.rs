@@ -168,7 +168,8 @@ pub fn fit_dataset(
 }
 
 /// `fitted.csv`: id, beta, beta_se, visibility_m, airlight_r, airlight_g, airlight_b, pixels,
-/// rms, method, status (`ok` or the reason).
+/// rms, method, status (`ok`; `weak: why` for a fit too uncertain to draw fog from; `failed:
+/// why`). Only `ok` rows are drawn by `fitted:FILE`.
 pub fn manifest_csv(rows: &[Row]) -> String {
     let mut s = stereo_io::csv::line(&[
         "id",
@@ -196,7 +197,8 @@ pub fn manifest_csv(rows: &[Row]) -> String {
                 f.pixels.to_string(),
                 format!("{}", f.rms),
                 f.method.name().into(),
-                "ok".into(),
+                f.weak()
+                    .map_or_else(|| "ok".into(), |w| format!("weak: {w}")),
             ],
             Err(why) => {
                 let mut v = vec![r.id.clone()];
@@ -210,12 +212,27 @@ pub fn manifest_csv(rows: &[Row]) -> String {
     s
 }
 
+/// The quantile levels reported, with their names.
+const LEVELS: [(&str, f64); 5] = [
+    ("min", 0.0),
+    ("p10", 0.1),
+    ("median", 0.5),
+    ("p90", 0.9),
+    ("max", 1.0),
+];
+
+/// Index of quantile `p` of `n` sorted values (the nearest rank; one row, never an average of
+/// two, so that quantiles of values derived from one another name the same row).
+fn rank(n: usize, p: f64) -> usize {
+    ((n - 1) as f64 * p).round() as usize
+}
+
 fn quantiles(mut v: Vec<f64>) -> serde_json::Value {
     if v.is_empty() {
         return serde_json::Value::Null;
     }
     v.sort_by(f64::total_cmp);
-    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    let q = |p: f64| v[rank(v.len(), p)];
     let mean = v.iter().sum::<f64>() / v.len() as f64;
     let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
         / v.len().max(2).saturating_sub(1) as f64)
@@ -226,17 +243,85 @@ fn quantiles(mut v: Vec<f64>) -> serde_json::Value {
     })
 }
 
-/// The distribution of the fitted values: counts and quantiles of β, visibility and airlight.
+/// Visibility's quantiles as those of the β rows they come from: visibility falls as β grows,
+/// so its quantile p is the visibility of β's quantile 1 − p, the same row (ranking the two
+/// columns apart took an even count's two middle rows, one for each).
+fn visibility_quantiles(betas: &[f64]) -> serde_json::Value {
+    if betas.is_empty() {
+        return serde_json::Value::Null;
+    }
+    let mut v = betas.to_vec();
+    v.sort_by(f64::total_cmp);
+    let vis = fogsynth::params::visibility_from_beta;
+    let mut m = serde_json::Map::new();
+    for (name, p) in LEVELS {
+        m.insert(
+            name.into(),
+            serde_json::json!(vis(v[rank(v.len(), 1.0 - p)])),
+        );
+    }
+    let all = quantiles(v.iter().map(|&b| vis(b)).collect());
+    for k in ["mean", "std"] {
+        m.insert(k.into(), all[k].clone());
+    }
+    serde_json::Value::Object(m)
+}
+
+/// The distribution of the fitted values: counts and quantiles of β, visibility and airlight,
+/// over the `ok` fits (the ones `fitted:FILE` draws from).
 pub fn summary_json(rows: &[Row]) -> serde_json::Value {
-    let ok: Vec<&Fit> = rows.iter().filter_map(|r| r.fit.as_ref().ok()).collect();
+    let fits: Vec<&Fit> = rows.iter().filter_map(|r| r.fit.as_ref().ok()).collect();
+    let ok: Vec<&Fit> = fits
+        .iter()
+        .copied()
+        .filter(|f| f.weak().is_none())
+        .collect();
     let grey = |f: &Fit| f64::from(f.airlight.iter().sum::<f32>() / 3.0);
+    let betas: Vec<f64> = ok.iter().map(|f| f.beta).collect();
     serde_json::json!({
         "samples": rows.len(),
         "fitted": ok.len(),
-        "failed": rows.len() - ok.len(),
-        "beta": quantiles(ok.iter().map(|f| f.beta).collect()),
-        "visibility_m": quantiles(ok.iter().map(|f| f.visibility()).collect()),
+        "weak": fits.len() - ok.len(),
+        "failed": rows.len() - fits.len(),
+        "beta": quantiles(betas.clone()),
+        "visibility_m": visibility_quantiles(&betas),
         "airlight": quantiles(ok.iter().map(|f| grey(f)).collect()),
         "beta_relative_se": quantiles(ok.iter().map(|f| f.beta_se / f.beta).collect()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::Method;
+
+    fn row(id: &str, beta: f64, se: f64) -> Row {
+        Row {
+            id: id.into(),
+            fit: Ok(Fit {
+                beta,
+                beta_se: se,
+                airlight: [0.8; 3],
+                pixels: 100,
+                rms: 0.01,
+                method: Method::WithClean,
+            }),
+        }
+    }
+
+    #[test]
+    fn even_counts_take_both_medians_from_one_row_and_weak_rows_are_marked() {
+        let rows = [row("a", 0.01, 0.0), row("b", 0.03, 0.0)];
+        let s = summary_json(&rows);
+        let beta = s["beta"]["median"].as_f64().unwrap();
+        let vis = s["visibility_m"]["median"].as_f64().unwrap();
+        assert!(
+            (fogsynth::params::visibility_from_beta(beta) - vis).abs() < 1e-9,
+            "β median {beta} and visibility median {vis} from different rows"
+        );
+        let rows = [row("a", 0.01, 0.001), row("b", 0.03, 0.03)];
+        let csv = manifest_csv(&rows);
+        assert!(csv.contains(",ok\n") && csv.contains("weak: "), "{csv}");
+        assert_eq!(summary_json(&rows)["weak"], 1);
+    }
 }

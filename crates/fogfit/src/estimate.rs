@@ -89,6 +89,96 @@ impl Fit {
     pub fn visibility(&self) -> f64 {
         fogsynth::params::visibility_from_beta(self.beta)
     }
+
+    /// Why this fit is too uncertain to draw fog from (`weak` in the manifest), if it is:
+    /// a standard error above half of β, or none at all.
+    pub fn weak(&self) -> Option<String> {
+        let rel = self.beta_se / self.beta;
+        if !rel.is_finite() {
+            return Some("β's standard error is undetermined".into());
+        }
+        (rel > MAX_RELATIVE_SE).then(|| format!("β's standard error is {:.0} % of β", 100.0 * rel))
+    }
+}
+
+/// The range of β searched, per metre (visibility 600 km to 0.6 m).
+pub const BETA_RANGE: (f64, f64) = (1e-5, 5.0);
+/// Points of the log-spaced β grid.
+const GRID: usize = 32;
+/// A fit whose β's standard error is above this fraction of β is `weak`.
+const MAX_RELATIVE_SE: f64 = 0.5;
+/// The least spread (2nd to 98th percentile, in [0, 1]) of the foggy image's values that can
+/// tell β from the airlight: four 8-bit steps.
+const MIN_CONTRAST: f64 = 4.0 / 255.0;
+/// The least airlight (its brightest channel): fog of black light is no fog the model renders.
+const MIN_AIRLIGHT: f32 = 0.02;
+/// Without the clean image β is a slope against distance: the 90th percentile distance must
+/// be at least this many times the 10th.
+const MIN_DEPTH_RATIO: f64 = 1.5;
+
+/// β at grid point `k` of [`BETA_RANGE`].
+fn grid(k: usize) -> f64 {
+    let (lo, hi) = (BETA_RANGE.0.ln(), BETA_RANGE.1.ln());
+    (lo + (hi - lo) * k as f64 / (GRID - 1) as f64).exp()
+}
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+/// Refuses data that cannot determine the fog, whatever number a fit would return: an image
+/// without contrast (all black, all white), no pixel at a finite distance (zero or negative
+/// disparity everywhere is all sky), and without the clean image, no range of distances.
+fn check_identifiable(s: &Samples, with_clean: bool) -> Result<(), FitError> {
+    let spread = (0..s.c)
+        .map(|k| {
+            let mut v: Vec<f64> = s.i.iter().skip(k).step_by(s.c).copied().collect();
+            percentile(&mut v, 0.98) - percentile(&mut v, 0.02)
+        })
+        .fold(0.0, f64::max);
+    if spread < MIN_CONTRAST {
+        return Err(FitError::Input(format!(
+            "the foggy image holds too little contrast (its values span {spread:.4} of [0, 1], \
+             at least {MIN_CONTRAST:.4} needed): β and the airlight cannot be told apart"
+        )));
+    }
+    let mut finite: Vec<f64> = s.z.iter().copied().filter(|z| z.is_finite()).collect();
+    if finite.len() < 16 {
+        return Err(FitError::Input(format!(
+            "{} pixels at a finite distance (disparity 0 or below is the sky), at least 16 are \
+             needed: no depth range to measure β over",
+            finite.len()
+        )));
+    }
+    let (near, far) = (percentile(&mut finite, 0.1), percentile(&mut finite, 0.9));
+    if !with_clean && far < MIN_DEPTH_RATIO * near {
+        return Err(FitError::Input(format!(
+            "the distances span only {near:.3}…{far:.3} m (10th to 90th percentile): too little \
+             depth range to measure β without the clean image"
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses fitted values the data did not determine: β within the outermost step of the
+/// searched grid (the minimum lies at or beyond its edge), and an airlight of about 0.
+fn check_fit(f: &Fit) -> Result<(), FitError> {
+    if !(f.beta >= grid(1) && f.beta <= grid(GRID - 2)) {
+        return Err(FitError::Input(format!(
+            "β {:.3e} per m is at the edge of the searched range [{:e}, {}]: the data do not \
+             determine it (no fog to measure, or none of the scene seen through it)",
+            f.beta, BETA_RANGE.0, BETA_RANGE.1
+        )));
+    }
+    let brightest = f.airlight.iter().copied().fold(0.0, f32::max);
+    if brightest.is_nan() || brightest < MIN_AIRLIGHT {
+        return Err(FitError::Input(format!(
+            "airlight {:?} is about 0: not fog the scattering model renders",
+            f.airlight
+        )));
+    }
+    Ok(())
 }
 
 /// Valid pixels: every `k`-th pixel with a known, positive distance (`k` so that at most
@@ -167,11 +257,14 @@ fn to_rgb(a: &[f64], linear: bool) -> [f32; 3] {
 /// Fits one image.
 pub fn fit(o: &Observation, opts: &FitOptions) -> Result<Fit, FitError> {
     let s = samples(o, opts)?;
-    if o.clean.is_some() {
+    check_identifiable(&s, o.clean.is_some())?;
+    let f = if o.clean.is_some() {
         fit_with_clean(&s, opts)
     } else {
         fit_foggy_only(&s, opts)
-    }
+    }?;
+    check_fit(&f)?;
+    Ok(f)
 }
 
 /// For a given β: the least-squares airlight per channel and the residual sum of squares,
@@ -222,9 +315,8 @@ fn pixel_residual(s: &Samples, p: usize, t: f64, a: &[f64]) -> f64 {
 /// 8th pixel), refined by golden section between its neighbours (on all of them); with
 /// `near`, only a ±10 % bracket around it is searched.
 fn best_beta(s: &Samples, keep: &[bool], near: Option<f64>) -> f64 {
-    const N: usize = 32;
-    let (lo, hi) = (1e-5f64.ln(), 5f64.ln());
-    let at = |k: usize| lo + (hi - lo) * k as f64 / (N - 1) as f64;
+    const N: usize = GRID;
+    let at = |k: usize| grid(k).ln();
     let cost = |lb: f64| airlight_and_residual(s, lb.exp(), keep).1;
     let (mut a, mut b) = match near {
         Some(beta) => (beta.ln() - 0.1, beta.ln() + 0.1),

@@ -193,3 +193,37 @@ fn images_without_fog_or_distance_are_errors_not_numbers() {
     let e = fit(&o, &FitOptions::default()).unwrap_err().to_string();
     assert!(e.contains("known distance"), "{e}");
 }
+
+#[test]
+fn unidentifiable_fog_is_failed_never_a_number() {
+    let (i, j, z) = render(&FogOptions::default(), 0.0);
+    let fails = |foggy: &[f32], clean: Option<&[f32]>, distance: &[f32], why: &str| {
+        let o = Observation {
+            width: W,
+            height: H,
+            channels: 3,
+            foggy,
+            clean,
+            distance,
+        };
+        let e = fit(&o, &FitOptions::default());
+        assert!(
+            e.as_ref().is_err_and(|e| e.to_string().contains(why)),
+            "{why}: {e:?}"
+        );
+    };
+    for v in [0.0, 1.0] {
+        let flat = vec![v; W * H * 3];
+        fails(&flat, None, &z, "too little contrast");
+        fails(&flat, Some(&j), &z, "too little contrast");
+    }
+    // Zero or negative disparity everywhere: all sky, no finite distance.
+    let sky = vec![f32::INFINITY; W * H];
+    fails(&i, Some(&j), &sky, "finite distance");
+    fails(&i, None, &sky, "finite distance");
+    // One distance for every pixel: no slope to measure without the clean image.
+    let flat_z = vec![30.0; W * H];
+    fails(&i, None, &flat_z, "depth range");
+    // An image fitted against itself: β runs to the grid's lower edge.
+    fails(&j, Some(&j), &z, "edge of the searched range");
+}

@@ -27,12 +27,13 @@ pub struct ParamsList {
 impl ParamsList {
     /// Reads a list; blank and `#` lines are skipped, and an empty list is an error.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            FogError::InvalidParameter(format!(
-                "{}: cannot read the parameter list: {e}",
-                path.display()
-            ))
-        })?;
+        let text = stereo_io::bounded::read_text_bounded(path, stereo_io::bounded::CONFIG_CAP)
+            .map_err(|e| {
+                FogError::InvalidParameter(format!(
+                    "{}: cannot read the parameter list: {e}",
+                    path.display()
+                ))
+            })?;
         let mut entries = Vec::new();
         for (n, line) in text.lines().enumerate() {
             let line = line.trim();

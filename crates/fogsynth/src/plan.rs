@@ -96,6 +96,29 @@ pub fn named_preset(name: &str) -> crate::error::Result<Preset> {
     })
 }
 
+/// The β a fit can report (fit-fog's search range, per metre) and the least airlight (its
+/// brightest channel) that is fog at all.
+const FITTED_BETA: (f64, f64) = (1e-5, 5.0);
+const FITTED_MIN_AIRLIGHT: f32 = 0.02;
+
+/// A fitted row's values where a fit can put them: a row outside (edited by hand, or from an
+/// older fit-fog that marked unidentifiable fits `ok`) is refused, not drawn.
+fn fitted_in_range(p: &FogParams) -> crate::error::Result<()> {
+    if !(FITTED_BETA.0..=FITTED_BETA.1).contains(&p.beta) {
+        return Err(FogError::InvalidParameter(format!(
+            "beta {} lies outside [{:e}, {}] per m, the range fit-fog searches",
+            p.beta, FITTED_BETA.0, FITTED_BETA.1
+        )));
+    }
+    if p.airlight.iter().copied().fold(0.0, f32::max) < FITTED_MIN_AIRLIGHT {
+        return Err(FogError::InvalidParameter(format!(
+            "airlight {:?} is about 0: no fog a fit can report",
+            p.airlight
+        )));
+    }
+    Ok(())
+}
+
 fn fitted_preset(path: &std::path::Path) -> crate::error::Result<Preset> {
     let fail = |why: String| FogError::Fitted {
         path: path.to_path_buf(),
@@ -105,13 +128,7 @@ fn fitted_preset(path: &std::path::Path) -> crate::error::Result<Preset> {
         path: path.to_path_buf(),
         source,
     };
-    let len = std::fs::metadata(path).map_err(read)?.len();
-    if len > MAX_FITTED_BYTES {
-        return Err(fail(format!(
-            "{len} bytes; a manifest is at most {MAX_FITTED_BYTES}"
-        )));
-    }
-    let bytes = std::fs::read(path).map_err(read)?;
+    let bytes = stereo_io::bounded::read_bounded(path, MAX_FITTED_BYTES).map_err(read)?;
     // Quoted fields (an id with a comma, a reason with a newline) are read as CSV.
     let mut records = stereo_io::csv::records(&bytes);
     let head: Vec<String> = match records.next() {
@@ -147,11 +164,14 @@ fn fitted_preset(path: &std::path::Path) -> crate::error::Result<Preset> {
             beta: num(b)?,
             airlight: [num(r)? as f32, num(g)? as f32, num(bl)? as f32],
         };
-        params.validate().map_err(|e| FogError::FittedRow {
-            path: path.to_path_buf(),
-            line,
-            source: Box::new(e),
-        })?;
+        params
+            .validate()
+            .and_then(|()| fitted_in_range(&params))
+            .map_err(|e| FogError::FittedRow {
+                path: path.to_path_buf(),
+                line,
+                source: Box::new(e),
+            })?;
         rows.push((params.beta, params.airlight));
     }
     if rows.is_empty() {
@@ -351,6 +371,18 @@ mod tests {
             seen.insert(pair.1);
         }
         assert_eq!(seen.len(), 2);
+        // Rows a fit cannot report: β past the searched range, black airlight.
+        for row in ["5.53,0.8,0.8,0.8", "1e-7,0.8,0.8,0.8", "0.05,0,0,0"] {
+            std::fs::write(
+                &p,
+                format!("beta,airlight_r,airlight_g,airlight_b\n{row}\n"),
+            )
+            .unwrap();
+            let e = named_preset(&format!("fitted:{}", p.display()))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("line 2") && e.contains("fit"), "{e}");
+        }
         std::fs::write(&p, "beta,airlight_r\n0.1,0.5\n").unwrap();
         let e = named_preset(&format!("fitted:{}", p.display())).unwrap_err();
         assert!(matches!(e, FogError::Fitted { .. }), "{e}");

@@ -42,6 +42,9 @@ pub struct SynthJob<'a> {
     pub params_list: Option<&'a ParamsList>,
     /// Also write each view's transmission ([`transmission_path`]).
     pub write_transmission: bool,
+    /// Replace files under `out` that no manifest row records (another dataset's images, files
+    /// put there by hand); without it such a file stops the run before anything is written.
+    pub overwrite: bool,
 }
 
 /// Where `synth --write-transmission` puts the transmission of sample `id`'s left or right
@@ -288,18 +291,20 @@ impl SynthJob<'_> {
                 })?;
             }
         }
-        let write = |img: &stereo_io::Image, path: &Path, input: &Path| -> Result<String> {
+        let encode = |img: &stereo_io::Image, path: &Path, input: &Path| -> Result<Vec<u8>> {
             stereo_io::ensure_not_input(path, &[input])?;
             let fmt = ImageFormat::from_path(path)?;
-            let bytes = encode_image(img, fmt).map_err(|e| sample_err(s, e))?;
-            stereo_io::atomic::write_bytes_atomic(path, &bytes)?;
-            Ok(sha256_hex(&bytes))
+            encode_image(img, fmt).map_err(|e| sample_err(s, e))
         };
-        let (sl, sr) = rayon::join(
-            || write(&fogged.left, &p.out_left, &s.left),
-            || write(&fogged.right, &p.out_right, &s.right),
+        let (bl, br) = rayon::join(
+            || encode(&fogged.left, &p.out_left, &s.left),
+            || encode(&fogged.right, &p.out_right, &s.right),
         );
-        let sha = [sl?, sr?];
+        let (bl, br) = (bl?, br?);
+        // Both views land together or neither does: a view that cannot be written (a
+        // read-only folder) never leaves the other carrying a new β beside an old one.
+        stereo_io::atomic::write_set_atomic(&[(&p.out_left, &bl), (&p.out_right, &br)])?;
+        let sha = [sha256_hex(&bl), sha256_hex(&br)];
         if self.write_transmission {
             let (w, h) = (fogged.left.width, fogged.left.height);
             for (path, t) in t_paths.iter().zip([fogged.t_left, fogged.t_right]) {
@@ -332,6 +337,45 @@ impl SynthJob<'_> {
     }
 }
 
+/// Refuses a run that would replace files it did not write: every image (and transmission) a
+/// sample would be written to that exists already must be recorded by a row of OUT's manifest
+/// or journals. Checked for all samples before the first write, so a refused run changes
+/// nothing (the case of an OUT that is another dataset, or a copy of one).
+fn ensure_ours(
+    job: &SynthJob,
+    samples: &[&Sample],
+    existing: &std::collections::BTreeMap<String, Row>,
+) -> Result<()> {
+    let recorded: std::collections::HashSet<&str> = existing
+        .values()
+        .flat_map(|r| [r.out_left.as_str(), r.out_right.as_str()])
+        .collect();
+    for s in samples {
+        let mut paths: Vec<(PathBuf, bool)> = [&s.left, &s.right]
+            .iter()
+            .map(|p| {
+                let rel = rel_string(job.dataset.relative(p));
+                let ours = recorded.contains(rel.as_str());
+                (job.out.join(job.dataset.relative(p)), ours)
+            })
+            .collect();
+        // A transmission is the run's own when its sample has a row.
+        let has_row = existing.contains_key(&s.id);
+        paths.extend([true, false].map(|l| (transmission_path(job.out, &s.id, l), has_row)));
+        if let Some((p, _)) = paths.iter().find(|(p, ours)| !ours && p.exists()) {
+            return Err(FogError::InvalidParameter(format!(
+                "{}: already there and not recorded in {} of {}: not fog this command wrote \
+                 (another dataset, or files put there by hand); choose another --out or pass \
+                 --overwrite",
+                p.display(),
+                manifest::MANIFEST,
+                job.out.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Runs a fogging job. `progress` is called once per sample with its id.
 pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<SynthReport> {
     if job.params_list.is_none() {
@@ -345,10 +389,6 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
             root.display()
         )));
     }
-    std::fs::create_dir_all(job.out).map_err(|e| stereo_io::IoError::Write {
-        path: job.out.to_path_buf(),
-        source: e,
-    })?;
     let samples: Vec<&Sample> = job
         .dataset
         .samples
@@ -358,6 +398,13 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         .map(|(_, s)| s)
         .collect();
     let existing = manifest::read_all(job.out)?;
+    if !job.overwrite {
+        ensure_ours(job, &samples, &existing)?;
+    }
+    std::fs::create_dir_all(job.out).map_err(|e| stereo_io::IoError::Write {
+        path: job.out.to_path_buf(),
+        source: e,
+    })?;
     let journal_name = match job.shard {
         Some((k, n)) => format!("{JOURNAL_PREFIX}.{k}-of-{n}.csv"),
         None => format!("{JOURNAL_PREFIX}.csv"),

@@ -121,6 +121,7 @@ pub fn folder_throughput(ds: &Dataset, threads: usize, reps: usize) -> Result<f6
             keep_going: false,
             params_list: None,
             write_transmission: false,
+            overwrite: false,
         };
         let (t, r) = time(|| pool.install(|| run_synth(&job, &|_| {})));
         r?;

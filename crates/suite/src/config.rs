@@ -259,10 +259,11 @@ impl BenchConfig {
 
     /// Reads the file at `path` and [`parse`](Self::parse)s it.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| SuiteError::ReadConfig {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
+        let text = stereo_io::bounded::read_text_bounded(path, stereo_io::bounded::CONFIG_CAP)
+            .map_err(|e| SuiteError::ReadConfig {
+                path: path.to_path_buf(),
+                source: e,
+            })?;
         Self::parse(&text, path)
     }
 

@@ -151,6 +151,7 @@ pub fn fog_all(
                 keep_going: true,
                 params_list: None,
                 write_transmission: transmission,
+                overwrite: false,
             };
             let report = run_synth(&job, &|_| progress(&c.name)).map_err(fogging)?;
             out.insert(
