@@ -156,10 +156,11 @@ impl ConfigText {
 /// Parses a config file with `KEY=VALUE` overrides (dotted keys reach into tables: `optim.lr=1e-3`,
 /// values in TOML syntax, bare words taken as strings); errors name the file.
 pub fn read_config(path: &Path, sets: &[String]) -> Result<ConfigText, TrainError> {
-    let text = std::fs::read_to_string(path).map_err(|e| TrainError::File {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let text = stereo_io::bounded::read_text_bounded(path, stereo_io::bounded::CONFIG_CAP)
+        .map_err(|e| TrainError::File {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
     let fail = |reason: String| TrainError::ConfigFile {
         path: path.to_path_buf(),
         reason,
