@@ -252,28 +252,46 @@ fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
     assert!(e.contains("holds ssmdnet, not sdnet"), "{e}");
 
     // A dataset: the estimates keep their own ledger, so estimates another model wrote into
-    // the folder are redone even where the disparity is up to date.
-    let aux_of = |spec: &str, out: &str| -> Vec<u8> {
-        let dset = dir.path().join("daux");
-        let o = dir.path().join(out);
-        let args = [
-            "predict",
-            "--model",
-            spec,
-            "--root",
-            s(&fs),
-            "--out",
-            s(&o),
-            "--aux",
-            s(&dset),
+    // the folder are not replaced unless asked (--overwrite), and are then redone even where
+    // the disparity is up to date.
+    let dset = dir.path().join("daux");
+    let aux_args = |spec: &str, out: &str, extra: Option<&'static str>| -> Vec<String> {
+        let mut a: Vec<String> = vec![
+            "predict".into(),
+            "--model".into(),
+            spec.into(),
+            "--root".into(),
+            s(&fs).into(),
+            "--out".into(),
+            s(&dir.path().join(out)).into(),
+            "--aux".into(),
+            s(&dset).into(),
         ];
-        ok(&args);
+        a.extend(extra.map(String::from));
+        a
+    };
+    let aux_of = |spec: &str, out: &str, extra: Option<&'static str>| -> Vec<u8> {
+        let a = aux_args(spec, out, extra);
+        ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
         std::fs::read(dset.join("000000.pfm")).unwrap()
     };
-    let sd = aux_of(&model, "o1");
-    let ss = aux_of(&format!("ssmdnet:{}", s(&w2)), "o2");
+    let sd = aux_of(&model, "o1", None);
+    let ssmd = format!("ssmdnet:{}", s(&w2));
+    let a = aux_args(&ssmd, "o2", None);
+    let e = fails(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(e.contains("--aux") && e.contains("--overwrite"), "{e}");
+    assert_eq!(
+        std::fs::read(dset.join("000000.pfm")).unwrap(),
+        sd,
+        "refused: unchanged"
+    );
+    let ss = aux_of(&ssmd, "o2", Some("--overwrite"));
     assert_ne!(sd, ss);
-    assert_eq!(aux_of(&model, "o1"), sd, "SDNet's estimates are back");
+    assert_eq!(
+        aux_of(&model, "o1", Some("--overwrite")),
+        sd,
+        "SDNet's estimates are back"
+    );
     let e = fails(&[
         "predict",
         "--model",
@@ -286,7 +304,7 @@ fn sdnet_trains_and_predicts_disparity_with_its_fog_estimates() {
         s(&fs.join("aux")),
     ]);
     assert!(
-        e.contains("--aux must not be inside the dataset root"),
+        e.contains("--aux") && e.contains("must not be inside the dataset root"),
         "{e}"
     );
 }

@@ -297,6 +297,10 @@ fn resume_knows_what_produced_each_file() {
         &["000001.pfm", "no record"],
         &[&foreign.join("000001.pfm")],
     );
+    assert!(
+        !foreign.join("provenance.csv").exists(),
+        "a refused run leaves no ledger behind"
+    );
     // The same model: up to date. Then a changed input image redoes exactly that sample.
     let o = sgm(&fs, &pred);
     assert!(
@@ -846,4 +850,369 @@ fn bench_rescores_fog_when_the_dataset_changes() {
         cached, fresh,
         "a warm cache serves exactly what an empty one computes"
     );
+}
+
+/// SHA-256 of every file below `dir`, by path: the folder's whole content.
+fn tree(dir: &Path) -> Vec<(PathBuf, String)> {
+    let mut v: Vec<_> = walk(dir)
+        .into_iter()
+        .map(|p| {
+            let h = sha(&p);
+            (p, h)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn aux_never_replaces_what_it_did_not_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let other = generate(d, "other", 1);
+    let p = d.join("p");
+    sgm(&fs, &p);
+    let before = tree(&p);
+    // Into another model's predictions: refused before anything is written.
+    let q = d.join("q");
+    let joint = |out: &Path, aux: &Path| {
+        fails(&[
+            "predict",
+            "--model",
+            "sdnet",
+            "--root",
+            s(&fs),
+            "--out",
+            s(out),
+            "--aux",
+            s(aux),
+        ])
+    };
+    let e = joint(&q, &p);
+    assert!(
+        e.contains("--aux") && e.contains("000000.pfm") && e.contains("--overwrite"),
+        "{e}"
+    );
+    assert_eq!(tree(&p), before, "the SGM maps are unchanged");
+    assert!(
+        !q.exists(),
+        "a refused run leaves no --out folder or ledger"
+    );
+    // Onto another dataset's ground truth.
+    let gt_dir = other.join("disparity/left");
+    let gt = tree(&gt_dir);
+    let e = joint(&q, &gt_dir);
+    assert!(e.contains("000000.pfm") && e.contains("no record"), "{e}");
+    assert_eq!(tree(&gt_dir), gt);
+    assert!(!gt_dir.join("provenance.csv").exists());
+    // --aux equal to --out: both write <id>.pfm.
+    let r = d.join("r");
+    let e = joint(&r, &r);
+    assert!(e.contains("--aux") && e.contains("--out too"), "{e}");
+    assert!(!r.exists());
+    // One pair: the estimate named after the left image would be --out itself.
+    let (l, rt) = (
+        left_image(&fs, "000000"),
+        image_in(&fs, &fs, "right", "000000"),
+    );
+    let pair = d.join("pair");
+    let out = pair.join("000000.pfm");
+    refused(
+        &[
+            "predict",
+            "--model",
+            "sdnet",
+            "--left",
+            s(&l),
+            "--right",
+            s(&rt),
+            "--out",
+            s(&out),
+            "--aux",
+            s(&pair),
+        ],
+        &["--aux", "000000.pfm", "--out"],
+        &[&l, &rt],
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn synth_and_dehaze_never_write_into_another_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let other = generate(d, "other", 2);
+    let before = tree(&other);
+    let img = left_image(&other, "000000");
+    refused(
+        &synth_args(s(&fs), s(&other), &[]),
+        &["000000.png", "not recorded", "--overwrite"],
+        &[&img],
+    );
+    assert_eq!(tree(&other), before, "the other dataset is unchanged");
+    let left = other.join(pass(&other)).join("left");
+    refused(
+        &["dehaze", "--root", s(&fs), "--out", s(&left)],
+        &["000000.png", "--overwrite"],
+        &[&img],
+    );
+    assert_eq!(tree(&other), before);
+    // Their own folders are theirs to resume and redo.
+    let fog = d.join("fog");
+    ok(&synth_args(s(&fs), s(&fog), &[]));
+    ok(&synth_args(s(&fs), s(&fog), &["--seed", "2"]));
+    let dh = d.join("dehazed");
+    ok(&["dehaze", "--root", s(&fog), "--out", s(&dh)]);
+    ok(&["dehaze", "--root", s(&fog), "--out", s(&dh)]);
+}
+
+#[test]
+fn a_failed_fit_keeps_the_earlier_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 2);
+    let fog = d.join("fog");
+    ok(&synth_args(s(&fs), s(&fog), &["--seed", "1"]));
+    let fit = d.join("fit");
+    ok(&[
+        "fit-fog",
+        "--root",
+        s(&fog),
+        "--clean-root",
+        s(&fs),
+        "--out",
+        s(&fit),
+    ]);
+    let (csv, json) = (fit.join("fitted.csv"), fit.join("fitted.json"));
+    assert!(std::fs::read_to_string(&csv).unwrap().contains(",ok\n"));
+    // No clean image and no depth of its own: every image fails, nothing is rewritten.
+    refused(
+        &["fit-fog", "--root", s(&fog), "--out", s(&fit)],
+        &["no image", "could be fitted", "fit"],
+        &[&csv, &json],
+    );
+    // --out a file: named.
+    refused(
+        &[
+            "fit-fog",
+            "--root",
+            s(&fog),
+            "--clean-root",
+            s(&fs),
+            "--out",
+            s(&csv),
+        ],
+        &["fitted.csv", "--out", "not one"],
+        &[&csv, &json],
+    );
+    // An image fitted against itself determines no fog: failed, never `ok`.
+    let own = d.join("own");
+    refused(
+        &[
+            "fit-fog",
+            "--root",
+            s(&fs),
+            "--clean-root",
+            s(&fs),
+            "--out",
+            s(&own),
+        ],
+        &["edge of the searched range"],
+        &[&left_image(&fs, "000000")],
+    );
+    assert!(!own.exists());
+    // Some images failed: the rows are written, the exit status says so.
+    let one = generate(d, "one", 1);
+    let part = d.join("part");
+    let o = Command::new(bin())
+        .args([
+            "fit-fog",
+            "--root",
+            s(&fog),
+            "--clean-root",
+            s(&one),
+            "--out",
+            s(&part),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(part.join("fitted.csv")).unwrap();
+    assert!(text.contains(",ok\n") && text.contains("failed:"), "{text}");
+    assert!(part.join("fitted.json").is_file());
+}
+
+#[test]
+fn truncated_jpegs_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let jpg = d.join("whole.jpg");
+    image::open(left_image(&fs, "000000"))
+        .unwrap()
+        .to_rgb8()
+        .save(&jpg)
+        .unwrap();
+    let b = std::fs::read(&jpg).unwrap();
+    let cut = d.join("cut.jpg");
+    std::fs::write(&cut, &b[..b.len() * 2 / 3]).unwrap();
+    let out = d.join("o.png");
+    refused(
+        &["dehaze", s(&cut), s(&out)],
+        &["cut.jpg", "truncated JPEG"],
+        &[&cut],
+    );
+    let pfm = d.join("o.pfm");
+    refused(
+        &[
+            "predict",
+            "--model",
+            "sgm:disp=24",
+            "--left",
+            s(&cut),
+            "--right",
+            s(&jpg),
+            "--out",
+            s(&pfm),
+        ],
+        &["cut.jpg", "truncated JPEG"],
+        &[&cut, &jpg],
+    );
+    assert!(!out.exists() && !pfm.exists());
+    // The whole file still reads.
+    ok(&["dehaze", s(&jpg), s(&out)]);
+}
+
+#[test]
+fn config_like_files_are_read_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let fog = d.join("fog");
+    let synth_preset = |preset: String| {
+        let mut a: Vec<String> = ["synth", "--root", s(&fs), "--out", s(&fog), "--preset"]
+            .map(String::from)
+            .to_vec();
+        a.push(preset);
+        a
+    };
+    let zero = synth_preset("fitted:/dev/zero".into());
+    let zero: Vec<&str> = zero.iter().map(String::as_str).collect();
+    refused(&zero, &["/dev/zero", "not a regular file"], &[]);
+    refused(
+        &["train", "--config", "/dev/zero", "--out", s(&d.join("t"))],
+        &["/dev/zero", "not a regular file"],
+        &[],
+    );
+    refused(
+        &["bench", "/dev/zero", "--out", s(&d.join("b"))],
+        &["/dev/zero", "not a regular file"],
+        &[],
+    );
+    refused(
+        &["info", s(&fs), "--split", "/dev/zero"],
+        &["/dev/zero", "not a regular file"],
+        &[],
+    );
+    // A FIFO nobody writes to is refused at once, not waited on.
+    let fifo = d.join("fitted.fifo");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let args = synth_preset(format!("fitted:{}", s(&fifo)));
+    let mut child = Command::new(bin())
+        .args(&args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if t.elapsed().as_secs() > 60 {
+            child.kill().unwrap();
+            panic!("synth blocked on a FIFO");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let mut e = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut e).unwrap();
+    assert!(!status.success() && e.contains("not a regular file"), "{e}");
+    // Fitted rows no fit can report (β past the searched range, black airlight).
+    let fitted = d.join("fitted.csv");
+    for row in ["5.53,0,0,0", "0.05,0,0,0", "1e-7,0.8,0.8,0.8"] {
+        std::fs::write(
+            &fitted,
+            format!("beta,airlight_r,airlight_g,airlight_b\n{row}\n"),
+        )
+        .unwrap();
+        let a = synth_preset(format!("fitted:{}", s(&fitted)));
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        refused(&a, &["fitted.csv", "line 2"], &[&fitted]);
+    }
+    assert!(!image_in(&fs, &fog, "left", "000000").exists());
+}
+
+#[test]
+fn output_names_up_to_name_max_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let (l, r) = (
+        left_image(&fs, "000000"),
+        image_in(&fs, &fs, "right", "000000"),
+    );
+    // 255 bytes, the most a name may have; its temporary name must fit too.
+    let out = d.join(format!("{}.pfm", "d".repeat(251)));
+    ok(&[
+        "predict",
+        "--model",
+        "sgm:disp=24",
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--out",
+        s(&out),
+    ]);
+    assert!(out.is_file());
+    assert_eq!(temporaries(d), Vec::<PathBuf>::new());
+}
+
+#[test]
+fn bench_checks_its_out_folder_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let cfg = d.join("b.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[[dataset]]\nname = \"fs\"\nroot = {:?}\nprotocol = \"sceneflow\"\nmax_disp = 24\n\
+         [[condition]]\nname = \"clean\"\n[[model]]\nname = \"SGM\"\nspec = \"sgm:disp=24\"\n",
+            s(&fs)
+        ),
+    )
+    .unwrap();
+    let file = d.join("results.txt");
+    std::fs::write(&file, b"not a folder").unwrap();
+    let cache = d.join("cache");
+    refused(
+        &["bench", s(&cfg), "--out", s(&file), "--cache", s(&cache)],
+        &["--out", "results.txt", "not one"],
+        &[&cfg, &file],
+    );
+    assert!(!cache.exists(), "nothing ran before the check");
 }

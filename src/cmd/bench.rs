@@ -109,6 +109,8 @@ fn execute(
         },
         training: &mut training,
     };
+    // A results folder that cannot take the results fails now, not after the whole run.
+    stereo_io::atomic::ensure_writable_folder(out, "--out")?;
     let t = std::time::Instant::now();
     let results = suite::run(cfg, base, cache, &mut hooks)?;
     pb.finish_and_clear();

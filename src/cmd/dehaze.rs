@@ -3,10 +3,12 @@
 //! (`IN OUT`) or of every left view of a dataset (`--root FOGGY --out DIR`: `DIR/<id>.png`, for
 //! `fogbench eval --protocol dehaze`).
 
+use anyhow::Context;
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use stereo_io::Image;
 use stereo_io::layout::{self, LayoutKind, LayoutOptions};
+use stereo_io::provenance::{self, Ledger, Status};
 
 #[derive(Parser, Debug)]
 pub struct Args {
@@ -30,6 +32,9 @@ pub struct Args {
     /// `dcp` (default), `ffa:WEIGHTS` or `aod:WEIGHTS` (`,device=…` allowed).
     #[arg(long, default_value = "dcp")]
     pub model: String,
+    /// With --root: replace files in --out that another command or model wrote.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// A dehazer chosen by name.
@@ -82,14 +87,36 @@ fn dataset(a: &Args, root: &Path, out: &Path, m: &Method) -> anyhow::Result<()> 
         "{} holds no samples",
         root.display()
     );
+    // The folder's ledger says which files this command wrote; anything else there (another
+    // dataset's images, another model's output) is refused before the first write.
+    let producer = format!("dehaze {}", a.model);
+    let ledger = Ledger::open(out)?;
+    let mut todo = Vec::with_capacity(ds.samples.len());
     for s in &ds.samples {
-        let img = s.read_left()?;
-        let path = out.join(format!("{}.png", s.id));
-        if let Some(p) = path.parent() {
-            std::fs::create_dir_all(p)?;
+        let rel = format!("{}.png", s.id);
+        let path = out.join(&rel);
+        let inputs = provenance::hash_files(&[&s.left], "")?;
+        if let Status::Foreign(by) = ledger.status(&rel, &path, &producer, &inputs)
+            && !a.overwrite
+        {
+            anyhow::bail!(
+                "--out {}: {} is already there, written by {by}, not by {producer}; pass \
+                 --overwrite to replace it or choose another --out",
+                out.display(),
+                path.display()
+            );
         }
-        stereo_io::write_image(&path, &m.dehaze(&img)?)?;
+        todo.push((rel, path, inputs));
     }
+    for (s, (rel, path, inputs)) in ds.samples.iter().zip(todo) {
+        let img = s.read_left()?;
+        let bytes =
+            stereo_io::image::encode_image(&m.dehaze(&img)?, stereo_io::image::ImageFormat::Png)
+                .with_context(|| format!("encoding {}", path.display()))?;
+        stereo_io::atomic::write_bytes_atomic(&path, &bytes)?;
+        ledger.record(&rel, &producer, &inputs, &provenance::sha256_hex(&bytes))?;
+    }
+    ledger.finish()?;
     println!(
         "{} left views dehazed ({}) -> {}",
         ds.samples.len(),

@@ -3,8 +3,10 @@
 //! `--preset fitted:FILE` draws new fog from.
 
 use super::dataset::DatasetArgs;
+use anyhow::Context;
 use clap::Parser;
 use fogfit::{CleanSource, FitOptions, fit_dataset, manifest_csv, summary_json};
+use std::path::Path;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -29,6 +31,31 @@ pub struct Args {
     /// Pixels per image the fit uses at most (a fixed stride over the valid ones).
     #[arg(long, default_value_t = 1 << 16)]
     pub max_pixels: usize,
+    /// Replace a fitted.csv in --out that fit-fog did not write.
+    #[arg(long)]
+    pub overwrite: bool,
+}
+
+/// The first line of every fitted.csv this command writes.
+const HEADER: &str = "id,beta,beta_se,visibility_m,";
+
+/// Checks `--out` before any image is fitted: a folder (or a path to become one) whose
+/// fitted.csv, if any, is fit-fog's own.
+fn check_out(out: &Path, overwrite: bool) -> anyhow::Result<()> {
+    stereo_io::atomic::ensure_output_folder(out, "--out", &["fitted.csv"], true)?;
+    let csv = out.join("fitted.csv");
+    if csv.exists() && !overwrite {
+        let head = stereo_io::bounded::read_bounded(&csv, 1 << 30)
+            .with_context(|| format!("--out {}: reading {}", out.display(), csv.display()))?;
+        anyhow::ensure!(
+            head.starts_with(HEADER.as_bytes()),
+            "--out {}: {} is not a fit-fog manifest; pass --overwrite to replace it or choose \
+             another --out",
+            out.display(),
+            csv.display()
+        );
+    }
+    Ok(())
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -66,33 +93,61 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             root.display()
         );
     }
+    check_out(&a.out, a.overwrite)?;
     let pb = super::progress::bar(ds.samples.len() as u64, "fit-fog");
     let rows = fit_dataset(&ds, &clean, &opts, &|| pb.inc(1));
     pb.finish_and_clear();
-    std::fs::create_dir_all(&a.out)?;
-    stereo_io::atomic::write_bytes_atomic(&csv_path, manifest_csv(&rows).as_bytes())?;
     let summary = summary_json(&rows);
-    stereo_io::atomic::write_bytes_atomic(
-        &a.out.join("fitted.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
-    let failed = rows.iter().filter(|r| r.fit.is_err()).count();
+    let ok = summary["fitted"].as_u64().unwrap_or(0);
+    let bad = rows.len() - usize::try_from(ok).unwrap_or(0);
+    let reasons = || {
+        for r in rows.iter().take(5) {
+            match &r.fit {
+                Err(why) => eprintln!("  {}: {why}", r.id),
+                Ok(f) => {
+                    if let Some(w) = f.weak() {
+                        eprintln!("  {}: weak: {w}", r.id);
+                    }
+                }
+            }
+        }
+    };
+    // A run with nothing usable writes nothing: an earlier good fit in --out stays.
+    if ok == 0 {
+        reasons();
+        anyhow::bail!(
+            "no image of {} could be fitted ({} samples); {} left as it was",
+            a.data.root.display(),
+            rows.len(),
+            a.out.display()
+        );
+    }
+    // fitted.csv and fitted.json describe one run: both are replaced together or not at all.
+    let json_path = a.out.join("fitted.json");
+    let json = serde_json::to_string_pretty(&summary)?;
+    stereo_io::atomic::write_set_atomic(&[
+        (&csv_path, manifest_csv(&rows).as_bytes()),
+        (&json_path, json.as_bytes()),
+    ])
+    .with_context(|| format!("--out {}: writing the fit", a.out.display()))?;
     println!(
-        "fitted {} of {} images into {} (β median {}, visibility median {} m)",
-        rows.len() - failed,
+        "fitted {ok} of {} images into {} (β median {}, visibility median {} m)",
         rows.len(),
         csv_path.display(),
         summary["beta"]["median"],
         summary["visibility_m"]["median"],
     );
-    for r in rows.iter().filter(|r| r.fit.is_err()).take(5) {
-        if let Err(why) = &r.fit {
-            eprintln!("  {}: {why}", r.id);
+    if bad > 0 {
+        reasons();
+        let failed = rows.iter().filter(|r| r.fit.is_err()).count();
+        eprintln!(
+            "{failed} image(s) failed, {} weak (see fitted.csv for each reason)",
+            bad - failed
+        );
+        // As `synth` does when samples failed: the output is usable, the run incomplete.
+        if failed > 0 {
+            std::process::exit(3);
         }
     }
-    anyhow::ensure!(
-        failed < rows.len(),
-        "no image could be fitted (see fitted.csv for each reason)"
-    );
     Ok(())
 }

@@ -4,7 +4,9 @@ use super::dataset::DatasetArgs;
 use anyhow::Context;
 use clap::Parser;
 use matcher::StereoInput;
+use std::path::Path;
 use std::path::PathBuf;
+use stereo_io::atomic::canonical_or_self;
 use stereo_io::provenance::{self, Ledger, Status};
 use stereo_io::{DispFormat, read_image, write_disparity, write_disparity_bytes};
 
@@ -79,6 +81,43 @@ fn write_aux(
     Ok(written)
 }
 
+/// Checks the estimates of sample `id` may go into `dir`: none of them lands on `out` (the
+/// disparity of the same sample: `--aux` and `--out` would overwrite each other), and each
+/// file already there was made by `producer` (per `dir`'s ledger), unless `overwrite`.
+/// Returns whether all of them are fresh.
+fn check_aux(
+    dir: &Path,
+    ledger: &Ledger,
+    id: &str,
+    out: &Path,
+    producer: &str,
+    inputs: &str,
+    overwrite: bool,
+) -> anyhow::Result<bool> {
+    let mut fresh = true;
+    for rel in aux_names(id) {
+        let p = dir.join(&rel);
+        anyhow::ensure!(
+            canonical_or_self(&p) != canonical_or_self(out),
+            "--aux {}: the estimate {} is where --out writes the disparity; give --aux a \
+             folder of its own",
+            dir.display(),
+            p.display()
+        );
+        match ledger.status(&rel, &p, producer, inputs) {
+            Status::Fresh => {}
+            Status::Foreign(by) if !overwrite => anyhow::bail!(
+                "--aux {}: {} is already there, written by {by}, not by {producer}; pass \
+                 --overwrite to replace it or choose another --aux",
+                dir.display(),
+                p.display()
+            ),
+            _ => fresh = false,
+        }
+    }
+    Ok(fresh)
+}
+
 pub fn run(mut a: Args) -> anyhow::Result<()> {
     if let Some(d) = &a.device {
         a.model = ::models::on_device(&a.model, d).with_context(|| {
@@ -91,6 +130,25 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
     let model = super::models::build(&a.model)?;
     if let (Some(l), Some(r)) = (&a.left, &a.right) {
         stereo_io::ensure_not_input(&a.out, &[l, r])?;
+        // Everything --aux would replace is checked before the first file is written.
+        let stem = l.file_stem().and_then(|s| s.to_str()).unwrap_or("left");
+        let producer = format!(
+            "predict {} max_disp={}",
+            ::models::identity(&a.model, Some(model.as_ref())),
+            a.max_disp.map_or_else(|| "model".into(), |d| d.to_string())
+        );
+        let inputs = provenance::hash_files(&[l, r], "")?;
+        let aux = match &a.aux {
+            Some(dir) => {
+                for rel in aux_names(stem) {
+                    stereo_io::ensure_not_input(&dir.join(rel), &[l, r])?;
+                }
+                let ledger = Ledger::open(dir)?;
+                check_aux(dir, &ledger, stem, &a.out, &producer, &inputs, a.overwrite)?;
+                Some((dir, ledger))
+            }
+            None => None,
+        };
         let (li, ri) = (read_image(l)?, read_image(r)?);
         let mut input = StereoInput::new(&li, &ri);
         input.max_disp = a.max_disp;
@@ -99,12 +157,11 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
             .predict_with_fog(&input)
             .with_context(|| format!("{} on {} / {}", model.name(), l.display(), r.display()))?;
         write_disparity(&a.out, &d, None)?;
-        if let Some(dir) = &a.aux {
-            let stem = l.file_stem().and_then(|s| s.to_str()).unwrap_or("left");
-            for rel in aux_names(stem) {
-                stereo_io::ensure_not_input(&dir.join(rel), &[l, r])?;
+        if let Some((dir, ledger)) = aux {
+            for (rel, sha) in write_aux(dir, stem, &model.name(), fog)? {
+                ledger.record(&rel, &producer, &inputs, &sha)?;
             }
-            write_aux(dir, stem, &model.name(), fog)?;
+            ledger.finish()?;
         }
         println!(
             "{} -> {} ({}x{}, {:.1} % valid, {:.2} s)",
@@ -140,39 +197,55 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
         Some(dir) => {
             anyhow::ensure!(
                 !stereo_io::atomic::is_within(dir, &ds.root),
-                "--aux must not be inside the dataset root"
+                "--aux {} must not be inside the dataset root {}",
+                dir.display(),
+                ds.root.display()
+            );
+            // One folder for both would share `<id>.pfm` and one ledger.
+            anyhow::ensure!(
+                canonical_or_self(dir) != canonical_or_self(&a.out),
+                "--aux {} is --out too: the transmission <id>.pfm and the disparity <id>.pfm \
+                 would overwrite each other; give --aux a folder of its own",
+                dir.display()
             );
             Some((dir, Ledger::open(dir)?))
         }
         None => None,
     };
-    let pb = super::progress::bar(ds.samples.len() as u64, "predict");
-    let (mut done, mut skipped, mut redone) = (0, 0, 0);
-    // Samples run one after another: every model parallelises inside a pair.
+    // Every file this run would replace, in --out and --aux, is checked before the first one
+    // is written: a refused run leaves both folders as they were.
+    let mut todo = Vec::with_capacity(ds.samples.len());
     for s in &ds.samples {
         let rel = format!("{}.{}", s.id, a.format.extension());
         let out = a.out.join(&rel);
         let inputs = provenance::hash_files(&[&s.left, &s.right], "")?;
+        let status = ledger.status(&rel, &out, &producer, &inputs);
+        if let Status::Foreign(by) = &status
+            && !a.overwrite
+        {
+            anyhow::bail!(
+                "{}: already there, written by {by}, not by {producer}; \
+                 pass --overwrite to replace it or choose another --out",
+                out.display()
+            );
+        }
         // A fresh disparity is redone when --aux asks for estimates that are missing or were
         // made by another model or from other images.
-        let aux_done = aux.as_ref().is_none_or(|(dir, l)| {
-            aux_names(&s.id)
-                .iter()
-                .all(|rel| l.status(rel, &dir.join(rel), &producer, &inputs) == Status::Fresh)
-        });
-        match ledger.status(&rel, &out, &producer, &inputs) {
+        let aux_done = match &aux {
+            Some((dir, l)) => check_aux(dir, l, &s.id, &out, &producer, &inputs, a.overwrite)?,
+            None => true,
+        };
+        todo.push((rel, out, inputs, status, aux_done));
+    }
+    let pb = super::progress::bar(ds.samples.len() as u64, "predict");
+    let (mut done, mut skipped, mut redone) = (0, 0, 0);
+    // Samples run one after another: every model parallelises inside a pair.
+    for (s, (rel, out, inputs, status, aux_done)) in ds.samples.iter().zip(todo) {
+        match status {
             Status::Fresh if !a.overwrite && aux_done => {
                 skipped += 1;
                 pb.inc(1);
                 continue;
-            }
-            Status::Foreign(by) if !a.overwrite => {
-                pb.finish_and_clear();
-                anyhow::bail!(
-                    "{}: already there, written by {by}, not by {producer}; \
-                     pass --overwrite to replace it or choose another --out",
-                    out.display()
-                );
             }
             Status::Stale => redone += 1,
             _ => {}

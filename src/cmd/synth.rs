@@ -68,6 +68,10 @@ pub struct Args {
     /// the truth `eval --protocol fog` scores a network's estimates against.
     #[arg(long)]
     pub write_transmission: bool,
+    /// Replace files under --out that its manifest does not record (another dataset's
+    /// images, files put there by hand).
+    #[arg(long)]
+    pub overwrite: bool,
     #[command(flatten)]
     pub opts: FogOptArgs,
 }
@@ -144,6 +148,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         keep_going: a.keep_going,
         params_list: list.as_ref(),
         write_transmission: a.write_transmission,
+        overwrite: a.overwrite,
     };
     let n = match a.shard {
         Some((i, k)) => (0..ds.samples.len()).filter(|j| j % k == i - 1).count(),
