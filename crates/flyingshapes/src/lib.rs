@@ -1,23 +1,33 @@
 //! FlyingShapes: fogbench's embedded stereo dataset, generated, never downloaded.
 //!
-//! Each scene is a rectified camera pair looking at a textured ground plane, a far background
-//! plane (or sky at infinite depth) and a random number of textured planar polygons and discs,
-//! fronto-parallel or slanted, at random depths with occlusions. Both views are ray cast, so the
-//! disparity of both views is exact and `left(x) = right(x − d)` holds at every non-occluded
-//! pixel up to texture sampling. Scenes depend on (seed, index) alone: the same seed and size give
-//! byte-identical files whatever the thread count or the number of scenes asked for.
+//! Each scene is a rectified camera pair looking at textured planar patches over a ground plane,
+//! in front of a far plane or sky at infinite depth: floating polygons and discs (the original
+//! kind), a street (road, facades, cars, poles) or an indoor room (floor, walls, boxes, panels),
+//! mixable in one set. Surfaces carry procedural patterns or crops of real photographs from a
+//! folder (`photo`), and camera effects (blur, noise, exposure, vignetting, JPEG: `realism`)
+//! can be applied to the views. Both views are ray cast, so the disparity of both views is
+//! exact and `left(x) = right(x − d)` holds at every non-occluded pixel up to texture sampling
+//! and the camera effects. Scenes depend on (seed, index, the photo folder's files) alone: the
+//! same settings give byte-identical files whatever the thread count or the number of scenes
+//! asked for.
 //!
 //! It writes the flattened SceneFlow layout plus `calib.txt` and a marker file; reading it back
-//! is `stereo-io`'s job. It is not a photorealistic renderer.
+//! is `stereo-io`'s job. It is not a physically based renderer (no global illumination).
 
 #![warn(missing_docs)]
 
+mod indoor;
+pub mod photo;
+pub mod realism;
 pub mod render;
 pub mod scene;
+mod street;
 pub mod texture;
 
+use photo::PhotoBank;
 use scene::{Scene, SceneConfig, random_scene};
 use std::path::Path;
+use std::sync::Arc;
 use stereo_io::calib::{Calibration, middlebury_text};
 use stereo_io::seed::{Rng, sample_seed};
 use stereo_io::{DisparityMap, Image, IoError, write_disparity, write_image};
@@ -25,6 +35,8 @@ use stereo_io::{DisparityMap, Image, IoError, write_disparity, write_image};
 pub use render::{Rendered, render};
 
 /// Format version of the generator; bump when the same seed would give different pixels.
+/// (Scene kinds, photos and camera effects are settings: with their defaults a set is the
+/// version-2 set, byte for byte.)
 pub const GENERATOR_VERSION: u32 = 2;
 
 /// Why a dataset could not be written.
@@ -43,13 +55,36 @@ pub fn sample_id(index: usize) -> String {
     format!("{index:06}")
 }
 
-/// Scene `index` of a dataset drawn with `seed`.
-pub fn scene_for(cfg: &SceneConfig, seed: u64, index: usize) -> Scene {
+/// Scene `index` of a dataset drawn with `seed`; photo textures read `photos`.
+pub fn scene_for(
+    cfg: &SceneConfig,
+    photos: Option<&Arc<PhotoBank>>,
+    seed: u64,
+    index: usize,
+) -> Scene {
     let mut rng = Rng::new(sample_seed(
         seed,
         &format!("flyingshapes/{}", sample_id(index)),
     ));
-    random_scene(cfg, &mut rng)
+    random_scene(cfg, photos, &mut rng)
+}
+
+/// Loads the photo bank `cfg.textures` names and checks that its files are still the ones the
+/// settings record; `None` when the settings use no photos.
+pub fn photos_for(cfg: &SceneConfig) -> Result<Option<Arc<PhotoBank>>, GenerateError> {
+    let Some(src) = &cfg.textures else {
+        return Ok(None);
+    };
+    let bank = PhotoBank::load(&src.dir)?;
+    if bank.fingerprint() != src.sha256 {
+        return Err(GenerateError::Config(format!(
+            "--textures {}: its files changed since these settings were made (sha256 {} now, {} recorded)",
+            src.dir.display(),
+            bank.fingerprint(),
+            src.sha256
+        )));
+    }
+    Ok(Some(Arc::new(bank)))
 }
 
 /// One rendered sample as fogbench's in-memory types.
@@ -68,14 +103,35 @@ pub struct Pair {
     pub occ_right: Vec<bool>,
 }
 
-/// Renders scene `index` of the dataset drawn with `seed`: the same sample `write_dataset` writes.
+/// Renders scene `index` of the dataset drawn with `seed` with procedural textures only: the
+/// sample `write_dataset` writes for settings without `textures` (see [`render_pair_with`]).
 pub fn render_pair(cfg: &SceneConfig, seed: u64, index: usize) -> Pair {
-    let scene = scene_for(cfg, seed, index);
+    render_pair_with(cfg, None, seed, index)
+}
+
+/// Renders scene `index` of the dataset drawn with `seed`, its photo textures read from
+/// `photos` (the bank [`photos_for`] loads): the same sample `write_dataset` writes.
+pub fn render_pair_with(
+    cfg: &SceneConfig,
+    photos: Option<&Arc<PhotoBank>>,
+    seed: u64,
+    index: usize,
+) -> Pair {
+    let scene = scene_for(cfg, photos, seed, index);
     let r = render(&scene);
     let (w, h) = (cfg.width, cfg.height);
+    let mut left = Image::from_vec(w, h, 3, r.left);
+    let mut right = Image::from_vec(w, h, 3, r.right);
+    if !cfg.realism.is_off() {
+        let mut rng = Rng::new(sample_seed(
+            seed,
+            &format!("flyingshapes-camera/{}", sample_id(index)),
+        ));
+        cfg.realism.apply(&mut left, &mut right, &mut rng);
+    }
     Pair {
-        left: Image::from_vec(w, h, 3, r.left),
-        right: Image::from_vec(w, h, 3, r.right),
+        left,
+        right,
         disp_left: DisparityMap::from_vec(w, h, r.disp_left),
         disp_right: DisparityMap::from_vec(w, h, r.disp_right),
         occ_left: r.occ_left,
@@ -145,6 +201,23 @@ pub fn check(cfg: &SceneConfig, count: usize) -> Result<(), GenerateError> {
     if count == 0 {
         return Err(GenerateError::Config("count must be at least 1".into()));
     }
+    if cfg.kinds.is_empty() {
+        return Err(GenerateError::Config(
+            "kinds is empty (shapes, street, indoor)".into(),
+        ));
+    }
+    if !(cfg.baseline > 0.0 && cfg.baseline.is_finite()) {
+        return Err(GenerateError::Config(format!(
+            "baseline {} must be a positive number of metres",
+            cfg.baseline
+        )));
+    }
+    if !(0.0..=1.0).contains(&cfg.photo_share) {
+        return Err(GenerateError::Config(
+            "photo_share must be in [0, 1]".into(),
+        ));
+    }
+    cfg.realism.check().map_err(GenerateError::Config)?;
     Ok(())
 }
 
@@ -208,6 +281,7 @@ pub fn write_dataset(
     progress: &(dyn Fn() + Sync),
 ) -> Result<(), GenerateError> {
     check(cfg, count)?;
+    let photos = photos_for(cfg)?;
     let manifest = Manifest {
         generator: "fogbench flyingshapes".into(),
         version: GENERATOR_VERSION,
@@ -235,7 +309,7 @@ pub fn write_dataset(
             progress();
             continue;
         }
-        let p = render_pair(cfg, seed, index);
+        let p = render_pair_with(cfg, photos.as_ref(), seed, index);
         write_image(&files[0], &p.left)?;
         write_image(&files[1], &p.right)?;
         write_disparity(&files[2], &p.disp_left, None)?;

@@ -52,8 +52,15 @@ fn hit_objects(
     skip: Option<usize>,
 ) -> Option<(f64, usize)> {
     let mut best: Option<(f64, usize)> = None;
+    let dd = dot(d, d);
     for (i, obj) in scene.objects.iter().enumerate() {
         if Some(i) == skip {
+            continue;
+        }
+        // Cull by the bounding sphere: the squared distance from its centre to the ray's line.
+        let oc = sub(obj.origin, o);
+        let along = dot(oc, d);
+        if dot(oc, oc) - along * along / dd > obj.bound * obj.bound * (1.0 + 1e-9) + 1e-12 {
             continue;
         }
         let den = dot(obj.normal, d);
@@ -119,6 +126,7 @@ fn shade(scene: &Scene, normal: V3, d: V3) -> f64 {
 
 fn color(scene: &Scene, hit: &Hit, d: V3) -> [f64; 3] {
     let f = scene.camera.focal;
+    let photos = scene.photos.as_deref();
     let dn = normalize(d);
     // World size of one pixel at the hit, grown by the foreshortening of the surface.
     let footprint = |normal: V3| hit.t / f / dot(normal, dn).abs().max(0.05);
@@ -128,20 +136,25 @@ fn color(scene: &Scene, hit: &Hit, d: V3) -> [f64; 3] {
             let rel = sub(hit.point, o.origin);
             let c = o
                 .texture
-                .color(dot(rel, o.e1), dot(rel, o.e2), footprint(o.normal));
+                .color(dot(rel, o.e1), dot(rel, o.e2), footprint(o.normal), photos);
             let k = shade(scene, o.normal, d);
             c.map(|v| v * k)
         }
         Surface::Ground => {
             let n = [0.0, -1.0, 0.0];
-            let c = scene.ground.color(hit.point[0], hit.point[2], footprint(n));
+            let c = scene
+                .ground
+                .color(hit.point[0], hit.point[2], footprint(n), photos);
             let k = shade(scene, n, d);
             c.map(|v| v * k)
         }
         Surface::Far => match &scene.background {
-            Background::Plane { texture, .. } => {
-                texture.color(hit.point[0], hit.point[1], footprint([0.0, 0.0, -1.0]))
-            }
+            Background::Plane { texture, .. } => texture.color(
+                hit.point[0],
+                hit.point[1],
+                footprint([0.0, 0.0, -1.0]),
+                photos,
+            ),
             Background::Sky => unreachable!("far hits exist only with a background plane"),
         },
         Surface::Sky => {

@@ -53,6 +53,16 @@ pub enum Pattern {
     },
     /// Smooth checkerboard (product of sines).
     Checker,
+    /// A photograph of the scene's [`PhotoBank`](crate::photo::PhotoBank), rotated and shifted;
+    /// `period` is the world size of one photo pixel and `color_a` a per-channel gain.
+    Photo {
+        /// Which photo of the bank.
+        index: usize,
+        /// Rotation of the photo's axes from the surface's (s, t) axes, radians.
+        angle: f64,
+        /// Photo pixel at (s, t) = (0, 0).
+        offset: [f64; 2],
+    },
 }
 
 /// A texture: pattern, base wavelength (world units), two colours, and a salt for the noise.
@@ -79,7 +89,7 @@ impl Texture {
         // Stripes and checkers are domain-warped by slow noise (wavelength 3 periods), so they
         // look regular but no two periods are alike: matching stays possible, if not trivial.
         let (s, t) = match self.pattern {
-            Pattern::Noise => (s, t),
+            Pattern::Noise | Pattern::Photo { .. } => (s, t),
             _ => {
                 let q = 3.0 * p;
                 let ws = value_noise(s / q, t / q, self.salt ^ 0x5151) - 0.5;
@@ -110,6 +120,8 @@ impl Texture {
                 let v = (k * s).sin() * (k * t).sin();
                 0.5 + 0.5 * w * (v * 3.0).tanh()
             }
+            // Photos are coloured by `color`, never blended.
+            Pattern::Photo { .. } => 0.0,
         };
         let fine = if self.grain > 0.0 {
             let q = p * 0.25;
@@ -120,8 +132,33 @@ impl Texture {
         (base + fine).clamp(0.0, 1.0)
     }
 
-    /// Linear-RGB-ish colour in [0, 1] at (s, t).
-    pub fn color(&self, s: f64, t: f64, footprint: f64) -> [f64; 3] {
+    /// Linear-RGB-ish colour in [0, 1] at (s, t); photo textures read `photos` (a photo
+    /// texture without its bank shows its mean gain as a flat grey).
+    pub fn color(
+        &self,
+        s: f64,
+        t: f64,
+        footprint: f64,
+        photos: Option<&crate::photo::PhotoBank>,
+    ) -> [f64; 3] {
+        if let Pattern::Photo {
+            index,
+            angle,
+            offset,
+        } = self.pattern
+        {
+            let Some(bank) = photos else {
+                return self.color_a.map(|g| (0.5 * g).clamp(0.0, 1.0));
+            };
+            let (sn, cs) = angle.sin_cos();
+            let (u, v) = (cs * s + sn * t, -sn * s + cs * t);
+            let c = bank.photo(index).sample(
+                u / self.period + offset[0],
+                v / self.period + offset[1],
+                footprint / self.period,
+            );
+            return std::array::from_fn(|k| (c[k] * self.color_a[k]).clamp(0.0, 1.0));
+        }
         let v = self.value(s, t, footprint);
         std::array::from_fn(|c| self.color_a[c] + (self.color_b[c] - self.color_a[c]) * v)
     }
@@ -155,7 +192,7 @@ mod tests {
         };
         let spread = |footprint: f64| {
             let v: Vec<f64> = (0..400)
-                .map(|i| t.color(f64::from(i) * 0.037, 0.3, footprint)[0])
+                .map(|i| t.color(f64::from(i) * 0.037, 0.3, footprint, None)[0])
                 .collect();
             let m = v.iter().sum::<f64>() / v.len() as f64;
             (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()

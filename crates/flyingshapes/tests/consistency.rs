@@ -1,8 +1,10 @@
 //! FlyingShapes must be exact: the disparity of both views agrees, the images agree
 //! photometrically at non-occluded pixels, and the same seed gives the same bytes.
 
-use flyingshapes::scene::SceneConfig;
-use flyingshapes::{render_pair, write_dataset};
+use flyingshapes::photo::{Photo, PhotoBank};
+use flyingshapes::scene::{SceneConfig, SceneKind};
+use flyingshapes::{render_pair, render_pair_with, write_dataset};
+use std::sync::Arc;
 
 /// Bilinear sample of channel `c` of an interleaved RGB row-major image at (x, y) (x continuous).
 fn sample_x(img: &[f32], w: usize, y: usize, x: f32, c: usize) -> f32 {
@@ -13,12 +15,17 @@ fn sample_x(img: &[f32], w: usize, y: usize, x: f32, c: usize) -> f32 {
     a + (b - a) * fx
 }
 
-#[test]
-fn left_equals_right_at_x_minus_d_on_visible_pixels() {
-    let cfg = SceneConfig::for_size(256, 160);
+/// Asserts `left(x) = right(x − d)` and that the two disparities agree on visible pixels away
+/// from depth edges, over scenes 0–3 of seed 11.
+fn assert_consistent(
+    cfg: &SceneConfig,
+    photos: Option<&Arc<PhotoBank>>,
+    min_pixels: usize,
+    (mean_max, p99_max): (f32, f32),
+) {
     let (mut errs, mut disp_errs, mut occluded) = (Vec::new(), Vec::new(), 0usize);
     for index in 0..4 {
-        let p = render_pair(&cfg, 11, index);
+        let p = render_pair_with(cfg, photos, 11, index);
         let (w, h) = (cfg.width, cfg.height);
         for y in 1..h - 1 {
             for x in 1..w - 1 {
@@ -54,16 +61,117 @@ fn left_equals_right_at_x_minus_d_on_visible_pixels() {
     let p99 = errs[errs.len() * 99 / 100];
     let dp99 = disp_errs[disp_errs.len() * 99 / 100];
     assert!(
-        errs.len() > 50_000,
+        errs.len() > min_pixels,
         "too few pixels checked: {}",
         errs.len()
     );
     assert!(occluded > 0, "scenes with objects must have occlusions");
     assert!(
-        mean < 1.0 && p99 < 6.0,
+        mean < mean_max && p99 < p99_max,
         "photometric error: mean {mean:.3}, p99 {p99:.3} grey levels"
     );
     assert!(dp99 < 0.5, "disparity disagreement p99 {dp99}");
+}
+
+#[test]
+fn left_equals_right_at_x_minus_d_on_visible_pixels() {
+    assert_consistent(&SceneConfig::for_size(256, 160), None, 50_000, (1.0, 6.0));
+}
+
+/// A stand-in for a photograph: sines of random phase and direction, periods 6–40 px.
+fn noise_photo(seed: u64, n: usize) -> Photo {
+    let mut rng = stereo_io::seed::Rng::new(seed);
+    let waves: Vec<[f64; 4]> = (0..18)
+        .map(|_| {
+            let a = rng.uniform(0.0, std::f64::consts::TAU);
+            let k = std::f64::consts::TAU / rng.uniform(6.0, 40.0);
+            [
+                k * a.cos(),
+                k * a.sin(),
+                rng.uniform(0.0, 6.3),
+                rng.below(3) as f64,
+            ]
+        })
+        .collect();
+    let mut rgb = Vec::with_capacity(n * n * 3);
+    for y in 0..n {
+        for x in 0..n {
+            for c in 0..3 {
+                let v: f64 = waves
+                    .iter()
+                    .filter(|w| w[3] as usize == c)
+                    .map(|w| (w[0] * x as f64 + w[1] * y as f64 + w[2]).sin())
+                    .sum();
+                rgb.push((128.0 + 40.0 * v).clamp(0.0, 255.0) as u8);
+            }
+        }
+    }
+    Photo::from_rgb8(n, n, rgb)
+}
+
+#[test]
+fn streets_and_rooms_with_photo_textures_are_exact_too() {
+    let bank = Arc::new(PhotoBank::from_photos(
+        vec![noise_photo(1, 64), noise_photo(2, 96)],
+        "test",
+    ));
+    for kind in [SceneKind::Street, SceneKind::Indoor] {
+        let mut cfg = SceneConfig::for_size(256, 160);
+        cfg.kinds = vec![kind];
+        cfg.textures = Some(bank.source());
+        // Box creases and lane markings are colour edges at one depth, which the bilinear
+        // lookup of the right view blurs: a wider tail than the shapes' smooth patterns, while
+        // the geometry itself is held to the same 0.5 px disparity agreement.
+        assert_consistent(&cfg, Some(&bank), 20_000, (1.5, 16.0));
+        cfg.textures = None;
+        assert_consistent(&cfg, None, 20_000, (1.5, 16.0));
+    }
+}
+
+#[test]
+fn default_settings_keep_the_version_2_scenes() {
+    // The new settings at their defaults draw nothing: the scene is the one the plain
+    // constructor gives, and a one-kind list is the same as the default list.
+    let cfg = SceneConfig::for_size(64, 48);
+    let mut listed = cfg.clone();
+    listed.kinds = vec![SceneKind::Shapes];
+    assert_eq!(
+        render_pair(&cfg, 9, 2).left.data,
+        render_pair(&listed, 9, 2).left.data
+    );
+    // The manifest of a default set has none of the new keys.
+    let text = serde_json::to_string(&cfg).unwrap();
+    for key in ["kinds", "baseline", "textures", "photo_share", "realism"] {
+        assert!(!text.contains(key), "{key} in {text}");
+    }
+    // Photos change the pixels but not the geometry.
+    let bank = Arc::new(PhotoBank::from_photos(vec![noise_photo(3, 32)], "t"));
+    let plain = render_pair(&cfg, 9, 2);
+    let photo = render_pair_with(&cfg, Some(&bank), 9, 2);
+    assert_ne!(plain.left.data, photo.left.data);
+    assert_eq!(plain.disp_left.data.len(), photo.disp_left.data.len());
+}
+
+#[test]
+fn a_changed_texture_folder_is_refused_by_its_recorded_fingerprint() {
+    let tex = tempfile::tempdir().unwrap();
+    let img = stereo_io::Image::from_vec(8, 8, 3, (0..192).map(|i| (i % 7) as f32 / 7.0).collect());
+    stereo_io::write_image(&tex.path().join("a.png"), &img).unwrap();
+    let mut cfg = SceneConfig::for_size(48, 32);
+    cfg.textures = Some(PhotoBank::load(tex.path()).unwrap().source());
+    let out = tempfile::tempdir().unwrap();
+    write_dataset(out.path(), &cfg, 1, 1, &|| {}).unwrap();
+    let manifest = std::fs::read_to_string(out.path().join("flyingshapes.json")).unwrap();
+    assert!(manifest.contains(&cfg.textures.as_ref().unwrap().sha256));
+    let other = stereo_io::Image::from_vec(8, 8, 3, vec![0.3; 192]);
+    stereo_io::write_image(&tex.path().join("a.png"), &other).unwrap();
+    let e = write_dataset(out.path(), &cfg, 1, 2, &|| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("changed") && e.contains(&tex.path().display().to_string()),
+        "{e}"
+    );
 }
 
 #[test]

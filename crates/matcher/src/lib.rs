@@ -10,7 +10,10 @@
 
 #![warn(missing_docs)]
 
+mod rescale;
 mod spec;
+
+pub use rescale::{Rescaled, scaled_size};
 
 pub use spec::{LEARNED_STAGES, ModelSpec, SpecError};
 

@@ -90,7 +90,7 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
             "block matching, winner-takes-all",
         ),
         (
-            "cfdnet:WEIGHTS[,iters=N,device=cpu|ndarray|wgpu|cuda]",
+            "cfdnet:WEIGHTS[,iters=N,scale=1,device=cpu|ndarray|wgpu|cuda]",
             "a CFDNet student or teacher trained by `fogbench train` (.cfd); a teacher needs the clean pair too; `cfdnet` alone is the shipped small student, `cfdnet:teacher` its teacher",
         ),
         (
@@ -124,6 +124,10 @@ pub fn describe() -> Vec<(&'static str, &'static str)> {
         (
             "preds:DIR",
             "predictions from another program: DIR/<sample id>.{pfm,png,npy,exr}",
+        ),
+        (
+            "MODEL[,scale=F]",
+            "any model but preds: run at F × the input's resolution, its disparity rescaled to the input's (RAFT-Stereo's practice on Middlebury; how to choose F: docs/cfdnet.md, Inference beyond the trained range)",
         ),
         (
             "cmd[timeout=S,ext=E,files=F,…]:COMMAND",
@@ -369,6 +373,28 @@ pub fn dehazer(spec: &str) -> Result<Option<DehazeFn>, ModelsError> {
     Ok(Some(Box::new(move |img: &stereo_io::Image| d.dehaze(img))))
 }
 
+/// `MODEL,scale=F`: the model run at F times the input's resolution, its disparity rescaled
+/// to the input's (matcher::Rescaled). Any model but `preds:`, whose files are at full size.
+fn rescaled(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
+    let scale: f64 = spec.get("scale", 1.0)?;
+    if !(scale > 0.0 && scale <= 4.0) {
+        return Err(bad(spec, format!("scale={scale}: a factor in (0, 4]")));
+    }
+    if spec.name == "preds" {
+        return Err(bad(
+            spec,
+            "scale= cannot apply to preds: (the files are already at the input's size)",
+        ));
+    }
+    let mut inner = spec.clone();
+    inner.params.remove("scale");
+    Ok(Box::new(matcher::Rescaled {
+        label: spec.canonical(),
+        scale,
+        inner: build(&inner)?,
+    }))
+}
+
 /// The model `spec` names, with its stages in front, ready to match.
 pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     if let Some((first, rest)) = spec.stages.split_first() {
@@ -392,6 +418,9 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
                 format!("unknown pre-processing stage {first:?} (known: dcp, ffa:W, aod:W)"),
             )),
         };
+    }
+    if spec.params.contains_key("scale") {
+        return rescaled(spec);
     }
     match spec.name.as_str() {
         "sgm" => Ok(Box::new(sgm(spec)?)),

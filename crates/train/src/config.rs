@@ -91,7 +91,7 @@ pub struct RunConfig {
     /// `[data]`: the training pairs (default: 256 FlyingShapes scenes).
     #[serde(default)]
     pub data: DataConfig,
-    /// `[augment]`: crop and jitter.
+    /// `[augment]`: crop, jitter, scale and stretch, eraser, y-jitter (crate::augment).
     #[serde(default)]
     pub augment: AugmentConfig,
     /// Fog rendered on the fly (absent: the data's own foggy images, or none).
@@ -115,6 +115,7 @@ impl RunConfig {
     /// `[optim]` or `[validate]`).
     pub fn check(&self) -> Result<(), TrainError> {
         self.optim.check()?;
+        self.augment.check().map_err(TrainError::Config)?;
         if self.batch == 0 || self.steps == 0 {
             return Err(TrainError::Config(
                 "batch and steps must be at least 1".into(),

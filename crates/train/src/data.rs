@@ -6,12 +6,12 @@
 
 use crate::error::TrainError;
 use burn::prelude::*;
-use flyingshapes::scene::SceneConfig;
+use flyingshapes::realism::Realism;
+use flyingshapes::scene::{SceneConfig, SceneKind};
 use fogsynth::{FogPlan, FogSpec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use stereo_io::image::quantize8;
 use stereo_io::layout::{self, LayoutKind, LayoutOptions};
 use stereo_io::seed::{Rng, sample_seed};
 use stereo_io::{Calibration, DisparityMap, Image};
@@ -49,6 +49,62 @@ pub struct DataConfig {
     /// The foggy images already rendered by `fogbench synth` into this folder (same layout);
     /// when absent, fog is rendered on the fly from `[fog]`.
     pub fog_root: Option<PathBuf>,
+    /// FlyingShapes: the scene kinds to mix (`shapes`, `street`, `indoor`; default shapes).
+    pub kinds: Option<Vec<String>>,
+    /// FlyingShapes: a folder of photographs whose crops texture the surfaces (recursive; its
+    /// files' hash is checked at every resume); a relative path resolves against the config.
+    pub textures: Option<PathBuf>,
+    /// FlyingShapes with `textures`: the chance a surface takes a photo (default 0.8).
+    pub photo_share: Option<f64>,
+    /// FlyingShapes: the cameras' baseline in metres (default 0.2).
+    pub baseline: Option<f64>,
+    /// FlyingShapes: largest disparity as a fraction of the scene width (default 0.2).
+    pub max_disp_ratio: Option<f64>,
+    /// FlyingShapes: camera effects (`[data.realism]`, keys as `generate --realism`).
+    pub realism: Option<Realism>,
+}
+
+impl DataConfig {
+    /// The scene settings of a FlyingShapes source at one size, with the photo bank they use.
+    pub fn scene_config(
+        &self,
+        width: usize,
+        height: usize,
+        photos: Option<&flyingshapes::photo::PhotoBank>,
+    ) -> Result<SceneConfig, TrainError> {
+        let mut sc = SceneConfig::for_size(width, height);
+        if let Some(kinds) = &self.kinds {
+            sc.kinds = kinds
+                .iter()
+                .map(|k| {
+                    SceneKind::parse(k).ok_or_else(|| {
+                        data_err(format!(
+                            "data.kinds: {k:?} is not a scene kind (shapes, street, indoor)"
+                        ))
+                    })
+                })
+                .collect::<Result<_, _>>()?;
+        }
+        if let Some(b) = self.baseline {
+            sc.baseline = b;
+        }
+        if let Some(r) = self.max_disp_ratio {
+            if !(r > 0.0 && r < 1.0) {
+                return Err(data_err(format!(
+                    "data.max_disp_ratio = {r}: a fraction of the width in (0, 1)"
+                )));
+            }
+            sc.max_disp = (width as f64 * r).round().max(4.0);
+        }
+        if let Some(p) = self.photo_share {
+            sc.photo_share = p;
+        }
+        if let Some(r) = &self.realism {
+            sc.realism = r.clone();
+        }
+        sc.textures = photos.map(flyingshapes::photo::PhotoBank::source);
+        Ok(sc)
+    }
 }
 
 fn default_source() -> String {
@@ -70,36 +126,8 @@ impl Default for DataConfig {
     }
 }
 
-/// Random crop and photometric jitter (`[augment]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AugmentConfig {
-    /// Crop `[height, width]`; must fit every image.
-    #[serde(default = "default_crop")]
-    pub crop: [usize; 2],
-    /// Brightness, contrast and saturation factors drawn from [1 − j, 1 + j]; 0 disables.
-    #[serde(default = "default_jitter")]
-    pub jitter: f64,
-    /// Probability that the right view gets its own jitter (RAFT-Stereo: 0.2).
-    #[serde(default = "default_asym")]
-    pub asymmetric: f64,
-}
-
-fn default_crop() -> [usize; 2] {
-    [96, 192]
-}
-fn default_jitter() -> f64 {
-    0.2
-}
-fn default_asym() -> f64 {
-    0.2
-}
-
-impl Default for AugmentConfig {
-    fn default() -> Self {
-        toml::from_str("").expect("defaults parse")
-    }
-}
+pub use crate::augment::AugmentConfig;
+use crate::augment::{Jitter, crop_chw};
 
 /// One training sample at full size: clean pair, foggy pair, left ground truth.
 #[derive(Clone)]
@@ -120,6 +148,8 @@ pub(crate) struct Pool {
     /// The cameras' height above the ground where the data has one (a height fog profile
     /// without `camera_height=…` takes it): a dataset's, or FlyingShapes' at one size.
     pub camera: Option<fogsynth::spec::CameraHeight>,
+    /// The SHA-256 of the photo folder the scenes were textured from (a resumed run checks it).
+    pub textures_sha256: Option<String>,
 }
 
 fn data_err(reason: impl Into<String>) -> TrainError {
@@ -134,6 +164,7 @@ fn data_source(e: impl std::error::Error + Send + Sync + 'static) -> TrainError 
 impl Pool {
     pub fn load(cfg: &DataConfig) -> Result<Self, TrainError> {
         let mut camera = None;
+        let mut textures_sha256 = None;
         let items = match cfg.source.as_str() {
             "flyingshapes" => {
                 if cfg.count == 0 {
@@ -146,10 +177,17 @@ impl Pool {
                     Some(v) => v.clone(),
                     None => vec![[cfg.width, cfg.height]],
                 };
+                let photos = match &cfg.textures {
+                    Some(dir) => Some(std::sync::Arc::new(
+                        flyingshapes::photo::PhotoBank::load(dir).map_err(data_source)?,
+                    )),
+                    None => None,
+                };
+                textures_sha256 = photos.as_ref().map(|b| b.fingerprint().to_string());
                 let scenes: Vec<SceneConfig> = sizes
                     .iter()
-                    .map(|&[w, h]| SceneConfig::for_size(w, h))
-                    .collect();
+                    .map(|&[w, h]| cfg.scene_config(w, h, photos.as_deref()))
+                    .collect::<Result<_, _>>()?;
                 let mut pool = 0u64;
                 for (k, scene) in scenes.iter().enumerate() {
                     let n = cfg.count / scenes.len() + usize::from(k < cfg.count % scenes.len());
@@ -171,7 +209,12 @@ impl Pool {
                     .into_par_iter()
                     .map(|i| {
                         let k = i % scenes.len();
-                        let p = flyingshapes::render_pair(&scenes[k], cfg.seed, i);
+                        let p = flyingshapes::render_pair_with(
+                            &scenes[k],
+                            photos.as_ref(),
+                            cfg.seed,
+                            i,
+                        );
                         Item {
                             id: flyingshapes::sample_id(i),
                             clean: (p.left, p.right),
@@ -194,7 +237,11 @@ impl Pool {
                 )));
             }
         };
-        Ok(Pool { items, camera })
+        Ok(Pool {
+            items,
+            camera,
+            textures_sha256,
+        })
     }
 }
 
@@ -409,59 +456,6 @@ pub(crate) struct Sampler {
     pub max_disp: Option<f32>,
 }
 
-/// Planar CHW 0…255 (8-bit quantised) copy of a crop of an image.
-fn crop_chw(img: &Image, x0: usize, y0: usize, w: usize, h: usize, out: &mut Vec<f32>) {
-    let img = if img.channels == 3 {
-        img.clone()
-    } else {
-        img.to_rgb()
-    };
-    for c in 0..3 {
-        for y in y0..y0 + h {
-            let row = img.row(y);
-            out.extend((x0..x0 + w).map(|x| f32::from(quantize8(row[x * 3 + c]))));
-        }
-    }
-}
-
-/// Brightness, contrast and saturation factors.
-#[derive(Clone, Copy)]
-struct Jitter {
-    brightness: f32,
-    contrast: f32,
-    saturation: f32,
-}
-
-impl Jitter {
-    fn draw(rng: &mut Rng, j: f64) -> Self {
-        let mut f = || rng.uniform(1.0 - j, 1.0 + j) as f32;
-        Jitter {
-            brightness: f(),
-            contrast: f(),
-            saturation: f(),
-        }
-    }
-
-    /// Applies to a planar RGB 0…255 block of `n` pixels starting at `start`.
-    fn apply(&self, v: &mut [f32], n: usize) {
-        let mean: f32 = {
-            let gray: f32 = (0..n)
-                .map(|i| 0.299 * v[i] + 0.587 * v[n + i] + 0.114 * v[2 * n + i])
-                .sum();
-            gray / n as f32
-        };
-        for i in 0..n {
-            let g = 0.299 * v[i] + 0.587 * v[n + i] + 0.114 * v[2 * n + i];
-            for c in 0..3 {
-                let x = v[c * n + i] * self.brightness;
-                let x = g * self.brightness + (x - g * self.brightness) * self.saturation;
-                let x = mean * self.brightness + (x - mean * self.brightness) * self.contrast;
-                v[c * n + i] = x.clamp(0.0, 255.0).round();
-            }
-        }
-    }
-}
-
 impl Sampler {
     /// The pool index of batch slot `slot` at step `step`: epochs are seeded permutations.
     pub fn index(&self, step: usize, slot: usize) -> (usize, usize) {
@@ -525,7 +519,8 @@ impl Sampler {
         let (idx, epoch) = self.index(step, slot);
         let item = &self.pool.items[idx];
         let (l, r) = &item.clean;
-        if l.width < cw || l.height < ch {
+        let aug = &self.augment;
+        if !aug.scales() && (l.width < cw || l.height < ch) {
             return Err(data_err(format!(
                 "crop {ch}x{cw} (h×w) does not fit sample {} of {}x{}",
                 item.id, l.height, l.width
@@ -551,19 +546,57 @@ impl Sampler {
             }
             (None, None) => (l, r),
         };
+        // Spatial scale and stretch of the whole sample (fog first: it needs the true depth).
+        let scaled;
+        let (views_full, disp_full, t_full, width) = if aug.scales() {
+            let mut srng = Rng::new(sample_seed(self.seed, &format!("spatial/{step}/{slot}")));
+            let (sx, sy) =
+                crate::augment::draw_scale(aug, &mut srng, (l.width, l.height), [ch, cw]);
+            let size = crate::augment::scaled_size(l.width, l.height, sx, sy);
+            let t = truth.as_ref().map(|(t, _): &(Vec<f32>, [f32; 3])| {
+                imgproc::resize_bilinear(t, l.width, l.height, 1, size.0, size.1)
+            });
+            scaled = (
+                [l, r, fl, fr].map(|img| crate::augment::scale_image(img, size)),
+                crate::augment::scale_disparity(&item.disp_left, size),
+            );
+            let [a, b, c, d] = &scaled.0;
+            ([a, b, c, d], &scaled.1, t, size.0)
+        } else {
+            let t = truth.as_ref().map(|(t, _)| t.clone());
+            ([l, r, fl, fr], &item.disp_left, t, l.width)
+        };
+        let height = views_full[0].height;
+        if width < cw || height < ch {
+            return Err(data_err(format!(
+                "crop {ch}x{cw} (h×w) does not fit sample {} of {height}x{width} (after scaling)",
+                item.id
+            )));
+        }
         let mut rng = Rng::new(sample_seed(self.seed, &format!("crop/{step}/{slot}")));
-        let x0 = rng.below((l.width - cw + 1) as u64) as usize;
-        let y0 = rng.below((l.height - ch + 1) as u64) as usize;
+        let x0 = rng.below((width - cw + 1) as u64) as usize;
+        let y0 = rng.below((height - ch + 1) as u64) as usize;
+        // The right views may sit a few rows off (imperfect rectification); the ground truth
+        // is the left view's and stays where it is.
+        let y_right = if aug.yjitter > 0 {
+            let mut yr = Rng::new(sample_seed(self.seed, &format!("yjitter/{step}/{slot}")));
+            let j = aug.yjitter as i64;
+            let dy = yr.below((2 * j + 1) as u64) as i64 - j;
+            (y0 as i64 + dy).clamp(0, (height - ch) as i64) as usize
+        } else {
+            y0
+        };
         let mut views: Vec<Vec<f32>> = vec![];
-        for img in [l, r, fl, fr] {
+        for (k, img) in views_full.into_iter().enumerate() {
             let mut v = Vec::with_capacity(3 * ch * cw);
-            crop_chw(img, x0, y0, cw, ch, &mut v);
+            let y = if k % 2 == 1 { y_right } else { y0 };
+            crop_chw(img, x0, y, cw, ch, &mut v);
             views.push(v);
         }
-        if self.augment.jitter > 0.0 {
-            let j = Jitter::draw(&mut rng, self.augment.jitter);
-            let jr = if rng.next_f64() < self.augment.asymmetric {
-                Jitter::draw(&mut rng, self.augment.jitter)
+        if aug.jitter > 0.0 {
+            let j = Jitter::draw(&mut rng, aug.jitter);
+            let jr = if rng.next_f64() < aug.asymmetric {
+                Jitter::draw(&mut rng, aug.jitter)
             } else {
                 j
             };
@@ -572,21 +605,32 @@ impl Sampler {
                 which.apply(v, ch * cw);
             }
         }
+        if aug.eraser > 0.0 {
+            let mut er = Rng::new(sample_seed(self.seed, &format!("eraser/{step}/{slot}")));
+            let rects = crate::augment::draw_eraser(aug, &mut er, ch, cw);
+            // The same rectangles on the clean and the foggy right view.
+            for v in views.iter_mut().skip(1).step_by(2) {
+                crate::augment::erase(v, ch, cw, &rects);
+            }
+        }
         let mut disp = Vec::with_capacity(ch * cw);
         let mut valid = Vec::with_capacity(ch * cw);
         for y in y0..y0 + ch {
-            for &d in &item.disp_left.row(y)[x0..x0 + cw] {
+            for &d in &disp_full.row(y)[x0..x0 + cw] {
                 let ok = d.is_finite() && self.max_disp.is_none_or(|m| d < m);
                 disp.push(if ok { d } else { 0.0 });
                 valid.push(if ok { 1.0 } else { 0.0 });
             }
         }
-        let fog_truth = truth.map(|(t, a): (Vec<f32>, [f32; 3])| {
-            let t_crop = (y0..y0 + ch)
-                .flat_map(|y| t[y * l.width + x0..y * l.width + x0 + cw].iter().copied())
-                .collect();
-            (t_crop, a)
-        });
+        let fog_truth = match (t_full, truth) {
+            (Some(t), Some((_, a))) => {
+                let t_crop = (y0..y0 + ch)
+                    .flat_map(|y| t[y * width + x0..y * width + x0 + cw].iter().copied())
+                    .collect();
+                Some((t_crop, a))
+            }
+            _ => None,
+        };
         let mut it = views.into_iter();
         let mut next = || it.next().unwrap_or_default();
         Ok(Slot {
@@ -677,6 +721,85 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Mean |left(x) − right(x − d − offset)| over the pixels whose match lies in the crop.
+    fn match_error(b: &HostBatch, k: usize, offset: f32) -> f32 {
+        let (h, w) = (b.height, b.width);
+        let n = h * w;
+        let (mut s, mut c) = (0.0f32, 0usize);
+        for y in 0..h {
+            for x in 0..w {
+                let d = b.disp[k * n + y * w + x];
+                let xr = x as f32 - d - offset;
+                if xr < 0.0 || xr > (w - 1) as f32 {
+                    continue;
+                }
+                let (x0, f) = (xr.floor() as usize, xr - xr.floor());
+                let x1 = (x0 + 1).min(w - 1);
+                for ch in 0..3 {
+                    let at = |v: &[f32], xx: usize| v[(k * 3 + ch) * n + y * w + xx];
+                    let r = at(&b.clean_right, x0) * (1.0 - f) + at(&b.clean_right, x1) * f;
+                    s += (at(&b.clean_left, x) - r).abs();
+                    c += 1;
+                }
+            }
+        }
+        s / c as f32
+    }
+
+    #[test]
+    fn scaled_and_stretched_crops_keep_left_and_right_in_correspondence() {
+        let mut s = sampler(2);
+        s.augment.jitter = 0.0;
+        s.augment.scale = [0.5, 1.0];
+        s.augment.stretch_prob = 1.0;
+        s.augment.stretch = 0.2;
+        let plain = {
+            let mut p = sampler(2);
+            p.augment.jitter = 0.0;
+            p.batch(0).unwrap()
+        };
+        let b = s.batch(0).unwrap();
+        for k in 0..2 {
+            // Enlarged views are smoother, so 3 px off costs less than unscaled; the minimum
+            // must still sit at the scaled disparity, and about as low as without scaling.
+            let at = match_error(&b, k, 0.0);
+            let off = match_error(&b, k, 3.0).min(match_error(&b, k, -3.0));
+            assert!(
+                at < 0.6 * off,
+                "sample {k}: {at} at the disparity, {off} 3 px off"
+            );
+            let base = match_error(&plain, k, 0.0);
+            assert!(at < 1.5 * base, "sample {k}: {at} scaled, {base} unscaled");
+        }
+        // Scaling up by 2^0.3…2^1.2 enlarges the disparities.
+        let max = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
+        assert!(
+            max(&b.disp) > max(&plain.disp),
+            "{} vs {}",
+            max(&b.disp),
+            max(&plain.disp)
+        );
+    }
+
+    #[test]
+    fn the_eraser_paints_flat_rectangles_on_both_right_views_only() {
+        let mut s = sampler(1);
+        s.augment.jitter = 0.0;
+        s.augment.eraser = 1.0;
+        s.augment.eraser_size = [8, 12];
+        let b = s.batch(0).unwrap();
+        let mut plain = sampler(1);
+        plain.augment.jitter = 0.0;
+        let p = plain.batch(0).unwrap();
+        assert_eq!(b.clean_left, p.clean_left);
+        assert_eq!(b.fog_left, p.fog_left);
+        let changed = |a: &[f32], o: &[f32]| a.iter().zip(o).filter(|(x, y)| x != y).count();
+        let n = changed(&b.clean_right, &p.clean_right);
+        // At least one 8×8 rectangle in some channel, at most two 12×12 in all three.
+        assert!(n > 0 && n <= 2 * 12 * 12 * 3, "{n}");
+        assert!(changed(&b.fog_right, &p.fog_right) > 0);
     }
 
     #[test]

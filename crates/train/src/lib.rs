@@ -1,14 +1,16 @@
 //! The training loop every fogbench network shares: a TOML config with `--set` overrides,
 //! AdamW with the paper's, RAFT-Stereo's and FFA-Net's schedules, global-norm clipping,
 //! checkpoints with the optimizer state so `--resume` continues exactly, the data pipeline
-//! (FlyingShapes or any `stereo-io` layout, fog from `fogsynth` on the fly, crops and jitter,
-//! every random choice from (seed, step, slot)), data-parallel steps over several devices,
+//! (FlyingShapes of any scene kind, photo textures and camera effects, or any `stereo-io`
+//! layout; fog from `fogsynth` on the fly; RAFT-Stereo's augmentation: scale and stretch,
+//! crops, colour jitter, eraser; every random choice from (seed, step, slot)), data-parallel steps over several devices,
 //! validation on a held-out set, `log.csv` and `training.png`.
 //!
 //! A network takes part by implementing [`Task`]: its loss terms for a batch, how its weights
 //! are stored, how it is scored. This crate knows no network, no loss and no weight format.
 #![warn(missing_docs)]
 
+pub mod augment;
 pub mod config;
 pub mod data;
 pub mod device;

@@ -332,7 +332,10 @@ impl Run {
             .map(|d| crate::device::device(d).map(Device::autodiff))
             .collect::<Result<Vec<_>, _>>()?;
         let mut data = self.cfg.data.clone();
-        for p in [&mut data.root, &mut data.fog_root].into_iter().flatten() {
+        for p in [&mut data.root, &mut data.fog_root, &mut data.textures]
+            .into_iter()
+            .flatten()
+        {
             *p = self.resolve(p);
         }
         let pool = Pool::load(&data)?;
@@ -355,7 +358,10 @@ impl Run {
         let valset = match &self.cfg.validate {
             Some(v) => {
                 let mut vd = v.data.clone();
-                for p in [&mut vd.root, &mut vd.fog_root].into_iter().flatten() {
+                for p in [&mut vd.root, &mut vd.fog_root, &mut vd.textures]
+                    .into_iter()
+                    .flatten()
+                {
                     *p = self.resolve(p);
                 }
                 let network = self.cfg.network.as_deref().unwrap_or("this network");
@@ -370,6 +376,21 @@ impl Run {
             path: self.out.clone(),
             source: e,
         })?;
+
+        // The photo folder is part of the data: a resumed run must see the same files.
+        let stamp = self.out.join("textures.sha256");
+        if let Some(sha) = &sampler.pool.textures_sha256 {
+            match std::fs::read_to_string(&stamp) {
+                Ok(old) if resume && old.trim() != sha => {
+                    return Err(TrainError::Config(format!(
+                        "data.textures: the photo folder changed since this run started (sha256 {sha}, {} recorded in {}); restore it or start a new --out",
+                        old.trim(),
+                        stamp.display()
+                    )));
+                }
+                _ => stereo_io::atomic::write_bytes_atomic(&stamp, sha.as_bytes())?,
+            }
+        }
 
         // Initial state: a checkpoint to resume, given weights, or a seeded initialisation.
         device.seed(self.cfg.seed);
