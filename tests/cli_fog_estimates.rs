@@ -75,13 +75,16 @@ fn eval_scores_fog_estimates_against_the_rendered_fog_by_hand() {
             "--write-transmission",
         ],
     );
-    // Estimates: the true transmission + 0.1 everywhere, airlight 0.85 (0.05 off).
+    // Estimates: the true transmission 0.1 off everywhere (within [0, 1]), airlight 0.85
+    // (0.05 off).
     let est = dir.path().join("est");
     for id in ["000000", "000001"] {
         let mut t =
             stereo_io::read_disparity(&out.join(format!("transmission/left/{id}.pfm")), None)
                 .unwrap();
-        t.data.iter_mut().for_each(|v| *v += 0.1);
+        t.data
+            .iter_mut()
+            .for_each(|v| *v = if *v >= 0.1 { *v - 0.1 } else { *v + 0.1 });
         let [tp, ap] = stereo_io::fog_estimate::paths(&est, id);
         std::fs::create_dir_all(&est).unwrap();
         stereo_io::write_disparity(&tp, &t, None).unwrap();

@@ -1216,3 +1216,67 @@ fn bench_checks_its_out_folder_before_running() {
     );
     assert!(!cache.exists(), "nothing ran before the check");
 }
+
+#[test]
+fn fog_estimates_are_scored_only_for_the_fog_they_were_made_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let fog = d.join("fog");
+    let fogged = |vis: &str| {
+        ok(&[
+            "synth",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&fog),
+            "--visibility",
+            vis,
+            "--write-transmission",
+        ])
+    };
+    fogged("30");
+    let est = d.join("est");
+    ok(&[
+        "predict",
+        "--model",
+        "sdnet",
+        "--root",
+        s(&fog),
+        "--out",
+        s(&d.join("p")),
+        "--aux",
+        s(&est),
+    ]);
+    let eval = [
+        "eval",
+        "--protocol",
+        "fog",
+        "--pred",
+        s(&est),
+        "--root",
+        s(&fog),
+    ];
+    ok(&eval);
+    // The root fogged again: the estimates were made for the earlier fog.
+    fogged("60");
+    refused(&eval, &["000000.pfm", "other images"], &[]);
+    // Values no transmission or airlight can take.
+    let hand = d.join("hand");
+    std::fs::create_dir_all(&hand).unwrap();
+    write_pfm(&hand.join("000000.pfm"), 96, 64, &[-3.0; 96 * 64], 1);
+    std::fs::write(hand.join("000000.json"), "{\"airlight\": [0.8, 0.8, 0.8]}").unwrap();
+    let eval = [
+        "eval",
+        "--protocol",
+        "fog",
+        "--pred",
+        s(&hand),
+        "--root",
+        s(&fog),
+    ];
+    refused(&eval, &["000000.pfm", "-3", "outside [0, 1]"], &[]);
+    write_pfm(&hand.join("000000.pfm"), 96, 64, &[0.5; 96 * 64], 1);
+    std::fs::write(hand.join("000000.json"), "{\"airlight\": [5, -1, 0.8]}").unwrap();
+    refused(&eval, &["000000.json", "outside [0, 1]"], &[]);
+}

@@ -8,6 +8,7 @@ use anyhow::Context;
 use fogsynth::manifest;
 use fogsynth::synth::transmission_path;
 use metrics::fog::{FogMeans, airlight_error, transmission_errors};
+use std::path::Path;
 use stereo_io::fog_estimate;
 
 pub fn run(a: &Args) -> anyhow::Result<()> {
@@ -21,6 +22,10 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         root.display(),
         manifest::MANIFEST
     );
+    // The estimates' ledger (written by `predict --aux`) records the images each was made
+    // from: estimates made for an earlier fog of the root are stale, not scored. Files with
+    // no record (made by other tools, or by hand) are scored as given.
+    let ledger = stereo_io::provenance::Ledger::open(&a.pred)?;
     let mut sum = FogMeans::default();
     let mut lines = vec![];
     for (id, row) in &rows {
@@ -46,8 +51,37 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
                 root.join(manifest::MANIFEST).display()
             )
         })?;
+        let images = [root.join(&row.out_left), root.join(&row.out_right)];
+        for (est, rel) in [&t_est, &a_est]
+            .iter()
+            .zip(fog_estimate::paths(Path::new(""), id))
+        {
+            let Some(recorded) = ledger.recorded_inputs(&rel.to_string_lossy()) else {
+                continue;
+            };
+            let now = stereo_io::provenance::hash_files(&[&images[0], &images[1]], "")?;
+            anyhow::ensure!(
+                recorded == now,
+                "sample {id}: {} was made from other images than {} holds now (re-fogged since?); \
+                 predict the estimates again",
+                est.display(),
+                root.display()
+            );
+        }
+        let t_map = stereo_io::read_disparity(&t_est, None)?;
+        // A transmission is a fraction in [0, 1].
+        if let Some(v) = t_map
+            .data
+            .iter()
+            .find(|v| !v.is_nan() && !(0.0..=1.0).contains(*v))
+        {
+            anyhow::bail!(
+                "sample {id}: {}: transmission {v} lies outside [0, 1]",
+                t_est.display()
+            );
+        }
         let t = transmission_errors(
-            &stereo_io::read_disparity(&t_est, None)?,
+            &t_map,
             &stereo_io::read_disparity(&t_true, None)?,
             &format!("sample {id} ({})", t_est.display()),
         )?;

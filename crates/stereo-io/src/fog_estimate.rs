@@ -53,14 +53,21 @@ pub fn read_airlight(path: &Path) -> Result<[f32; 3]> {
         .map(|x| x as f32)
         .filter(|x| x.is_finite())
         .collect();
-    match (a.len(), vals.as_slice()) {
-        (3, [r, g, b]) => Ok([*r, *g, *b]),
-        (1, [g]) => Ok([*g; 3]),
-        _ => Err(bad(format!(
-            "\"airlight\" must hold 1 or 3 finite numbers, not {}",
-            serde_json::Value::Array(a.clone())
-        ))),
+    let rgb = match (a.len(), vals.as_slice()) {
+        (3, [r, g, b]) => [*r, *g, *b],
+        (1, [g]) => [*g; 3],
+        _ => {
+            return Err(bad(format!(
+                "\"airlight\" must hold 1 or 3 finite numbers, not {}",
+                serde_json::Value::Array(a.clone())
+            )));
+        }
+    };
+    // An airlight is a colour in [0, 1]; anything else would be scored as if it were one.
+    if let Some(v) = rgb.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+        return Err(bad(format!("airlight {v} lies outside [0, 1]")));
     }
+    Ok(rgb)
 }
 
 #[cfg(test)]
@@ -78,6 +85,9 @@ mod tests {
         std::fs::write(&p, "{\"airlight\": [0.5, \"x\", 1]}").unwrap();
         let e = read_airlight(&p).unwrap_err().to_string();
         assert!(e.contains("b.json") && e.contains("finite numbers"), "{e}");
+        std::fs::write(&p, "{\"airlight\": [5, -1, 0.8]}").unwrap();
+        let e = read_airlight(&p).unwrap_err().to_string();
+        assert!(e.contains("b.json") && e.contains("outside [0, 1]"), "{e}");
         std::fs::write(&p, "{\"airlight\": [0.7]}").unwrap();
         assert_eq!(read_airlight(&p).unwrap(), [0.7; 3]);
     }

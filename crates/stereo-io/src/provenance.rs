@@ -178,6 +178,11 @@ impl Ledger {
         }
     }
 
+    /// The inputs hash recorded for `rel`, if the ledger has a row for it.
+    pub fn recorded_inputs(&self, rel: &str) -> Option<String> {
+        self.lock().get(rel).map(|e| e.inputs.clone())
+    }
+
     /// Records that `rel` was just written by `producer` from `inputs`, with content `bytes`'s
     /// hash `output`.
     pub fn record(&self, rel: &str, producer: &str, inputs: &str, output: &str) -> Result<()> {
