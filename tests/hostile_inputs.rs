@@ -1280,3 +1280,69 @@ fn fog_estimates_are_scored_only_for_the_fog_they_were_made_for() {
     std::fs::write(hand.join("000000.json"), "{\"airlight\": [5, -1, 0.8]}").unwrap();
     refused(&eval, &["000000.json", "outside [0, 1]"], &[]);
 }
+
+#[test]
+fn a_frame_without_its_right_view_is_an_error_not_a_gap() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("weather");
+    let frame = |kind: &str, i: usize, ext: &str| {
+        root.join(format!(
+            "foggy/{kind}-half-size/2018-10-25-07-37-26_2018-10-25-07-40-0{i}-000.{ext}"
+        ))
+    };
+    for i in 0..3 {
+        for kind in ["left-image", "right-image"] {
+            let p = frame(kind, i, "jpg");
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            image::RgbImage::from_fn(24, 12, |x, y| {
+                image::Rgb([90, (x * 9) as u8, (y * 17) as u8])
+            })
+            .save(&p)
+            .unwrap();
+        }
+        let p = frame("disparity-map", i, "png");
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(24, 12, image::Luma([2560]))
+            .save(&p)
+            .unwrap();
+    }
+    ok(&["info", s(&root)]);
+    std::fs::remove_file(frame("right-image", 1, "jpg")).unwrap();
+    let left = frame("left-image", 1, "jpg");
+    for args in [
+        vec!["info", s(&root)],
+        vec![
+            "fit-fog",
+            "--root",
+            s(&root),
+            "--out",
+            s(&dir.path().join("fit")),
+        ],
+    ] {
+        refused(
+            &args,
+            &[
+                "2018-10-25-07-40-01-000",
+                "without its right frame",
+                "right-image-half-size",
+            ],
+            &[&left],
+        );
+    }
+    assert!(!dir.path().join("fit").exists());
+}
+
+#[test]
+fn split_files_naming_unknown_samples_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = generate(dir.path(), "fs", 2);
+    let split = dir.path().join("split.txt");
+    std::fs::write(&split, "000000\n000007\n").unwrap();
+    refused(
+        &["info", s(&fs), "--split", s(&split)],
+        &["split.txt", "000007", "name no sample"],
+        &[&split],
+    );
+    std::fs::write(&split, "000001\n").unwrap();
+    ok(&["info", s(&fs), "--split", s(&split)]);
+}

@@ -14,6 +14,7 @@
 use super::{CalibSource, Sample, has_ext, list_dir, stem, with_any_ext};
 use crate::calib::KittiCameras;
 use crate::disparity::DispFormat;
+use crate::error::{IoError, Result};
 use std::path::{Path, PathBuf};
 
 /// The weather subsets, 500 frames each.
@@ -128,7 +129,7 @@ fn pairs(
     size: Size,
     folder: &dyn Fn(&str) -> PathBuf,
     calib: &[PathBuf],
-) -> Vec<Sample> {
+) -> Result<Vec<Sample>> {
     let (left, right, disp) = (
         folder("left-image"),
         folder("right-image"),
@@ -136,8 +137,17 @@ fn pairs(
     );
     let mut out = Vec::new();
     for (l, rel) in frames(&left) {
+        // A frame whose right view is missing would vanish from every command without a
+        // word (an incomplete download, a deleted file): it is an error naming both places.
         let Some(r) = with_any_ext(&right.join(&rel), &IMAGE_EXTS) else {
-            continue;
+            return Err(IoError::Dataset {
+                root: l.clone(),
+                reason: format!(
+                    "left frame without its right frame (looked for {}.{{{}}})",
+                    right.join(&rel).display(),
+                    IMAGE_EXTS.join(",")
+                ),
+            });
         };
         let st = stem(&l);
         let cal = calib_for(calib, size, sequence(&st));
@@ -146,11 +156,11 @@ fn pairs(
         s.disp_left = Some(disp.join(&rel).with_extension("png")).filter(|p| p.is_file());
         out.push(s);
     }
-    out
+    Ok(out)
 }
 
 /// The train and test splits.
-pub fn train_test(root: &Path) -> Vec<Sample> {
+pub fn train_test(root: &Path) -> Result<Vec<Sample>> {
     let mut out = Vec::new();
     for split in ["train", "test"] {
         let dir = |kind: &str| root.join(format!("{split}-{kind}"));
@@ -164,18 +174,18 @@ pub fn train_test(root: &Path) -> Vec<Sample> {
             .collect();
         if sized.is_empty() {
             // The half-size archives unpack straight into `{split}-left-image/<seq>/`.
-            out.extend(pairs(split, Size::Half, &dir, &calib));
+            out.extend(pairs(split, Size::Half, &dir, &calib)?);
         }
         for size in sized {
             let sub = |kind: &str| dir(kind).join(size.folder(kind));
-            out.extend(pairs(split, size, &sub, &calib));
+            out.extend(pairs(split, size, &sub, &calib)?);
         }
     }
-    out
+    Ok(out)
 }
 
 /// The weather subsets: `root` holds `foggy/`, `rainy/`, … or is one of them.
-pub fn weather(root: &Path) -> Vec<Sample> {
+pub fn weather(root: &Path) -> Result<Vec<Sample>> {
     let has_sizes = |d: &Path| {
         [Size::Half, Size::Full]
             .iter()
@@ -197,10 +207,10 @@ pub fn weather(root: &Path) -> Vec<Sample> {
     for (name, dir) in sets {
         for size in [Size::Half, Size::Full] {
             let sub = |kind: &str| dir.join(size.folder(kind));
-            out.extend(pairs(&name, size, &sub, &calib));
+            out.extend(pairs(&name, size, &sub, &calib)?);
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]

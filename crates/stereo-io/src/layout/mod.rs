@@ -418,8 +418,8 @@ pub fn discover(root: &Path, layout: Option<LayoutKind>, opts: &LayoutOptions) -
             LayoutKind::Middlebury2006 => middlebury::middlebury2006(root),
             LayoutKind::Eth3d => middlebury::eth3d(root),
             LayoutKind::PixelAccurate => pixelaccurate::samples(root),
-            LayoutKind::DrivingStereo => Ok(drivingstereo::train_test(root)),
-            LayoutKind::DrivingStereoWeather => Ok(drivingstereo::weather(root)),
+            LayoutKind::DrivingStereo => drivingstereo::train_test(root),
+            LayoutKind::DrivingStereoWeather => drivingstereo::weather(root),
         }
     };
     let finish = |layout: LayoutKind, mut samples: Vec<Sample>| -> Result<Dataset> {

@@ -90,14 +90,34 @@ pub fn apply(ds: &mut Dataset, spec: &str) -> Result<()> {
             .map(|t| t.trim_start_matches("./").to_string())
             .collect();
         let ids: std::collections::HashSet<&str> = wanted.iter().map(String::as_str).collect();
-        ds.samples.retain(|s| {
-            ids.contains(s.id.as_str()) || {
-                let left = s.left.to_string_lossy();
-                wanted
-                    .iter()
-                    .any(|w| w.contains('/') && left.ends_with(w.as_str()))
-            }
-        });
+        let names = |w: &str, s: &super::Sample| {
+            s.id == w || (w.contains('/') && s.left.to_string_lossy().ends_with(w))
+        };
+        ds.samples
+            .retain(|s| ids.contains(s.id.as_str()) || wanted.iter().any(|w| names(w, s)));
+        // An entry that names no sample (a list for another dataset, an incomplete copy) would
+        // silently shrink what is scored: it is an error naming the first few.
+        let unknown: Vec<&str> = wanted
+            .iter()
+            .map(String::as_str)
+            .filter(|w| !ds.samples.iter().any(|s| names(w, s)))
+            .collect();
+        if !unknown.is_empty() {
+            return Err(IoError::Dataset {
+                root: ds.root.clone(),
+                reason: format!(
+                    "split {spec:?}: {} of its {} entries name no sample here (first: {})",
+                    unknown.len(),
+                    wanted.len(),
+                    unknown
+                        .iter()
+                        .take(3)
+                        .copied()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        }
     }
     if ds.samples.is_empty() {
         return Err(IoError::Dataset {
