@@ -6,7 +6,8 @@
 //! published pipelines (ray distance, linear light, guided-filtered transmission, height and
 //! noise fog), all off by default so that the default reproduces the CFDNet first author's
 //! protocol. Whole datasets are fogged in parallel, resumably, deterministically from a seed,
-//! with a manifest of parameters and output hashes.
+//! with a manifest of parameters and output hashes. Beside it, for contrast, ImageNet-C's
+//! depth-agnostic fog (`imagenet_c`), byte for byte the `imagecorruptions` package's.
 //!
 //! It is not a dehazer and estimates no fog. Depth comes from the data or from [`densify`], which
 //! fills sparse ground truth by the KITTI devkit's interpolation, an edge-aware fill, or any
@@ -16,6 +17,7 @@
 
 pub mod densify;
 pub mod error;
+pub mod imagenet_c;
 pub mod manifest;
 pub mod pair;
 pub mod params;

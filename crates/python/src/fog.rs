@@ -512,3 +512,44 @@ pub fn _sampler_from_json(json: &str, seed: u64) -> PyResult<FogSampler> {
     let plan = spec.plan(seed).map_err(py_err)?;
     Ok(FogSampler { plan, spec })
 }
+
+/// ImageNet-C's depth-agnostic fog, byte for byte the ``imagecorruptions`` package's
+/// ``np.random.seed(seed); corrupt(image, corruption_name='fog', severity=severity)``.
+///
+/// image: uint8 H×W or H×W×3 (at least 32×32), as the package takes it.
+/// severity: 1–5.
+/// seed: numpy's legacy seed, 0 … 2**32 − 1.
+///
+/// Returns a uint8 H×W×3 array (grey images come back with three equal channels, as from
+/// ``corrupt``).
+#[pyfunction]
+#[pyo3(signature = (image, severity, seed=0))]
+pub fn imagenet_c_fog<'py>(
+    py: Python<'py>,
+    image: &Bound<'py, PyAny>,
+    severity: u32,
+    seed: u64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let held = Held::new(image, "image")?;
+    let view = held.view("image")?;
+    if view.pixel() != arrays::PixelType::U8 || !(view.channels == 1 || view.channels == 3) {
+        return Err(PyTypeError::new_err(format!(
+            "image: expected uint8 H×W or H×W×3 (as imagecorruptions takes it), got {}",
+            arrays::describe(image)
+        )));
+    }
+    view.ensure_fits("image")?;
+    let (w, h, c) = (view.width, view.height, view.channels);
+    let img = view.image("image")?;
+    let out = py.detach(move || {
+        let rgb = if c == 3 { img } else { img.to_rgb() };
+        let bytes: Vec<u8> = rgb
+            .data
+            .iter()
+            .map(|&v| stereo_io::image::quantize8(v))
+            .collect();
+        fogsynth::imagenet_c::fog_rgb8(&bytes, w, h, severity, seed)
+    });
+    let out = out.map_err(|e| PyValueError::new_err(e.to_string()))?;
+    arrays::pixels_out(py, (OutPixels::U8(out), [h, w, 3]), false)
+}

@@ -29,6 +29,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 fn _fogbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(fog::fog, m)?)?;
+    m.add_function(wrap_pyfunction!(fog::imagenet_c_fog, m)?)?;
     m.add_class::<fog::FogSampler>()?;
     m.add_function(wrap_pyfunction!(fog::_sampler_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(metrics::evaluate, m)?)?;

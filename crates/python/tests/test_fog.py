@@ -164,3 +164,31 @@ def test_bad_inputs_raise_clear_errors():
                      np.ones((4, 4), np.float32), beta=0.1, **c)
     with pytest.raises(ValueError, match="airlight"):
         fogbench.fog(s["left"], s["right"], s["disp_left"], beta=0.1, airlight=1.5, **c)
+
+
+@pytest.mark.parametrize("severity,seed", [(1, 0), (3, 7), (5, 4294967295)])
+def test_imagenet_c_fog_equals_the_cli(tmp_path, severity, seed):
+    # The CLI is checked against the imagecorruptions package itself (tests/cli_imagenet_c.rs).
+    src = os.path.join(SAMPLES, "kitti2015", "training", "image_2", "000046_10.png")
+    out = tmp_path / "fog.png"
+    cli("fog", "--imagenet-c", severity, "--seed", seed, "--left", src, "--out-left", out)
+    want = pngio.read_png(str(out))
+    image = pngio.read_png(src)
+    got = fogbench.imagenet_c_fog(image, severity, seed)
+    assert got.dtype == np.uint8 and got.shape == image.shape
+    np.testing.assert_array_equal(got, want)
+    assert (got != image).mean() > 0.5
+
+
+def test_imagenet_c_fog_stacks_grey_and_refuses_what_the_package_refuses():
+    grey = (np.arange(40 * 48) % 200).astype(np.uint8).reshape(40, 48)
+    out = fogbench.imagenet_c_fog(grey, 2, 5)
+    assert out.shape == (40, 48, 3)
+    np.testing.assert_array_equal(out[..., 0], out[..., 2])
+    np.testing.assert_array_equal(out, fogbench.imagenet_c_fog(np.stack([grey] * 3, -1), 2, 5))
+    with pytest.raises(ValueError, match="severity 0"):
+        fogbench.imagenet_c_fog(grey, 0)
+    with pytest.raises(ValueError, match="32"):
+        fogbench.imagenet_c_fog(grey[:20], 1)
+    with pytest.raises(TypeError, match="uint8"):
+        fogbench.imagenet_c_fog(grey.astype(np.float32), 1)

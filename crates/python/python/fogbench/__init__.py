@@ -14,7 +14,7 @@ threads fog in parallel) and raises ``ValueError``, ``TypeError``, ``FileNotFoun
 ``OSError`` with the library's message.
 """
 
-from ._fogbench import FogSampler, __version__, fog
+from ._fogbench import FogSampler, __version__, fog, imagenet_c_fog
 from . import datasets, io, metrics, models
 
-__all__ = ["fog", "FogSampler", "metrics", "datasets", "models", "io", "__version__"]
+__all__ = ["fog", "imagenet_c_fog", "FogSampler", "metrics", "datasets", "models", "io", "__version__"]

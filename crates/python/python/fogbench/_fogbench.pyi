@@ -15,6 +15,11 @@ Airlight = Union[float, Tuple[float, float, float]]
 Calibration = dict[str, Any]
 Report = dict[str, Any]
 
+def imagenet_c_fog(image: ImageArray, severity: int, seed: int = 0) -> ImageArray:
+    """ImageNet-C fog, byte for byte ``np.random.seed(seed); imagecorruptions.corrupt(image,
+    corruption_name='fog', severity=severity)``: uint8 H×W or H×W×3 in, uint8 H×W×3 out."""
+    ...
+
 def fog(
     left: ImageArray,
     right: ImageArray,
