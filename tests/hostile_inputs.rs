@@ -1346,3 +1346,81 @@ fn split_files_naming_unknown_samples_are_refused() {
     std::fs::write(&split, "000001\n").unwrap();
     ok(&["info", s(&fs), "--split", s(&split)]);
 }
+
+/// Copies the files below `from` to `to` (a dataset to spoil without touching the original).
+fn copy_tree(from: &Path, to: &Path) {
+    for f in walk(from) {
+        let dst = to.join(f.strip_prefix(from).unwrap());
+        std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
+        std::fs::copy(&f, &dst).unwrap();
+    }
+}
+
+#[test]
+fn garbage_calibration_is_reported_as_unreadable_not_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let k = dir.path().join("kitti2015");
+    copy_tree(&samples().join("kitti2015/training"), &k.join("training"));
+    let calib = k.join("training/calib_cam_to_cam/000046.txt");
+    std::fs::write(&calib, "P_rect_02: not numbers at all\n").unwrap();
+    let before = sha(&calib);
+    let o = ok(&["info", s(&k)]);
+    let out = stdout(&o);
+    assert!(
+        out.contains("calibration     0 of 1 (1 unreadable") && out.contains("000046.txt"),
+        "{out}"
+    );
+    assert_eq!(sha(&calib), before);
+}
+
+#[test]
+fn another_familys_weights_and_empty_device_names_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let (l, r) = (
+        left_image(&fs, "000000"),
+        image_in(&fs, &fs, "right", "000000"),
+    );
+    let sd = repo().join("weights/sdnet-tiny-flyingshapes/sdnet.cfd");
+    let spec = format!("cfdnet:{}", s(&sd));
+    let out = d.join("d.pfm");
+    let e = refused(
+        &[
+            "predict",
+            "--model",
+            &spec,
+            "--left",
+            s(&l),
+            "--right",
+            s(&r),
+            "--out",
+            s(&out),
+        ],
+        &["sdnet.cfd", "a fogbench joint file, not cfdnet"],
+        &[&sd],
+    );
+    assert!(!e.contains("convert-weights"), "a misleading hint: {e}");
+    assert!(!out.exists());
+    let cfg = d.join("c.toml");
+    std::fs::write(
+        &cfg,
+        "stage = \"student-c\"\nsteps = 1\nbatch = 1\niters = 1\n[data]\ncount = 1\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n",
+    )
+    .unwrap();
+    let run = d.join("run");
+    refused(
+        &[
+            "train",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&run),
+            "--devices",
+            ",",
+        ],
+        &["devices", "empty device name"],
+        &[&cfg],
+    );
+    assert!(!run.join("model.cfd").exists());
+}

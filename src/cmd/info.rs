@@ -61,8 +61,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         info.with_depth_gt
     );
     println!(
-        "calibration     {} of {}",
-        info.with_calibration, info.samples
+        "calibration     {} of {}{}",
+        info.with_calibration,
+        info.samples,
+        match &info.first_calibration_error {
+            Some(e) => format!(" ({} unreadable, e.g. {e})", info.bad_calibration),
+            None => String::new(),
+        }
     );
     println!(
         "disparity       {} .. {} px",

@@ -437,6 +437,20 @@ pub fn sections<'a>(
     not_ours: &str,
 ) -> Result<Sections<'a>, RecordError> {
     if bytes.len() < 16 || &bytes[..16] != magic {
+        // Another family's fogbench file (an SDNet checkpoint given to CFDNet) is named as
+        // such: the generic hint (a PyTorch file, convert it) would send the user astray.
+        if let Some(other) = bytes.get(..16).filter(|b| b.starts_with(b"FOGBENCH-")) {
+            let family = |m: &[u8]| String::from_utf8_lossy(&m[9..]).trim_end().to_lowercase();
+            return Err(werr(
+                path,
+                format!(
+                    "a fogbench {} file, not {}: the weights or checkpoint of another network \
+                     family",
+                    family(other),
+                    family(magic)
+                ),
+            ));
+        }
         return Err(werr(path, not_ours));
     }
     let mut pos = 16;
@@ -497,7 +511,19 @@ mod tests {
         let e = sections(&p, &bytes, b"FOGBENCH-TEST-2\n", "not ours")
             .err()
             .unwrap();
-        assert!(e.to_string().contains("not ours"));
+        assert!(
+            e.to_string().contains("a fogbench test-1 file, not test-2"),
+            "{e}"
+        );
+        let e = sections(
+            &p,
+            b"PK\x03\x04 a zip, sixteen+",
+            b"FOGBENCH-TEST-2\n",
+            "not ours",
+        )
+        .err()
+        .unwrap();
+        assert!(e.to_string().contains("not ours"), "{e}");
         let e = apply_weights(burn::nn::LinearConfig::new(4, 2).init(&dev), &w, &p).unwrap_err();
         assert!(
             e.to_string()

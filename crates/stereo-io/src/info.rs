@@ -33,6 +33,11 @@ pub struct DatasetInfo {
     pub with_depth_gt: usize,
     /// Samples whose calibration reads and validates.
     pub with_calibration: usize,
+    /// Samples that have a calibration file which does not read or validate (garbage, out of
+    /// range), as opposed to having none.
+    pub bad_calibration: usize,
+    /// The first such file's error, for the message.
+    pub first_calibration_error: Option<String>,
     /// Smallest valid left GT disparity over all samples, in pixels; `None` without GT.
     pub disp_min: Option<f32>,
     /// Largest valid left GT disparity over all samples, in pixels; `None` without GT.
@@ -84,6 +89,14 @@ pub fn summarize(ds: &Dataset, progress: &(dyn Fn() + Sync)) -> Result<DatasetIn
     let min = gts.iter().map(|g| g.min).fold(f32::INFINITY, f32::min);
     let max = gts.iter().map(|g| g.max).fold(f32::NEG_INFINITY, f32::max);
     let count = |f: &dyn Fn(&crate::Sample) -> bool| ds.samples.iter().filter(|s| f(s)).count();
+    // A sample with a calibration file that does not read is not one "without calibration":
+    // the two are counted apart, so that garbage is not reported as missing.
+    let calib_errors: Vec<String> = ds
+        .samples
+        .iter()
+        .filter(|s| s.has_calibration_file())
+        .filter_map(|s| s.calibration().err().map(|e| e.to_string()))
+        .collect();
     Ok(DatasetInfo {
         layout: ds.layout.name().to_string(),
         root: ds.root.display().to_string(),
@@ -98,6 +111,8 @@ pub fn summarize(ds: &Dataset, progress: &(dyn Fn() + Sync)) -> Result<DatasetIn
         with_obj_map: count(&|s| s.obj_map.is_some()),
         with_depth_gt: count(&|s| s.depth_gt.is_some()),
         with_calibration: count(&|s| s.calibration().is_ok()),
+        bad_calibration: calib_errors.len(),
+        first_calibration_error: calib_errors.into_iter().next(),
         disp_min: min.is_finite().then_some(min),
         disp_max: max.is_finite().then_some(max),
         valid_fraction: (total > 0).then(|| valid as f64 / total as f64),

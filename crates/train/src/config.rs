@@ -124,6 +124,13 @@ impl RunConfig {
         if let Some(v) = &self.validate {
             v.check()?;
         }
+        // `--devices ","` splits into empty names, which are no device at all.
+        if self.devices.iter().any(|d| d.trim().is_empty()) {
+            return Err(TrainError::Config(format!(
+                "devices: an empty device name in {:?}; give names such as cpu, wgpu:0, cuda:1",
+                self.devices
+            )));
+        }
         if self.devices.len() > self.batch {
             return Err(TrainError::Config(format!(
                 "devices: {} devices for a batch of {}; each device needs at least one sample",

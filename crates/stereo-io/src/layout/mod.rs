@@ -312,6 +312,15 @@ impl Sample {
         Ok(Some(v.into_iter().map(|b| b != 0).collect()))
     }
 
+    /// Whether the sample's calibration comes from a file of its own (KITTI, Middlebury), as
+    /// opposed to none or a value the layout knows.
+    pub fn has_calibration_file(&self) -> bool {
+        matches!(
+            self.calib,
+            CalibSource::KittiFile(..) | CalibSource::MiddleburyFile(_)
+        )
+    }
+
     /// The calibration, validated; an error names the sample if none is known.
     pub fn calibration(&self) -> Result<Calibration> {
         let c = match &self.calib {
