@@ -1424,3 +1424,70 @@ fn another_familys_weights_and_empty_device_names_are_named() {
     );
     assert!(!run.join("model.cfd").exists());
 }
+
+#[test]
+fn data_files_given_by_path_must_be_regular_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fs = generate(d, "fs", 1);
+    let img = left_image(&fs, "000000");
+    let fifo = d.join("pipe.pfm");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = d.join("o.png");
+    // Each would grow without end (/dev/zero) or block forever (a FIFO) if read as a file.
+    for args in [
+        vec!["dehaze", "/dev/zero", s(&out)],
+        vec!["convert", s(&fifo), s(&d.join("c.pfm"))],
+        vec![
+            "synth",
+            "--root",
+            s(&fs),
+            "--out",
+            s(&d.join("fog")),
+            "--params-list",
+            s(&fifo),
+        ],
+        vec!["convert-weights", "/dev/zero", s(&d.join("w.cfd"))],
+        vec![
+            "predict",
+            "--model",
+            "cfdnet:/dev/zero",
+            "--left",
+            s(&img),
+            "--right",
+            s(&img),
+            "--out",
+            s(&d.join("p.pfm")),
+        ],
+    ] {
+        let mut child = Command::new(bin())
+            .args(&args)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t = std::time::Instant::now();
+        let status = loop {
+            if let Some(st) = child.try_wait().unwrap() {
+                break st;
+            }
+            if t.elapsed().as_secs() > 60 {
+                child.kill().unwrap();
+                panic!("fogbench {args:?} did not return");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        };
+        let mut e = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut e).unwrap();
+        assert!(
+            !status.success() && e.contains("not a regular file"),
+            "fogbench {args:?}:\n{e}"
+        );
+    }
+    assert!(!out.exists());
+}

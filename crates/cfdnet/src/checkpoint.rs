@@ -119,7 +119,7 @@ pub fn save(
 
 /// Reads only the metadata.
 pub fn read_meta(path: &Path) -> Result<Meta, CfdError> {
-    let bytes = std::fs::read(path).map_err(|source| {
+    let bytes = stereo_io::bounded::read_file(path).map_err(|source| {
         CfdError::Io(stereo_io::IoError::Open {
             path: path.to_path_buf(),
             source,
@@ -157,7 +157,7 @@ fn split<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Meta, Sections<'a>), CfdEr
 
 /// Reads a file and builds its network on `device`.
 pub fn load(path: &Path, device: &Device) -> Result<Loaded, CfdError> {
-    let bytes = std::fs::read(path).map_err(|source| {
+    let bytes = stereo_io::bounded::read_file(path).map_err(|source| {
         CfdError::Io(stereo_io::IoError::Open {
             path: path.to_path_buf(),
             source,

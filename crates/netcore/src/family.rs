@@ -126,7 +126,7 @@ impl Family {
         validate: impl Fn(&N) -> Result<(), ConfigError>,
         build: impl FnOnce(&N) -> M,
     ) -> Result<Loaded<N, M>, RecordError> {
-        let bytes = std::fs::read(path).map_err(|source| {
+        let bytes = stereo_io::bounded::read_file(path).map_err(|source| {
             RecordError::Io(stereo_io::IoError::Open {
                 path: path.to_path_buf(),
                 source,

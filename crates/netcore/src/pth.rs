@@ -76,7 +76,7 @@ fn member(
 /// Reads every tensor of the state dict in `path` (a top-level `state_dict` or `model` entry is
 /// unwrapped). Keys keep their names (a `module.` prefix is the caller's to strip).
 pub fn read_state_dict(path: &Path) -> Result<BTreeMap<String, PthTensor>, RecordError> {
-    let file = std::fs::File::open(path).map_err(|source| {
+    let (file, _) = stereo_io::bounded::open_regular(path).map_err(|source| {
         RecordError::Io(stereo_io::IoError::Open {
             path: path.to_path_buf(),
             source,

@@ -10,10 +10,9 @@ use std::path::Path;
 /// The cap for a config-like file: a TOML config, a split or parameter list, a calibration.
 pub const CONFIG_CAP: u64 = 64 << 20;
 
-/// Reads `path` whole if it is a regular file of at most `cap` bytes. The error is an
-/// `std::io::Error` so that every caller keeps its own error type naming the file.
-pub fn read_bounded(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
-    // Before opening: `open` itself blocks on a FIFO with no writer.
+/// Opens `path` for reading if it is a regular file. Checked before opening: `open` itself
+/// blocks on a FIFO with no writer, and a device never ends.
+pub fn open_regular(path: &Path) -> std::io::Result<(std::fs::File, std::fs::Metadata)> {
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(std::io::Error::new(
@@ -21,6 +20,13 @@ pub fn read_bounded(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
             "not a regular file (a device, a FIFO or a folder cannot be read as one)",
         ));
     }
+    Ok((std::fs::File::open(path)?, meta))
+}
+
+/// Reads `path` whole if it is a regular file of at most `cap` bytes. The error is an
+/// `std::io::Error` so that every caller keeps its own error type naming the file.
+pub fn read_bounded(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
+    let (file, meta) = open_regular(path)?;
     let too_big = || {
         std::io::Error::new(
             std::io::ErrorKind::InvalidData,
@@ -30,7 +36,6 @@ pub fn read_bounded(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
     if meta.len() > cap {
         return Err(too_big());
     }
-    let file = std::fs::File::open(path)?;
     let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
     // One byte past the cap tells a file that grew since the check from one that fits.
     file.take(cap + 1).read_to_end(&mut bytes)?;
@@ -38,6 +43,15 @@ pub fn read_bounded(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
         return Err(too_big());
     }
     Ok(bytes)
+}
+
+/// The cap for a data file (an image, a disparity map, weights): only the regular-file check
+/// matters there, since a regular file's length is known before it is read.
+pub const DATA_CAP: u64 = 1 << 40;
+
+/// Reads a data file given by path: a regular file (not a device or a FIFO), whole.
+pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    read_bounded(path, DATA_CAP)
 }
 
 /// [`read_bounded`] as UTF-8 text.

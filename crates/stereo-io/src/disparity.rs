@@ -289,7 +289,7 @@ fn finite_or_nan(mut d: Vec<f32>) -> Vec<f32> {
 
 /// Reads a single-channel PNG as raw integer samples (8- or 16-bit), with its bit depth.
 fn read_png_u16(path: &Path) -> Result<(usize, usize, Vec<u16>, u8)> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
+    let bytes = crate::bounded::read_file(path).map_err(|e| IoError::open(path, e))?;
     crate::image::check_announced_size(path, &bytes)?;
     let img =
         image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {

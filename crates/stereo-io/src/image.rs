@@ -142,7 +142,7 @@ fn round_half_up(x: f32) -> u32 {
 
 /// Reads a PNG, JPEG or WebP file (format from its content).
 pub fn read_image(path: &Path) -> Result<Image> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
+    let bytes = crate::bounded::read_file(path).map_err(|e| IoError::open(path, e))?;
     decode_image(path, &bytes)
 }
 
@@ -408,7 +408,7 @@ pub fn write_image(path: &Path, img: &Image) -> Result<()> {
 /// Reads an 8-bit mask or label image as raw grey bytes (for noc/occ masks and `obj_map`).
 /// Low-bit-depth PNGs are expanded to 0..255 by the decoder (a 1-bit 1 reads as 255).
 pub fn read_gray8(path: &Path) -> Result<(usize, usize, Vec<u8>)> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
+    let bytes = crate::bounded::read_file(path).map_err(|e| IoError::open(path, e))?;
     check_announced_size(path, &bytes)?;
     let img = image::load_from_memory(&bytes).map_err(|e| IoError::ImageDecode {
         path: path.to_path_buf(),

@@ -66,7 +66,7 @@ fn hex(d: &[u8]) -> String {
 pub fn hash_files(files: &[&Path], extra: &str) -> Result<String> {
     let mut h = Sha256::new();
     for f in files {
-        let bytes = std::fs::read(f).map_err(|e| IoError::open(*f, e))?;
+        let bytes = crate::bounded::read_file(f).map_err(|e| IoError::open(*f, e))?;
         h.update((bytes.len() as u64).to_le_bytes());
         h.update(&bytes);
     }

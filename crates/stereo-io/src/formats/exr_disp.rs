@@ -25,8 +25,10 @@ const MAX_EXPANSION: u64 = 1100;
 /// Checks the sizes the headers announce against the file's length and the free memory before
 /// the decoder allocates them (a 612-byte file asked for 27 GB when fuzzed).
 fn check_sizes(path: &Path) -> Result<()> {
-    let file_len = std::fs::metadata(path)
+    // A regular file, checked before the decoder opens it (a FIFO would block it).
+    let file_len = crate::bounded::open_regular(path)
         .map_err(|e| IoError::open(path, e))?
+        .1
         .len();
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| decode_err(path, e))?;
     let mut total: u64 = 0;

@@ -198,7 +198,7 @@ pub(crate) fn decode(path: &Path, bytes: &[u8]) -> Result<Npy> {
 
 /// Reads a `.npy` map file, shaped as [`decode`] takes.
 pub(crate) fn read(path: &Path) -> Result<Npy> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
+    let bytes = crate::bounded::read_file(path).map_err(|e| IoError::open(path, e))?;
     decode(path, &bytes)
 }
 
@@ -232,7 +232,7 @@ pub fn read_npz_array(path: &Path, name: &str) -> Result<NpyArray> {
 }
 
 fn npz_entry(path: &Path, name: &str) -> Result<Vec<u8>> {
-    let file = std::fs::File::open(path).map_err(|e| IoError::open(path, e))?;
+    let (file, _) = crate::bounded::open_regular(path).map_err(|e| IoError::open(path, e))?;
     let len = file.metadata().map_err(|e| IoError::open(path, e))?.len();
     let mut zip =
         zip::ZipArchive::new(file).map_err(|e| bad(path, format!("not a .npz archive: {e}")))?;

@@ -118,7 +118,7 @@ pub(crate) fn decode(path: &Path, bytes: &[u8]) -> Result<Pfm> {
 
 /// Reads a PFM file of either channel count; infinities are kept as stored.
 pub fn read(path: &Path) -> Result<Pfm> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
+    let bytes = crate::bounded::read_file(path).map_err(|e| IoError::open(path, e))?;
     decode(path, &bytes)
 }
 
