@@ -1491,3 +1491,37 @@ fn data_files_given_by_path_must_be_regular_files() {
     }
     assert!(!out.exists());
 }
+
+#[test]
+fn a_run_is_not_resumed_after_its_fitted_fog_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fitted = d.join("fitted.csv");
+    let rows = |beta: &str| {
+        format!(
+            "id,beta,beta_se,visibility_m,airlight_r,airlight_g,airlight_b,pixels,rms,method,status\n\
+             a,{beta},0.001,60,0.8,0.8,0.8,100,0.01,with-clean,ok\n"
+        )
+    };
+    std::fs::write(&fitted, rows("0.05")).unwrap();
+    let cfg = d.join("c.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "stage = \"student-c\"\nsteps = 2\nbatch = 1\niters = 1\ncheckpoint_every = 1\n\
+             [data]\ncount = 1\nwidth = 96\nheight = 64\n[augment]\ncrop = [64, 96]\n\
+             [fog]\npreset = \"fitted:{}\"\n",
+            s(&fitted)
+        ),
+    )
+    .unwrap();
+    let run = d.join("run");
+    ok(&["train", "--config", s(&cfg), "--out", s(&run)]);
+    std::fs::write(&fitted, rows("0.08")).unwrap();
+    let ck = run.join("checkpoint.cfd");
+    refused(
+        &["train", "--config", s(&cfg), "--out", s(&run), "--resume"],
+        &["checkpoint.cfd", "different config"],
+        &[&ck, &cfg, &fitted],
+    );
+}

@@ -197,7 +197,36 @@ pub fn read_config(path: &Path, sets: &[String]) -> Result<ConfigText, TrainErro
         t.insert(last.to_string(), value);
         hashed.push_str(&format!("\n# --set {set}"));
     }
+    // A `fitted:FILE` fog preset draws from the file's rows: its content is part of the
+    // config, so that a run is not resumed after the manifest was edited (the old and the new
+    // distribution's draws would mix). Read as the preset reads it; an unreadable file is left
+    // to the preset's own error.
+    let mut fitted = Vec::new();
+    fitted_presets(&toml::Value::Table(table.clone()), &mut fitted);
+    for f in fitted {
+        if let Ok(bytes) = stereo_io::bounded::read_bounded(Path::new(&f), 256 << 20) {
+            let sha: String = Sha256::digest(&bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            hashed.push_str(&format!("\n# fitted:{f} sha256 {sha}"));
+        }
+    }
     Ok(ConfigText { table, hashed })
+}
+
+/// Every `FILE` of a `fitted:FILE` string anywhere in `v`.
+fn fitted_presets(v: &toml::Value, out: &mut Vec<String>) {
+    match v {
+        toml::Value::String(s) => {
+            if let Some(f) = s.strip_prefix("fitted:") {
+                out.push(f.to_string());
+            }
+        }
+        toml::Value::Table(t) => t.values().for_each(|v| fitted_presets(v, out)),
+        toml::Value::Array(a) => a.iter().for_each(|v| fitted_presets(v, out)),
+        _ => {}
+    }
 }
 
 /// Splits a config into [`RunConfig`] and the rest (the network's keys).
