@@ -37,6 +37,15 @@ pub struct Args {
     /// *_para.txt); samples the list does not name are left out.
     #[arg(long, group = "density")]
     pub params_list: Option<PathBuf>,
+    /// ImageNet-C's depth-agnostic fog at severity 1–5 (the imagecorruptions package's, byte
+    /// for byte); each sample's numpy seed follows from (--seed, sample id) and is recorded in
+    /// the manifest's options column.
+    #[arg(long, group = "density", value_name = "SEVERITY")]
+    pub imagenet_c: Option<u32>,
+    /// Scene-normalised fog: β per sample so that the median transmission over its valid
+    /// ground-truth pixels is T (0 < T < 1).
+    #[arg(long, group = "density", value_name = "T")]
+    pub median_transmission: Option<f64>,
     /// Fixed airlight A or R,G,B (default 1.0, or the preset's).
     #[arg(long, value_parser = airlight, conflicts_with = "airlight_range")]
     pub airlight: Option<[f32; 3]>,
@@ -110,7 +119,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         || a.beta.is_some()
         || a.visibility.is_some()
         || a.beta_range.is_some()
-        || a.visibility_range.is_some();
+        || a.visibility_range.is_some()
+        || a.imagenet_c.is_some()
+        || a.median_transmission.is_some();
     let spec = a.opts.apply(FogSpec {
         preset: a.preset.clone(),
         beta: match (a.beta, &a.beta_range) {
@@ -130,6 +141,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
         focal: a.focal,
         baseline: a.baseline,
+        imagenet_c: a.imagenet_c,
+        median_transmission: a.median_transmission,
         ..Default::default()
     });
     let plan = spec.plan_for(a.seed, camera_height(&ds)).map_err(|e| {

@@ -4,6 +4,7 @@
 use crate::error::{FogError, ParseError};
 use crate::params::{FogOptions, FogParams, SkyPolicy, beta_from_visibility};
 use stereo_io::seed::{Rng, sample_seed};
+use stereo_io::{Calibration, DisparityMap};
 
 /// Where β comes from.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,6 +20,13 @@ pub enum BetaSource {
     /// One (β, airlight) pair of these, uniformly: fog fitted from real images
     /// (`fitted:FILE`); the airlight comes from the same pair unless one is given.
     Fitted(std::sync::Arc<Vec<(f64, [f32; 3])>>),
+    /// β chosen per sample so that the median transmission over its valid ground-truth pixels
+    /// is this T in (0, 1): β = −ln T / median(z) ([`beta_for_median_transmission`]), so a
+    /// 2 m room and an 80 m street get the same share of fog.
+    MedianTransmission(f64),
+    /// ImageNet-C's screen-space fog at this severity (1–5, [`crate::imagenet_c`]): no β and
+    /// no depth; the numpy seed is [`Draw::numpy_seed`].
+    ImagenetC(u32),
 }
 
 /// Where the (grey or colour) airlight comes from.
@@ -210,6 +218,50 @@ pub struct Draw {
     pub salt: u64,
 }
 
+impl Draw {
+    /// The numpy seed of the sample's ImageNet-C fog: the salt's upper 32 bits (numpy's legacy
+    /// seed is 32-bit), so it follows from (plan seed, sample id) alone like every other draw.
+    pub fn numpy_seed(&self) -> u32 {
+        (self.salt >> 32) as u32
+    }
+}
+
+/// β of the homogeneous fog whose transmission at the median depth of the valid pixels of
+/// `disp` (finite, > 0) is `t`: T = exp(−β z) gives β = −ln T / median(z), z = f·B/(d + doffs).
+/// The median of an even count is the mean of the two middle depths.
+pub fn beta_for_median_transmission(
+    t: f64,
+    disp: &DisparityMap,
+    calib: &Calibration,
+) -> crate::error::Result<f64> {
+    if !(t > 0.0 && t < 1.0) {
+        return Err(FogError::InvalidParameter(format!(
+            "median transmission {t} must lie strictly between 0 and 1"
+        )));
+    }
+    let fb = calib.focal * calib.baseline;
+    let mut z: Vec<f64> = disp
+        .data
+        .iter()
+        .filter(|d| d.is_finite() && **d > 0.0)
+        .map(|&d| fb / (f64::from(d) + calib.doffs))
+        .filter(|z| z.is_finite() && *z > 0.0)
+        .collect();
+    if z.is_empty() {
+        return Err(FogError::InvalidParameter(
+            "median transmission needs valid ground-truth depth; the sample has none".into(),
+        ));
+    }
+    z.sort_by(f64::total_cmp);
+    let n = z.len();
+    let median = if n % 2 == 1 {
+        z[n / 2]
+    } else {
+        (z[n / 2 - 1] + z[n / 2]) / 2.0
+    };
+    Ok(-t.ln() / median)
+}
+
 impl FogPlan {
     /// Checks that every draw the plan can make is valid fog, so that a bad range fails before
     /// the first sample is written rather than at the first sample that draws out of range.
@@ -227,6 +279,23 @@ impl FogPlan {
             }
             BetaSource::Set(v) => v.clone(),
             BetaSource::Fitted(rows) => rows.iter().map(|r| r.0).collect(),
+            BetaSource::MedianTransmission(t) => {
+                if !(*t > 0.0 && *t < 1.0) {
+                    return Err(crate::error::FogError::InvalidParameter(format!(
+                        "median transmission {t} must lie strictly between 0 and 1"
+                    )));
+                }
+                // β is known per sample only; the airlight is checked with any valid β.
+                vec![0.0]
+            }
+            BetaSource::ImagenetC(s) => {
+                if !(1..=5).contains(s) {
+                    return Err(crate::error::FogError::InvalidParameter(format!(
+                        "ImageNet-C severity {s}: must be 1, 2, 3, 4 or 5"
+                    )));
+                }
+                vec![0.0]
+            }
         };
         let airlights: Vec<[f32; 3]> = match (&self.airlight, &self.beta) {
             (AirlightSource::Fixed(a), _) => vec![*a],
@@ -272,6 +341,10 @@ impl FogPlan {
                 fitted_airlight = r.1;
                 r.0
             }
+            // Resolved per sample from its depth (`resolve_beta`); NaN until then, so an
+            // unresolved draw fails validation instead of fogging with a made-up β.
+            BetaSource::MedianTransmission(_) => f64::NAN,
+            BetaSource::ImagenetC(_) => 0.0,
         };
         let airlight = match &self.airlight {
             AirlightSource::Fixed(a) => *a,
@@ -394,6 +467,21 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().contains("fitted:FILE"));
+    }
+
+    #[test]
+    fn median_transmission_sets_beta_from_the_median_depth() {
+        // f·B = 100: disparities 10, 5, 2 and 4 are depths 10, 20, 50 and 25; NaN and 0 are
+        // not valid. Median of {10, 20, 25, 50} = 22.5, so β = ln 2 / 22.5 for T = 0.5.
+        let d = DisparityMap::from_vec(3, 2, vec![10.0, 5.0, f32::NAN, 2.0, 0.0, 4.0]);
+        let c = Calibration::new(100.0, 1.0, 0.0, "t");
+        let b = beta_for_median_transmission(0.5, &d, &c).unwrap();
+        assert!((b - std::f64::consts::LN_2 / 22.5).abs() < 1e-15, "{b}");
+        // At that β the median depth's transmission is the target.
+        assert!(((-b * 22.5).exp() - 0.5).abs() < 1e-12);
+        assert!(beta_for_median_transmission(1.0, &d, &c).is_err());
+        let none = DisparityMap::new_invalid(2, 2);
+        assert!(beta_for_median_transmission(0.5, &none, &c).is_err());
     }
 
     #[test]

@@ -89,6 +89,14 @@ pub struct FogSpec {
     /// `homogeneous`, `height:…` or `noise:…`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beta_profile: Option<String>,
+    /// Scene-normalised density: β per sample such that the median transmission over its valid
+    /// ground-truth pixels is this value, in (0, 1); instead of `preset`, `beta`, `visibility`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub median_transmission: Option<f64>,
+    /// ImageNet-C's depth-agnostic fog at this severity (1–5), byte for byte the
+    /// `imagecorruptions` package's; nothing else may be given with it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imagenet_c: Option<u32>,
 }
 
 fn bad(reason: impl Into<String>) -> FogError {
@@ -113,6 +121,16 @@ impl FogSpec {
     /// The plan for data whose camera sits at `camera` (see [`camera_height`]): a height
     /// profile without `camera_height=…` takes it (and its pitch, unless one is given).
     pub fn plan_for(&self, seed: u64, camera: Option<CameraHeight>) -> Result<FogPlan> {
+        if let Some(s) = self.imagenet_c {
+            return self.imagenet_c_plan(s, seed);
+        }
+        if self.median_transmission.is_some()
+            && (self.preset.is_some() || self.beta.is_some() || self.visibility.is_some())
+        {
+            return Err(bad(
+                "give median_transmission or preset, beta or visibility, not both",
+            ));
+        }
         let p = match &self.preset {
             Some(name) => Some(named_preset(name)?),
             None => None,
@@ -138,6 +156,9 @@ impl FogSpec {
                 BetaSource::VisibilityRange(lo, hi)
             }
             (None, None, Some(p)) => p.beta.clone(),
+            (None, None, None) if self.median_transmission.is_some() => {
+                BetaSource::MedianTransmission(self.median_transmission.unwrap_or(f64::NAN))
+            }
             (None, None, None) => {
                 return Err(bad(
                     "say how dense the fog is: a fog condition needs preset, beta or visibility (each fixed or LO:HI)",
@@ -208,13 +229,41 @@ impl FogSpec {
                 *pitch_deg = pitch;
             }
         }
-        Ok(FogPlan {
+        let plan = FogPlan {
             beta,
             airlight,
             opts,
             calib,
             seed,
-        })
+        };
+        if matches!(plan.beta, BetaSource::MedianTransmission(_)) {
+            plan.validate()?;
+        }
+        Ok(plan)
+    }
+
+    /// ImageNet-C's fog ignores depth, camera and airlight: any other key is refused rather
+    /// than silently unused.
+    fn imagenet_c_plan(&self, severity: u32, seed: u64) -> Result<FogPlan> {
+        let others = FogSpec {
+            imagenet_c: None,
+            ..self.clone()
+        };
+        if others != FogSpec::default() {
+            let json = serde_json::to_string(&others).unwrap_or_default();
+            return Err(bad(format!(
+                "imagenet_c is screen-space fog with no depth: leave out every other fog key (got {json})"
+            )));
+        }
+        let plan = FogPlan {
+            beta: BetaSource::ImagenetC(severity),
+            airlight: AirlightSource::Fixed([1.0; 3]),
+            opts: FogOptions::default(),
+            calib: None,
+            seed,
+        };
+        plan.validate()?;
+        Ok(plan)
     }
 }
 
@@ -249,8 +298,14 @@ impl FogPlan {
         disp_right: Option<&DisparityMap>,
         own_calib: Option<Calibration>,
     ) -> Result<FoggedPair> {
+        let mut d = self.draw(id);
+        if let BetaSource::ImagenetC(s) = self.beta {
+            return imagenet_c_pair(left, right, s, d.numpy_seed(), disp_right.is_some());
+        }
         let calib = self.calibration_for(own_calib)?;
-        let d = self.draw(id);
+        if let BetaSource::MedianTransmission(t) = self.beta {
+            d.params.beta = crate::plan::beta_for_median_transmission(t, disp_left, &calib)?;
+        }
         fog_pair(
             &PairInput {
                 left,
@@ -264,6 +319,38 @@ impl FogPlan {
             d.salt,
         )
     }
+}
+
+/// Both views fogged ImageNet-C's way with one numpy seed, hence one fractal: a screen-space
+/// fog, identical in both views. It has no transmission (the vectors are empty).
+fn imagenet_c_pair(
+    left: &Image,
+    right: &Image,
+    severity: u32,
+    numpy_seed: u32,
+    right_given: bool,
+) -> Result<FoggedPair> {
+    if (left.width, left.height) != (right.width, right.height) {
+        return Err(bad(format!(
+            "size mismatch: left image is {}x{} but the right image is {}x{}",
+            left.width, left.height, right.width, right.height
+        )));
+    }
+    let view = |img: &Image| {
+        crate::imagenet_c::fog_image(img, severity, u64::from(numpy_seed))
+            .map_err(|e| bad(e.to_string()))
+    };
+    Ok(FoggedPair {
+        left: view(left)?,
+        right: view(right)?,
+        t_left: Vec::new(),
+        t_right: Vec::new(),
+        right_source: if right_given {
+            crate::pair::RightDisparity::Given
+        } else {
+            crate::pair::RightDisparity::Warped
+        },
+    })
 }
 
 #[cfg(test)]
@@ -308,5 +395,46 @@ mod tests {
             assert!(parse(wrong).unwrap().plan(1).is_err(), "{wrong}");
         }
         assert!(parse("betta = 0.1").is_err(), "unknown keys are refused");
+    }
+
+    #[test]
+    fn imagenet_c_and_median_transmission_are_fog_kinds() {
+        let p = parse("imagenet_c = 3").unwrap().plan(7).unwrap();
+        assert_eq!(p.beta, BetaSource::ImagenetC(3));
+        assert!(parse("imagenet_c = 6").unwrap().plan(7).is_err());
+        let e = parse("imagenet_c = 2\nairlight = 0.9")
+            .unwrap()
+            .plan(7)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("imagenet_c") && e.contains("airlight"), "{e}");
+        let p = parse("median_transmission = 0.4\nairlight = 0.9")
+            .unwrap()
+            .plan(7)
+            .unwrap();
+        assert_eq!(p.beta, BetaSource::MedianTransmission(0.4));
+        for wrong in [
+            "median_transmission = 0.4\nvisibility = 20",
+            "median_transmission = 1.0",
+            "median_transmission = 0",
+        ] {
+            assert!(parse(wrong).unwrap().plan(1).is_err(), "{wrong}");
+        }
+        // An in-memory pair: both views get the same fractal (equal views stay equal), and the
+        // seed follows from (plan seed, id): another id gives another fog.
+        let mut img = Image::new(40, 36, 3);
+        for (i, v) in img.data.iter_mut().enumerate() {
+            *v = (i % 251) as f32 / 255.0;
+        }
+        let disp = DisparityMap::from_vec(40, 36, vec![4.0; 40 * 36]);
+        let plan = parse("imagenet_c = 4").unwrap().plan(7).unwrap();
+        let a = plan.fog("a", &img, &img, &disp, None, None).unwrap();
+        assert_eq!(a.left.data, a.right.data);
+        assert!(a.t_left.is_empty());
+        let seed = plan.draw("a").numpy_seed();
+        let direct = crate::imagenet_c::fog_image(&img, 4, u64::from(seed)).unwrap();
+        assert_eq!(a.left.data, direct.data);
+        let b = plan.fog("b", &img, &img, &disp, None, None).unwrap();
+        assert_ne!(a.left.data, b.left.data);
     }
 }

@@ -6,7 +6,7 @@ use crate::manifest::{self, JOURNAL_PREFIX, Row, sha256_hex};
 use crate::pair::{PairInput, RightDisparity, fog_pair};
 use crate::params::{FogParams, visibility_from_beta};
 use crate::params_list::ParamsList;
-use crate::plan::FogPlan;
+use crate::plan::{BetaSource, FogPlan};
 use rayon::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -97,7 +97,8 @@ fn fmt_f(v: f64) -> String {
 struct Planned {
     params: FogParams,
     salt: u64,
-    calib: Calibration,
+    /// None for ImageNet-C fog, which needs no camera.
+    calib: Option<Calibration>,
     out_left: PathBuf,
     out_right: PathBuf,
 }
@@ -127,6 +128,31 @@ impl SynthJob<'_> {
         }
     }
 
+    /// The ImageNet-C severity, when the plan is that fog.
+    fn imagenet_c(&self) -> Option<u32> {
+        match self.plan.beta {
+            BetaSource::ImagenetC(sev) if self.params_list.is_none() => Some(sev),
+            _ => None,
+        }
+    }
+
+    /// β of a scene-normalised plan for sample `s`: from its ground-truth depth (not a densified
+    /// map: the level is defined over the valid GT pixels), else from the fog's depth source.
+    fn median_beta(&self, s: &Sample, t: f64, calib: &Calibration) -> Result<f64> {
+        let disp = match s.read_disp_left(None)? {
+            Some(d) => d,
+            None => match &self.disparity {
+                DisparitySource::Dense(dir) => {
+                    read_disparity(&dense_path(dir, self.dataset, &s.left), None)?
+                }
+                DisparitySource::GroundTruth => {
+                    return Err(sample_err(s, "has no left disparity for its median depth"));
+                }
+            },
+        };
+        crate::plan::beta_for_median_transmission(t, &disp, calib).map_err(|e| sample_err(s, e))
+    }
+
     fn plan_sample(&self, s: &Sample) -> Result<Option<Planned>> {
         let (params, salt, list_calib) = match self.params_list {
             Some(list) => match list.lookup(&s.left) {
@@ -148,11 +174,26 @@ impl SynthJob<'_> {
                 (d.params, d.salt, None)
             }
         };
+        let out = |params, calib| Planned {
+            params,
+            salt,
+            calib,
+            out_left: self.out.join(self.dataset.relative(&s.left)),
+            out_right: self.out.join(self.dataset.relative(&s.right)),
+        };
+        if self.imagenet_c().is_some() {
+            return Ok(Some(out(params, None)));
+        }
+        let mut params = params;
+        let calib = self.calibration(s, list_calib)?;
+        if let (BetaSource::MedianTransmission(t), None) = (&self.plan.beta, self.params_list) {
+            params.beta = self.median_beta(s, *t, &calib)?;
+        }
         params.validate().map_err(|e| sample_err(s, e))?;
         Ok(Some(Planned {
             params,
             salt,
-            calib: self.calibration(s, list_calib)?,
+            calib: Some(calib),
             out_left: self.out.join(self.dataset.relative(&s.left)),
             out_right: self.out.join(self.dataset.relative(&s.right)),
         }))
@@ -162,6 +203,14 @@ impl SynthJob<'_> {
     /// from (what exists of them).
     fn input_files(&self, s: &Sample) -> Vec<PathBuf> {
         let mut files = vec![s.left.clone(), s.right.clone()];
+        if self.imagenet_c().is_some() {
+            return files;
+        }
+        if matches!(self.plan.beta, BetaSource::MedianTransmission(_))
+            && matches!(self.disparity, DisparitySource::Dense(_))
+        {
+            files.extend(s.disp_left.iter().cloned());
+        }
         match &self.disparity {
             DisparitySource::GroundTruth => {
                 files.extend(s.disp_left.iter().cloned());
@@ -202,24 +251,41 @@ impl SynthJob<'_> {
         inputs: &str,
     ) -> Row {
         let a = p.params.airlight;
+        let (focal, baseline) = p.calib.as_ref().map_or_else(
+            || ("-".to_string(), "-".to_string()),
+            |c| (fmt_f(c.focal), fmt_f(c.baseline)),
+        );
+        // ImageNet-C fog has no β: its row says so, and records the severity and numpy seed.
+        let (beta, visibility, options) = match self.imagenet_c() {
+            Some(sev) => (
+                "-".to_string(),
+                "-".to_string(),
+                format!("imagenet-c severity={sev} numpy_seed={}", p.salt >> 32),
+            ),
+            None => (
+                fmt_f(p.params.beta),
+                fmt_f((visibility_from_beta(p.params.beta) * 1000.0).round() / 1000.0),
+                self.plan.opts.describe(),
+            ),
+        };
         Row {
             sample_id: s.id.clone(),
             out_left: rel_string(self.dataset.relative(&s.left)),
             out_right: rel_string(self.dataset.relative(&s.right)),
-            beta: fmt_f(p.params.beta),
-            visibility_m: fmt_f((visibility_from_beta(p.params.beta) * 1000.0).round() / 1000.0),
+            beta,
+            visibility_m: visibility,
             airlight_r: format!("{}", a[0]),
             airlight_g: format!("{}", a[1]),
             airlight_b: format!("{}", a[2]),
             sky: self.plan.opts.sky.to_string(),
             seed: self.plan.seed.to_string(),
-            options: self.plan.opts.describe(),
+            options,
             right_disparity: match right {
                 RightDisparity::Given => "given".into(),
                 RightDisparity::Warped => "warped".into(),
             },
-            focal: fmt_f(p.calib.focal),
-            baseline: fmt_f(p.calib.baseline),
+            focal,
+            baseline,
             sha256_left: sha.0.to_string(),
             sha256_right: sha.1.to_string(),
             sha256_inputs: inputs.to_string(),
@@ -266,20 +332,35 @@ impl SynthJob<'_> {
     /// Fogs one sample and writes its two images; returns its manifest row.
     fn process(&self, s: &Sample, p: &Planned, inputs: &str) -> Result<Row> {
         let (left, right) = s.read_pair()?;
-        let (dl, dr) = self.disparities(s, (left.width, left.height))?;
-        let fogged = fog_pair(
-            &PairInput {
-                left: &left,
-                right: &right,
-                disp_left: &dl,
-                disp_right: dr.as_ref(),
-                calib: &p.calib,
-            },
-            &p.params,
-            &self.plan.opts,
-            p.salt,
-        )
-        .map_err(|e| sample_err(s, e))?;
+        let fogged = match (self.imagenet_c(), &p.calib) {
+            (Some(_), _) | (None, None) => self
+                .plan
+                .fog(
+                    &s.id,
+                    &left,
+                    &right,
+                    &DisparityMap::new_invalid(0, 0),
+                    None,
+                    None,
+                )
+                .map_err(|e| sample_err(s, e))?,
+            (None, Some(calib)) => {
+                let (dl, dr) = self.disparities(s, (left.width, left.height))?;
+                fog_pair(
+                    &PairInput {
+                        left: &left,
+                        right: &right,
+                        disp_left: &dl,
+                        disp_right: dr.as_ref(),
+                        calib,
+                    },
+                    &p.params,
+                    &self.plan.opts,
+                    p.salt,
+                )
+                .map_err(|e| sample_err(s, e))?
+            }
+        };
         // Transmission of earlier fog goes before the new images land, so that none can
         // outlive the images it belongs to.
         let t_paths = [true, false].map(|left| transmission_path(self.out, &s.id, left));
@@ -305,7 +386,8 @@ impl SynthJob<'_> {
         // read-only folder) never leaves the other carrying a new β beside an old one.
         stereo_io::atomic::write_set_atomic(&[(&p.out_left, &bl), (&p.out_right, &br)])?;
         let sha = [sha256_hex(&bl), sha256_hex(&br)];
-        if self.write_transmission {
+        // ImageNet-C fog has no transmission to write.
+        if self.write_transmission && self.imagenet_c().is_none() {
             let (w, h) = (fogged.left.width, fogged.left.height);
             for (path, t) in t_paths.iter().zip([fogged.t_left, fogged.t_right]) {
                 let map = stereo_io::DisparityMap::from_vec(w, h, t);
@@ -328,6 +410,7 @@ impl SynthJob<'_> {
         let matches =
             |path: &Path, sha: &str| std::fs::read(path).is_ok_and(|b| sha256_hex(&b) == sha);
         let transmission = !self.write_transmission
+            || self.imagenet_c().is_some()
             || [true, false]
                 .iter()
                 .all(|&l| transmission_path(self.out, &s.id, l).is_file());

@@ -418,6 +418,8 @@ impl FogSampler {
             linear,
             guided: guided_string(guided)?,
             beta_profile: profile,
+            median_transmission: None,
+            imagenet_c: None,
         };
         let plan = spec.plan(seed).map_err(py_err)?;
         plan.validate().map_err(py_err)?;

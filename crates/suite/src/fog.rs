@@ -106,7 +106,9 @@ pub fn fog_all(
                 condition: c.name.clone(),
                 reason,
             };
-            if depth.is_none() {
+            // ImageNet-C fog is screen-space: it needs no depth, so none is densified for it.
+            let screen_space = spec.imagenet_c.is_some();
+            if depth.is_none() && !screen_space {
                 depth = Some(depth_source(entry, d, cache)?);
             }
             let fogging = |source: fogsynth::FogError| SuiteError::Fogging {
@@ -114,9 +116,10 @@ pub fn fog_all(
                 condition: c.name.clone(),
                 source: Box::new(source),
             };
-            let (source, depth_key) = depth
-                .clone()
-                .unwrap_or((DisparitySource::GroundTruth, String::new()));
+            let (source, depth_key) = match (&depth, screen_space) {
+                (Some(d), false) => d.clone(),
+                _ => (DisparitySource::GroundTruth, "no depth".to_string()),
+            };
             let seed = condition_seed(cfg.seed, &c.name);
             let plan = spec
                 .plan_for(seed, fogsynth::spec::camera_height(&d.data))
