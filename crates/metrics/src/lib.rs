@@ -27,6 +27,7 @@ pub mod pixel;
 pub mod protocols;
 pub mod quality;
 pub mod report;
+pub mod robustness;
 pub mod sample;
 pub mod viz;
 

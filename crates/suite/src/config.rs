@@ -3,6 +3,7 @@
 //! error that names the key instead of a silently ignored setting.
 
 use crate::error::{ConfigProblem, Result, SuiteError};
+use crate::severity::{ScoresConfig, SeverityEntry};
 use fogsynth::spec::FogSpec;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -28,6 +29,13 @@ pub struct BenchConfig {
     /// The `[[sweep]]` tables, each expanded into one condition per visibility.
     #[serde(default, rename = "sweep")]
     pub sweeps: Vec<SweepEntry>,
+    /// The `[[severity]]` tables, each expanded into one condition per severity level
+    /// (`NAME-s1` …); skipped when empty so older configs keep their hash.
+    #[serde(default, rename = "severity", skip_serializing_if = "Vec::is_empty")]
+    pub severities: Vec<SeverityEntry>,
+    /// `[scores]`: the reference model of the corruption error.
+    #[serde(default, skip_serializing_if = "ScoresConfig::is_default")]
+    pub scores: ScoresConfig,
     /// The `[[model]]` tables: at least one, labels unique; one table row each (per seed).
     #[serde(default, rename = "model")]
     pub models: Vec<ModelEntry>,
@@ -280,8 +288,10 @@ impl BenchConfig {
         if self.models.is_empty() {
             return Err(ConfigProblem::Missing("[[model]]"));
         }
-        if self.conditions.is_empty() && self.sweeps.is_empty() {
-            return Err(ConfigProblem::Missing("[[condition]] or [[sweep]]"));
+        if self.conditions.is_empty() && self.sweeps.is_empty() && self.severities.is_empty() {
+            return Err(ConfigProblem::Missing(
+                "[[condition]], [[sweep]] or [[severity]]",
+            ));
         }
         unique("dataset", self.datasets.iter().map(|d| d.name.clone()))?;
         unique("condition", self.condition_names())?;
@@ -351,6 +361,16 @@ impl BenchConfig {
                 ));
             }
         }
+        let names: Vec<String> = self.datasets.iter().map(|d| d.name.clone()).collect();
+        for s in &self.severities {
+            s.check(&names)?;
+        }
+        let specs: Vec<(String, String)> = self
+            .models
+            .iter()
+            .map(|m| (m.label(), m.spec.clone()))
+            .collect();
+        crate::severity::reference(&self.scores, &self.severities, &specs)?;
         let labels: Vec<String> = self.models.iter().map(ModelEntry::label).collect();
         for a in &self.tables.ablation {
             if !labels.contains(a) {
@@ -410,6 +430,24 @@ impl BenchConfig {
                     .iter()
                     .map(|v| sweep_condition_name(&s.name, *v))
             }))
+            .chain(
+                self.severities
+                    .iter()
+                    .flat_map(SeverityEntry::condition_names),
+            )
+    }
+
+    /// The reference model of the corruption error (None without a `[[severity]]` or
+    /// `scores.reference`); the config check made sure it resolves.
+    pub fn reference(&self) -> Option<String> {
+        let specs: Vec<(String, String)> = self
+            .models
+            .iter()
+            .map(|m| (m.label(), m.spec.clone()))
+            .collect();
+        crate::severity::reference(&self.scores, &self.severities, &specs)
+            .ok()
+            .flatten()
     }
 }
 

@@ -29,6 +29,8 @@ pub mod predict;
 pub mod prepare;
 pub mod quality;
 pub mod run;
+pub mod scores;
+pub mod severity;
 pub mod table_csv;
 pub mod tables;
 

@@ -83,6 +83,25 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
             &mut files,
         )?;
     }
+    let scores = cfg
+        .reference()
+        .and_then(|reference| crate::scores::compute(r, &reference));
+    let scores_md = scores.as_ref().map(|s| crate::scores::markdown(r, s));
+    if let (Some(s), Some(md)) = (&scores, &scores_md) {
+        put(out, "scores.md", md.as_bytes(), &mut files)?;
+        put(
+            out,
+            "scores.csv",
+            crate::scores::csv(r, s).as_bytes(),
+            &mut files,
+        )?;
+        put(
+            out,
+            "scores.tex",
+            crate::scores::latex(r, s).as_bytes(),
+            &mut files,
+        )?;
+    }
     let robust = plot::robustness_figure(r, cfg.figures.robustness_metric.as_deref());
     if let Some(fig) = &robust {
         for (ext, bytes) in fig.outputs() {
@@ -94,7 +113,7 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
         None => r
             .conditions
             .iter()
-            .position(|c| !c.is_clean() && c.sweep.is_none())
+            .position(|c| !c.is_clean() && c.sweep.is_none() && c.severity.is_none())
             .or_else(|| r.conditions.iter().position(|c| !c.is_clean())),
     };
     let clean_ci = r
@@ -141,7 +160,16 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
         }
     }
     let failures = tables::failure_lines(r);
-    let report = report(cfg, r, prov, &md, robust.is_some(), &grids, &grid_errors);
+    let report = report(
+        cfg,
+        r,
+        prov,
+        &md,
+        scores_md.as_deref(),
+        robust.is_some(),
+        &grids,
+        &grid_errors,
+    );
     put(out, "report.md", report.as_bytes(), &mut files)?;
     Ok(Written {
         report: out.join("report.md"),
@@ -159,11 +187,13 @@ fn median(v: &[f64]) -> Option<f64> {
     Some(s[s.len() / 2])
 }
 
+#[allow(clippy::too_many_arguments)]
 fn report(
     cfg: &BenchConfig,
     r: &Results,
     prov: &Provenance,
     table_md: &str,
+    scores_md: Option<&str>,
     robust: bool,
     grids: &[(String, String)],
     grid_errors: &[String],
@@ -173,7 +203,12 @@ fn report(
         s,
         "Files: [table.md](table.md) · [table.csv](table.csv) · [table.tex](table.tex) · \
          [per_sample.csv](per_sample.csv) · [metrics.csv](metrics.csv) (what each metric \
-         key means){}{}\n",
+         key means){}{}{}\n",
+        if scores_md.is_some() {
+            " · [scores.md](scores.md) · [scores.csv](scores.csv) · [scores.tex](scores.tex)"
+        } else {
+            ""
+        },
         if robust {
             " · [robustness.png](robustness.png)"
         } else {
@@ -189,6 +224,9 @@ fn report(
     let body = table_md.split_once('\n').map_or(table_md, |x| x.1);
     s.push_str(body.trim_start());
     s.push('\n');
+    if let Some(sc) = scores_md {
+        s.push_str(sc);
+    }
     s.push_str(&dehazing_md(r));
     s.push_str(&fog_estimates_md(r));
     if robust {

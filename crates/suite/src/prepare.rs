@@ -31,8 +31,11 @@ pub struct BenchDataset {
 pub struct Condition {
     pub(crate) name: String,
     pub(crate) fog: Option<FogSpec>,
-    /// The sweep it belongs to and its visibility in metres.
+    /// The sweep it belongs to and its visibility in metres (a visibility severity's levels
+    /// too, so they get the sweep tables and curves).
     pub sweep: Option<(String, f64)>,
+    /// The severity scale and level it is.
+    pub severity: Option<crate::severity::Level>,
     pub(crate) datasets: Option<Vec<String>>,
 }
 
@@ -70,6 +73,7 @@ pub(crate) fn conditions(cfg: &BenchConfig) -> Vec<Condition> {
             name: c.name.clone(),
             fog: c.fog.clone(),
             sweep: None,
+            severity: None,
             datasets: None,
         })
         .collect();
@@ -81,6 +85,20 @@ pub(crate) fn conditions(cfg: &BenchConfig) -> Vec<Condition> {
                 name: sweep_condition_name(&s.name, v),
                 fog: Some(fog),
                 sweep: Some((s.name.clone(), v)),
+                severity: None,
+                datasets: s.datasets.clone(),
+            });
+        }
+    }
+    for s in &cfg.severities {
+        // The config check expanded every entry once already, so this cannot fail.
+        for (name, fog, level) in s.expand().unwrap_or_default() {
+            out.push(Condition {
+                name,
+                fog: Some(fog),
+                sweep: (level.scheme == crate::severity::Scheme::Visibility)
+                    .then(|| (level.group.clone(), level.value)),
+                severity: Some(level),
                 datasets: s.datasets.clone(),
             });
         }

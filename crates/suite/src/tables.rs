@@ -126,7 +126,10 @@ pub fn tables(r: &Results, ablation: &[String]) -> Vec<Table> {
             .iter()
             .enumerate()
             .filter(|(_, c)| {
-                c.sweep.is_none() && r.fogged.contains_key(&(d.name.clone(), c.name.clone()))
+                // Severity levels have their own tables (`scores`).
+                c.sweep.is_none()
+                    && c.severity.is_none()
+                    && r.fogged.contains_key(&(d.name.clone(), c.name.clone()))
             })
             .map(|(ci, _)| ci)
             .collect();
@@ -374,7 +377,7 @@ pub fn failure_lines(r: &Results) -> Vec<String> {
     out
 }
 
-fn tex_escape(s: &str) -> String {
+pub(crate) fn tex_escape(s: &str) -> String {
     s.replace('\\', "\\textbackslash{}")
         .replace('_', "\\_")
         .replace('%', "\\%")
