@@ -181,28 +181,44 @@ pub fn manifest_csv(rows: &[Row]) -> String {
         "airlight_b",
         "pixels",
         "rms",
+        "beta_lo",
+        "beta_hi",
+        "airlight_r_lo",
+        "airlight_r_hi",
+        "airlight_g_lo",
+        "airlight_g_hi",
+        "airlight_b_lo",
+        "airlight_b_hi",
         "method",
         "status",
     ]);
     for r in rows {
         let fields: Vec<String> = match &r.fit {
-            Ok(f) => vec![
-                r.id.clone(),
-                format!("{}", f.beta),
-                format!("{}", f.beta_se),
-                format!("{}", f.visibility()),
-                format!("{}", f.airlight[0]),
-                format!("{}", f.airlight[1]),
-                format!("{}", f.airlight[2]),
-                f.pixels.to_string(),
-                format!("{}", f.rms),
-                f.method.name().into(),
-                f.weak()
-                    .map_or_else(|| "ok".into(), |w| format!("weak: {w}")),
-            ],
+            Ok(f) => {
+                let mut v = vec![
+                    r.id.clone(),
+                    format!("{}", f.beta),
+                    format!("{}", f.beta_se),
+                    format!("{}", f.visibility()),
+                    format!("{}", f.airlight[0]),
+                    format!("{}", f.airlight[1]),
+                    format!("{}", f.airlight[2]),
+                    f.pixels.to_string(),
+                    format!("{}", f.rms),
+                    format!("{}", f.beta_interval[0]),
+                    format!("{}", f.beta_interval[1]),
+                ];
+                v.extend(f.airlight_interval.iter().flatten().map(|x| format!("{x}")));
+                v.push(f.method.name().into());
+                v.push(
+                    f.weak()
+                        .map_or_else(|| "ok".into(), |w| format!("weak: {w}")),
+                );
+                v
+            }
             Err(why) => {
                 let mut v = vec![r.id.clone()];
-                v.extend((0..9).map(|_| String::new()));
+                v.extend((0..17).map(|_| String::new()));
                 v.push(format!("failed: {why}"));
                 v
             }
@@ -301,7 +317,10 @@ mod tests {
             fit: Ok(Fit {
                 beta,
                 beta_se: se,
+                beta_interval: [beta - 2.0 * se, beta + 2.0 * se],
                 airlight: [0.8; 3],
+                airlight_interval: [[0.78, 0.82]; 3],
+                resample_failures: 0.0,
                 pixels: 100,
                 rms: 0.01,
                 method: Method::WithClean,

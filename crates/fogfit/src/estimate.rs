@@ -5,10 +5,16 @@
 //!   `A = Σ(I − J·T)(1 − T) / Σ(1 − T)²`, and β minimises the residual (a log-spaced grid, then
 //!   golden section); pixels whose residual is far above the median are dropped once and the
 //!   fit repeated.
-//! - Without J: A from the most opaque pixels (the sky, `z = ∞`, when there is enough of it;
-//!   else the deepest 0.1 %), then β as minus the slope of `ln |I − A|` against z by robust
-//!   (Huber-weighted) least squares; `ln |J − A|` goes into the intercept, which is exact when
-//!   the scene's colours do not change with distance.
+//! - Without J, with sky (`z = ∞` on at least 0.1 % of the pixels): A from the sky, then β as
+//!   minus the slope of `ln |I − A|` against z by robust (Huber-weighted) least squares;
+//!   `ln |J − A|` goes into the intercept, which is exact when the scene's colours do not
+//!   change with distance.
+//! - Without J and without sky: A and β together from the quantile curves of the foggy values
+//!   against distance (`envelope`), which need no opaque pixel.
+//! - Without J, the 95 % intervals of β and A come from a bootstrap over 8×8 image tiles (the
+//!   scene's structure, not single pixels, is what varies between scenes), so they carry the
+//!   error of the colour-independence assumption as well as the noise; with J, from the
+//!   curvature of the exact model's residual.
 
 use crate::error::FitError;
 use fogsynth::render::srgb_to_linear;
@@ -72,10 +78,17 @@ impl Method {
 pub struct Fit {
     /// Extinction coefficient β, per metre.
     pub beta: f64,
-    /// Standard error of β from the fit's residuals (its confidence).
+    /// Standard error of β: from the fit's residuals with the clean image, the bootstrap's
+    /// spread without it.
     pub beta_se: f64,
+    /// 95 % interval of β.
+    pub beta_interval: [f64; 2],
     /// Grey images repeat their one value.
     pub airlight: [f32; 3],
+    /// 95 % interval of each channel's airlight.
+    pub airlight_interval: [[f32; 2]; 3],
+    /// Without the clean image: the share of bootstrap resamples that could not be fitted.
+    pub resample_failures: f64,
     /// Pixels the fit used (after dropping outliers).
     pub pixels: usize,
     /// Root-mean-square residual of the fitted model (intensity, or ln-intensity without J).
@@ -92,19 +105,57 @@ impl Fit {
 
     /// Why this fit is too uncertain to draw fog from (`weak` in the manifest), if it is:
     /// a standard error above half of β, or none at all.
+    /// a standard error above half of β, or none at all; an airlight whose interval is wider
+    /// than 0.1 (the scene lacks the depth range or opaque pixels to pin it); a bootstrap that
+    /// failed on more than a fifth of its resamples.
     pub fn weak(&self) -> Option<String> {
         let rel = self.beta_se / self.beta;
         if !rel.is_finite() {
             return Some("β's standard error is undetermined".into());
         }
-        (rel > MAX_RELATIVE_SE).then(|| format!("β's standard error is {:.0} % of β", 100.0 * rel))
+        if rel > MAX_RELATIVE_SE {
+            return Some(format!("β's standard error is {:.0} % of β", 100.0 * rel));
+        }
+        let [lo, hi] = self.beta_interval;
+        let half = (hi - lo) / 2.0;
+        // NaN bounds (no resample fitted) are as weak as a wide interval.
+        if half.is_nan() || half > MAX_BETA_HALF_WIDTH * self.beta {
+            return Some(format!(
+                "β's 95 % interval is {lo:.4}…{hi:.4} per m, wider than ±{:.0} % of β",
+                100.0 * MAX_BETA_HALF_WIDTH
+            ));
+        }
+        if self.resample_failures > 0.2 {
+            return Some(format!(
+                "{:.0} % of the bootstrap resamples could not be fitted",
+                100.0 * self.resample_failures
+            ));
+        }
+        let names = ["red", "green", "blue"];
+        for (k, [lo, hi]) in self.airlight_interval.iter().enumerate() {
+            if (hi - lo).is_nan() || hi - lo > MAX_AIRLIGHT_WIDTH {
+                return Some(format!(
+                    "the {} airlight's 95 % interval is {lo:.3}…{hi:.3}: too few opaque pixels \
+                     or too little depth range to pin it",
+                    names[k]
+                ));
+            }
+        }
+        None
     }
 }
 
 /// The range of β searched, per metre (visibility 600 km to 0.6 m).
 pub const BETA_RANGE: (f64, f64) = (1e-5, 5.0);
 /// Points of the log-spaced β grid.
-const GRID: usize = 32;
+pub(crate) const GRID: usize = 32;
+/// A fit whose β interval's half-width is above this fraction of β is `weak`.
+const MAX_BETA_HALF_WIDTH: f64 = 0.25;
+/// A fit whose airlight's 95 % interval is wider than this (in any channel) is `weak`.
+const MAX_AIRLIGHT_WIDTH: f32 = 0.1;
+/// Bootstrap resamples without the clean image, and the tiles a side they resample.
+const RESAMPLES: usize = 100;
+const TILES: usize = 8;
 /// A fit whose β's standard error is above this fraction of β is `weak`.
 const MAX_RELATIVE_SE: f64 = 0.5;
 /// The least spread (2nd to 98th percentile, in [0, 1]) of the foggy image's values that can
@@ -117,7 +168,7 @@ const MIN_AIRLIGHT: f32 = 0.02;
 const MIN_DEPTH_RATIO: f64 = 1.5;
 
 /// β at grid point `k` of [`BETA_RANGE`].
-fn grid(k: usize) -> f64 {
+pub(crate) fn grid(k: usize) -> f64 {
     let (lo, hi) = (BETA_RANGE.0.ln(), BETA_RANGE.1.ln());
     (lo + (hi - lo) * k as f64 / (GRID - 1) as f64).exp()
 }
@@ -188,6 +239,8 @@ struct Samples {
     i: Vec<f64>,
     j: Vec<f64>,
     c: usize,
+    /// The image tile (of TILES × TILES) each pixel lies in, for the bootstrap.
+    tile: Vec<usize>,
 }
 
 fn samples(o: &Observation, opts: &FitOptions) -> Result<Samples, FitError> {
@@ -218,9 +271,13 @@ fn samples(o: &Observation, opts: &FitOptions) -> Result<Samples, FitError> {
         i: Vec::new(),
         j: Vec::new(),
         c,
+        tile: Vec::new(),
     };
     for &p in valid.iter().step_by(step) {
         s.z.push(f64::from(o.distance[p]));
+        let (x, y) = (p % o.width, p / o.width);
+        s.tile
+            .push((y * TILES / o.height) * TILES + x * TILES / o.width);
         for k in 0..c {
             s.i.push(dec(o.foggy[p * c + k]));
             if let Some(j) = o.clean {
@@ -395,36 +452,97 @@ fn fit_with_clean(s: &Samples, opts: &FitOptions) -> Result<Fit, FitError> {
     } else {
         f64::INFINITY
     };
+    // The airlight's standard error at the fitted β: linear least squares, σ² / Σ(1 − T)².
+    let uu: f64 = (0..n)
+        .filter(|&p| keep[p])
+        .map(|p| (1.0 - (-beta * s.z[p]).exp()).powi(2))
+        .sum();
+    let a_se = (sigma2 / uu.max(1e-300)).sqrt();
+    let lo: Vec<f64> = a.iter().map(|v| v - 1.96 * a_se).collect();
+    let hi: Vec<f64> = a.iter().map(|v| v + 1.96 * a_se).collect();
     Ok(Fit {
         beta,
         beta_se,
+        beta_interval: [beta - 1.96 * beta_se, beta + 1.96 * beta_se],
         airlight: to_rgb(&a, opts.linear),
+        airlight_interval: intervals(&lo, &hi, opts.linear),
+        resample_failures: 0.0,
         pixels: used,
         rms: (r / (used * s.c) as f64).sqrt(),
         method: Method::WithClean,
     })
 }
 
-fn fit_foggy_only(s: &Samples, opts: &FitOptions) -> Result<Fit, FitError> {
-    let (n, c) = (s.z.len(), s.c);
-    // The most opaque pixels: the sky if it is at least 0.1 % of the pixels, else the deepest
-    // 0.1 % (at least 16).
-    let sky: Vec<usize> = (0..n).filter(|&p| s.z[p].is_infinite()).collect();
-    let want = (n / 1000).max(16);
-    let opaque: Vec<usize> = if sky.len() >= want {
-        sky
-    } else {
-        let mut idx: Vec<usize> = (0..n).filter(|&p| s.z[p].is_finite()).collect();
-        idx.sort_by(|&x, &y| s.z[y].total_cmp(&s.z[x]).then(x.cmp(&y)));
-        idx.truncate(want);
-        idx
-    };
+/// Per channel `[lo, hi]` in the output's encoding (grey repeats its one channel).
+fn intervals(lo: &[f64], hi: &[f64], linear: bool) -> [[f32; 2]; 3] {
+    let (l, h) = (to_rgb(lo, linear), to_rgb(hi, linear));
+    [[l[0], h[0]], [l[1], h[1]], [l[2], h[2]]]
+}
+
+/// One foggy-only estimate over the pixels `idx` (a multiset of sample indices): β, the
+/// airlight per channel, the pixels used and the RMS residual.
+struct Point {
+    beta: f64,
+    a: Vec<f64>,
+    pixels: usize,
+    rms: f64,
+    /// Without sky: the fits on the dark and on the bright quantiles alone.
+    halves: Vec<(f64, Vec<f64>)>,
+}
+
+/// Whether the sky (`z = ∞`) covers enough of the pixels to be the airlight: 0.1 % of them,
+/// at least 16.
+fn has_sky(s: &Samples) -> bool {
+    let want = (s.z.len() / 1000).max(16);
+    s.z.iter().filter(|z| z.is_infinite()).count() >= want
+}
+
+fn foggy_point(s: &Samples, idx: &[usize], sky: bool, halves: bool) -> Result<Point, FitError> {
+    let c = s.c;
+    if !sky {
+        let b = crate::envelope::bins(&s.z, &s.i, c, idx).ok_or_else(|| {
+            FitError::Input(format!(
+                "{} pixels at a finite distance: too few for the distance bins the fit without \
+                 sky or the clean image needs",
+                idx.len()
+            ))
+        })?;
+        let (beta, a, rms) = crate::envelope::fit_bins(&b, &crate::envelope::ALL);
+        // The model error: what the dark and the bright quantiles say alone, and the nearer
+        // and the farther half of the distances.
+        // (For the full image only: the bootstrap's resamples need the point estimate alone.)
+        let mut parts: Vec<(f64, Vec<f64>)> = Vec::new();
+        if halves {
+            for l in [&crate::envelope::DARK[..], &crate::envelope::BRIGHT[..]] {
+                let (bh, ah, _) = crate::envelope::fit_bins(&b, l);
+                parts.push((bh, ah));
+            }
+            for far in [false, true] {
+                let (bh, ah, _) = crate::envelope::fit_bins(&b.half(far), &crate::envelope::ALL);
+                parts.push((bh, ah));
+            }
+        }
+        return Ok(Point {
+            beta,
+            a,
+            pixels: idx.len(),
+            rms,
+            halves: parts,
+        });
+    }
     let a: Vec<f64> = (0..c)
-        .map(|k| median(opaque.iter().map(|&p| s.i[p * c + k]).collect()))
+        .map(|k| {
+            median(
+                idx.iter()
+                    .filter(|&&p| s.z[p].is_infinite())
+                    .map(|&p| s.i[p * c + k])
+                    .collect(),
+            )
+        })
         .collect();
     // ln |I − A| against z, where the difference is above quantisation.
     let (mut zs, mut ys) = (Vec::new(), Vec::new());
-    for p in (0..n).filter(|&p| s.z[p].is_finite()) {
+    for &p in idx.iter().filter(|&&p| s.z[p].is_finite()) {
         let d = (0..c).map(|k| (s.i[p * c + k] - a[k]).abs()).sum::<f64>() / c as f64;
         if d > 1.0 / 255.0 {
             zs.push(s.z[p]);
@@ -437,19 +555,91 @@ fn fit_foggy_only(s: &Samples, opts: &FitOptions) -> Result<Fit, FitError> {
             zs.len()
         )));
     }
-    let (slope, se, rms) = huber_line(&zs, &ys);
+    let (slope, _, rms) = huber_line(&zs, &ys);
     let beta = -slope;
     if beta.is_nan() || beta <= 0.0 {
         return Err(FitError::Input(format!(
             "the contrast does not fall with distance (slope {slope:.3e} per m): no fog to fit"
         )));
     }
-    Ok(Fit {
+    Ok(Point {
         beta,
-        beta_se: se,
-        airlight: to_rgb(&a, opts.linear),
+        a,
         pixels: zs.len(),
         rms,
+        halves: Vec::new(),
+    })
+}
+
+fn percentile_of(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    percentile(v, p)
+}
+
+fn fit_foggy_only(s: &Samples, opts: &FitOptions) -> Result<Fit, FitError> {
+    let (n, c) = (s.z.len(), s.c);
+    let sky = has_sky(s);
+    let all: Vec<usize> = (0..n).collect();
+    let point = foggy_point(s, &all, sky, true)?;
+    // Bootstrap over image tiles: resample the tiles with replacement, fit again. The seed is
+    // fixed, so the same image gives the same interval on every run.
+    let mut by_tile: Vec<Vec<usize>> = vec![Vec::new(); TILES * TILES];
+    for (p, &t) in s.tile.iter().enumerate() {
+        by_tile[t].push(p);
+    }
+    let tiles: Vec<&Vec<usize>> = by_tile.iter().filter(|t| !t.is_empty()).collect();
+    let mut rng = stereo_io::seed::Rng::new(0x5EED_F0C5);
+    let (mut betas, mut airs, mut failed) = (Vec::new(), vec![Vec::new(); c], 0usize);
+    for _ in 0..RESAMPLES {
+        let mut idx = Vec::with_capacity(n);
+        for _ in 0..tiles.len() {
+            idx.extend_from_slice(tiles[rng.below(tiles.len() as u64) as usize]);
+        }
+        // A resample without sky pixels cannot take the sky's airlight: it counts as failed.
+        if sky && !idx.iter().any(|&p| s.z[p].is_infinite()) {
+            failed += 1;
+            continue;
+        }
+        match foggy_point(s, &idx, sky, false) {
+            Ok(p) => {
+                betas.push(p.beta);
+                for (k, v) in p.a.iter().enumerate() {
+                    airs[k].push(*v);
+                }
+            }
+            Err(_) => failed += 1,
+        }
+    }
+    let mean = betas.iter().sum::<f64>() / betas.len().max(1) as f64;
+    let sd = (betas.iter().map(|b| (b - mean).powi(2)).sum::<f64>()
+        / (betas.len().max(2) - 1) as f64)
+        .sqrt();
+    let mut beta_interval = [
+        percentile_of(&mut betas.clone(), 0.025),
+        percentile_of(&mut betas, 0.975),
+    ];
+    let mut lo: Vec<f64> = airs.iter_mut().map(|v| percentile_of(v, 0.025)).collect();
+    let mut hi: Vec<f64> = airs.iter_mut().map(|v| percentile_of(v, 0.975)).collect();
+    // The interval also spans what the dark and the bright quantiles say alone: the bootstrap
+    // sees the noise of the scene's content, the halves' disagreement the model's error.
+    for (b, a) in &point.halves {
+        beta_interval = [beta_interval[0].min(*b), beta_interval[1].max(*b)];
+        for k in 0..c {
+            lo[k] = lo[k].min(a[k]);
+            hi[k] = hi[k].max(a[k]);
+        }
+    }
+    Ok(Fit {
+        beta: point.beta,
+        beta_se: if betas.len() >= 2 { sd } else { f64::INFINITY },
+        beta_interval,
+        airlight: to_rgb(&point.a, opts.linear),
+        airlight_interval: intervals(&lo, &hi, opts.linear),
+        resample_failures: failed as f64 / RESAMPLES as f64,
+        pixels: point.pixels,
+        rms: point.rms,
         method: Method::FoggyOnly,
     })
 }

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod dataset;
+mod envelope;
 pub(crate) mod error;
 pub mod estimate;
 
