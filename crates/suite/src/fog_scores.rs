@@ -39,6 +39,10 @@ pub fn score(
     let mut out = BTreeMap::new();
     for ((di, ci, mi), samples) in cells {
         let (d, c) = (&datasets[di], &conditions[ci]);
+        // ImageNet-C fog is no scattering: it has no transmission or airlight to compare with.
+        if c.fog.as_ref().is_some_and(|f| f.imagenet_c.is_some()) {
+            continue;
+        }
         let Some(dir) = fogged
             .get(&(d.name.clone(), c.name.clone()))
             .and_then(|f| f.dir.clone())

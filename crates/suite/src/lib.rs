@@ -23,6 +23,7 @@ pub mod error;
 pub mod fog;
 pub mod fog_scores;
 pub mod grid;
+pub mod leaderboard;
 pub mod output;
 pub mod plot;
 pub mod predict;

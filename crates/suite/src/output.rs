@@ -159,6 +159,15 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
             write_bytes_atomic(&dst, &bytes)?;
         }
     }
+    if let Some(sc) = &scores {
+        let pairs = leaderboard_pairs(cfg, r, out, fog_ci, &mut files)?;
+        put(
+            out,
+            "leaderboard.html",
+            crate::leaderboard::html(r, sc, &pairs).as_bytes(),
+            &mut files,
+        )?;
+    }
     let failures = tables::failure_lines(r);
     let report = report(
         cfg,
@@ -176,6 +185,58 @@ pub fn write(cfg: &BenchConfig, r: &Results, out: &Path, prov: &Provenance) -> R
         files,
         failed_cells: failures.len(),
     })
+}
+
+/// The clean and foggy left views of each qualitative sample, copied beside the page (the
+/// files as they are, so the page shows the exact bytes scored).
+fn leaderboard_pairs(
+    cfg: &BenchConfig,
+    r: &Results,
+    out: &Path,
+    fog_ci: Option<usize>,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<crate::leaderboard::Pair>> {
+    let mut pairs = Vec::new();
+    let Some(ci) = fog_ci else {
+        return Ok(pairs);
+    };
+    for q in &cfg.figures.qualitative {
+        let Some((dname, id)) = q.split_once('/') else {
+            continue;
+        };
+        let Some(di) = r.data.iter().position(|d| d.name == dname) else {
+            continue;
+        };
+        let data = &r.data[di].data;
+        let (Some(s), Some(f)) = (
+            data.samples.iter().find(|s| s.id == id),
+            r.fogged
+                .get(&(dname.to_string(), r.conditions[ci].name.clone())),
+        ) else {
+            continue;
+        };
+        if f.failed.contains_key(id) {
+            continue;
+        }
+        let (foggy, _) = crate::fog::pair_paths(data, s, f);
+        let mut names = Vec::new();
+        for (src, kind) in [(&s.left, "clean"), (&foggy, "foggy")] {
+            let ext = src.extension().and_then(|e| e.to_str()).unwrap_or("png");
+            let name = format!("leaderboard-{}-{}-{kind}.{ext}", slug(dname), slug(id));
+            let bytes = std::fs::read(src).map_err(|e| SuiteError::Write {
+                path: src.clone(),
+                reason: e.to_string(),
+            })?;
+            put(out, &name, &bytes, files)?;
+            names.push(name);
+        }
+        pairs.push(crate::leaderboard::Pair {
+            title: format!("{q} · {}", r.conditions[ci].name),
+            clean: names[0].clone(),
+            foggy: names[1].clone(),
+        });
+    }
+    Ok(pairs)
 }
 
 fn median(v: &[f64]) -> Option<f64> {
@@ -205,7 +266,7 @@ fn report(
          [per_sample.csv](per_sample.csv) · [metrics.csv](metrics.csv) (what each metric \
          key means){}{}{}\n",
         if scores_md.is_some() {
-            " · [scores.md](scores.md) · [scores.csv](scores.csv) · [scores.tex](scores.tex)"
+            " · [scores.md](scores.md) · [scores.csv](scores.csv) · [scores.tex](scores.tex) · [leaderboard.html](leaderboard.html)"
         } else {
             ""
         },

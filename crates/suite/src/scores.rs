@@ -436,8 +436,9 @@ pub fn csv(r: &Results, s: &Scores) -> String {
     out
 }
 
+/// A hand-made run the scores' and the leaderboard's tests share.
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests_support {
     use super::*;
     use crate::prepare::Condition;
     use crate::run::{DatasetInfo, ModelInfo};
@@ -473,7 +474,7 @@ mod tests {
 
     /// One KITTI 2015 dataset, clean and two visibility levels; D1 (fractions):
     /// SGM 0.10 | 0.20, 0.40 and Net 0.05 | 0.10, 0.30.
-    fn results() -> Results {
+    pub(crate) fn results() -> Results {
         let cond = |name: &str, level: Option<(usize, f64)>| Condition {
             name: name.into(),
             fog: level.map(|(_, v)| fogsynth::FogSpec::visibility(v)),
@@ -526,6 +527,12 @@ mod tests {
             fog_estimates: BTreeMap::new(),
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tests_support::results;
+    use super::*;
 
     #[test]
     fn scores_of_a_hand_made_run() {
