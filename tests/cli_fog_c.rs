@@ -99,7 +99,101 @@ spec = "sgm:disp=24"
 [[model]]
 name = "BM"
 spec = "bm:disp=24"
+
+[figures]
+qualitative = ["fs/000001"]
+condition = "T-s2"
 "#;
+
+/// Debian's `chromium`, if installed; without it the browser check skips, unless
+/// `FOGBENCH_REQUIRE_CHROMIUM` is set (CI), where a missing one fails.
+fn chromium() -> Option<std::process::Command> {
+    let found = std::process::Command::new("chromium")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if found {
+        let mut c = std::process::Command::new("chromium");
+        c.args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+        ]);
+        return Some(c);
+    }
+    if std::env::var_os("FOGBENCH_REQUIRE_CHROMIUM").is_some() {
+        panic!("FOGBENCH_REQUIRE_CHROMIUM is set but chromium is not installed");
+    }
+    eprintln!(
+        "SKIPPED: chromium not found; install Debian's chromium to check the leaderboard page"
+    );
+    None
+}
+
+/// The page in a real headless Chromium: no console error, `#sort=1desc` puts the largest mCE
+/// (BM's) first where the written order has SGM first, and a screenshot is not blank.
+fn leaderboard_in_a_browser(page: &Path, tmp: &Path) {
+    let Some(mut c) = chromium() else {
+        return;
+    };
+    let url = |hash: &str| format!("file://{}{hash}", s(page));
+    let out = c
+        .args([
+            "--enable-logging=stderr",
+            "--v=0",
+            "--dump-dom",
+            &url("#sort=1desc"),
+        ])
+        .output()
+        .expect("chromium runs");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains("Uncaught") && !err.contains(":CONSOLE"),
+        "console messages: {err}"
+    );
+    let body = dom.split("<tbody>").nth(1).expect("the table in the DOM");
+    let (bm, sgm) = (body.find(">BM<"), body.find(">SGM<"));
+    assert!(
+        bm.is_some() && sgm.is_some() && bm < sgm,
+        "not sorted: {body}"
+    );
+    assert!(
+        dom.contains("class=\"desc\""),
+        "the heading shows the order"
+    );
+    let written = read(page);
+    let w = written.split("<tbody>").nth(1).unwrap();
+    assert!(
+        w.find(">SGM<") < w.find(">BM<"),
+        "the written order differs"
+    );
+    let shot = tmp.join("shot.png");
+    let mut c = chromium().unwrap();
+    let o = c
+        .args([
+            &format!("--screenshot={}", s(&shot)),
+            "--window-size=900,700",
+            &url(""),
+        ])
+        .output()
+        .expect("chromium runs");
+    assert!(
+        shot.is_file(),
+        "no screenshot: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let img = stereo_io::read_image(&shot).unwrap();
+    let mut grey: Vec<u32> = img.data.iter().map(|v| (v * 255.0) as u32).collect();
+    grey.sort_unstable();
+    grey.dedup();
+    assert!(
+        grey.len() > 16,
+        "a near-blank screenshot ({} levels)",
+        grey.len()
+    );
+}
 
 /// `scores.csv` values by `scale|dataset|method|score|level`.
 fn scores(csv: &str) -> std::collections::BTreeMap<String, f64> {
@@ -134,13 +228,20 @@ fn severity_scores_against_the_reference_are_deterministic() {
     };
     let a = run("1", "a");
     let b = run("2", "b");
-    for f in ["scores.csv", "scores.md", "scores.tex", "table.csv"] {
+    for f in [
+        "scores.csv",
+        "scores.md",
+        "scores.tex",
+        "table.csv",
+        "leaderboard.html",
+    ] {
         assert_eq!(
             read(&a.join(f)),
             read(&b.join(f)),
             "{f} differs across threads"
         );
     }
+    leaderboard_in_a_browser(&a.join("leaderboard.html"), dir.path());
     let sc = scores(&read(&a.join("scores.csv")));
     let get = |scale: &str, method: &str, score: &str, level: &str| {
         let ds = if score.starts_with('m') { "" } else { "fs" };

@@ -31,7 +31,7 @@ th.asc::after{content:' \\25B2'}th.desc::after{content:' \\25BC'}tr:nth-child(ev
 .curves{display:flex;flex-wrap:wrap;gap:1em}.curves figure{margin:0}figcaption{font-size:.9em}\
 .slider{position:relative;display:inline-block;line-height:0}.slider img{max-width:100%}\
 .slider .top{position:absolute;left:0;top:0;clip-path:inset(0 50% 0 0)}\
-.slider input{width:100%;margin-top:.4em}small{color:#666}";
+.slider input{width:100%;margin-top:.4em}small{color:#666}.wide{overflow-x:auto}";
 
 const SCRIPT: &str = "document.querySelectorAll('table.sortable th').forEach(function(th,i){\
 th.addEventListener('click',function(){var t=th.closest('table'),b=t.tBodies[0],\
@@ -43,7 +43,9 @@ if(a===''&&c==='')return 0;if(a==='')return 1;if(c==='')return -1;\
 return asc?parseFloat(a)-parseFloat(c):parseFloat(c)-parseFloat(a)});\
 rows.forEach(function(r){b.appendChild(r)})})});\
 document.querySelectorAll('.slider input').forEach(function(s){s.addEventListener('input',function(){\
-s.parentNode.querySelector('.top').style.clipPath='inset(0 '+(100-s.value)+'% 0 0)'})});";
+s.parentNode.querySelector('.top').style.clipPath='inset(0 '+(100-s.value)+'% 0 0)'})});\
+var m=location.hash.match(/^#sort=(\\d+)(desc)?$/);if(m){var h=document.querySelectorAll('#board th')[+m[1]];\
+if(h){h.click();if(m[2])h.click()}}";
 
 /// Text safe inside HTML elements and attributes.
 pub fn escape(s: &str) -> String {
@@ -122,7 +124,11 @@ pub fn html(r: &Results, sc: &Scores, pairs: &[Pair]) -> String {
         t = escape(&r.title),
         rf = escape(&sc.reference)
     );
-    s.push_str("<table class=\"sortable\" id=\"board\"><thead><tr><th>Method</th>");
+    // `#sort=K` (or `#sort=Kdesc`) in the address sorts by column K on load: a link to a
+    // ranking, and what a headless browser can check without clicking.
+    s.push_str(
+        "<div class=\"wide\"><table class=\"sortable\" id=\"board\"><thead><tr><th>Method</th>",
+    );
     for g in &sc.groups {
         let _ = write!(
             s,
@@ -156,7 +162,7 @@ pub fn html(r: &Results, sc: &Scores, pairs: &[Pair]) -> String {
         }
         s.push_str("</tr>\n");
     }
-    s.push_str("</tbody></table>\n<p>");
+    s.push_str("</tbody></table></div>\n<p>");
     for (mi, m) in r.models.iter().enumerate() {
         let _ = write!(
             s,
