@@ -241,6 +241,29 @@ fn severity_scores_against_the_reference_are_deterministic() {
             "{f} differs across threads"
         );
     }
+    // Two shards into a third cache, then a plain run: the same bytes again.
+    let cache = dir.path().join("cache-sharded");
+    for shard in ["1/2", "2/2"] {
+        ok(&[
+            "bench",
+            s(&cfg),
+            "--out",
+            s(&dir.path().join("unused")),
+            "--cache",
+            s(&cache),
+            "--shard",
+            shard,
+        ]);
+    }
+    let c = dir.path().join("c");
+    ok(&["bench", s(&cfg), "--out", s(&c), "--cache", s(&cache)]);
+    for f in ["scores.csv", "leaderboard.html"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&c.join(f)),
+            "{f} differs after shards"
+        );
+    }
     leaderboard_in_a_browser(&a.join("leaderboard.html"), dir.path());
     let sc = scores(&read(&a.join("scores.csv")));
     let get = |scale: &str, method: &str, score: &str, level: &str| {
@@ -272,6 +295,6 @@ fn severity_scores_against_the_reference_are_deterministic() {
         CONFIG.replacen("[[model]]", "[scores]\nreference = \"DCP\"\n\n[[model]]", 1),
     )
     .unwrap();
-    let e = fails(&["bench", s(&cfg), "--out", s(&dir.path().join("c"))]);
+    let e = fails(&["bench", s(&cfg), "--out", s(&dir.path().join("d"))]);
     assert!(e.contains("scores.reference") && e.contains("DCP"), "{e}");
 }

@@ -26,6 +26,7 @@ pub mod plan;
 pub mod render;
 pub mod spec;
 pub mod synth;
+mod synth_guard;
 pub mod transmission;
 pub mod warp;
 
@@ -33,4 +34,32 @@ pub use error::{FogError, ParseError, Result};
 pub use pair::{FoggedPair, FoggedPair8, PairInput, RightDisparity, fog_pair, fog_pair_u8};
 pub use params::{BetaProfile, Distance, FogOptions, FogParams, SkyPolicy};
 pub use plan::{FogPlan, preset};
+
+/// Output version of the physical fog (transmission, blending, the heterogeneous profiles and
+/// the images' encoding; golden test: crates/fogsynth/tests/output_versions.rs). Bump it with
+/// the hash whenever fogged bytes change for the same parameters: the manifest records it and
+/// `synth` refogs rows of another version.
+pub const FOG_OUTPUT: matcher::OutputVersion = matcher::OutputVersion {
+    family: "fog",
+    version: 1,
+    golden: "bf74f9c352317ab4690128c6eaff69774025e39672fd84cd9e0b4fa214a07f20",
+    file: file!(),
+};
+
+/// Output version of ImageNet-C's fog, as [`FOG_OUTPUT`] is the physical fog's.
+pub const IMAGENET_C_OUTPUT: matcher::OutputVersion = matcher::OutputVersion {
+    family: "imagenet-c",
+    version: 1,
+    golden: "072689309af20a49d3f244a44ba126c8aa63c7312faef123b2e93b3a84eb7ad8",
+    file: file!(),
+};
+
+/// Output version of the classical densifiers (background, edge-aware), as [`FOG_OUTPUT`] is the
+/// fog's; a model's own versions cover densifying with a model.
+pub const DENSIFY_OUTPUT: matcher::OutputVersion = matcher::OutputVersion {
+    family: "densify",
+    version: 1,
+    golden: "1471007766a5c3b460d91113c7dfbe9c0174f99c8d5f6428512fc168b9d881f8",
+    file: file!(),
+};
 pub use spec::FogSpec;

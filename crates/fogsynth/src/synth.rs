@@ -79,7 +79,7 @@ pub fn dense_path(dir: &Path, ds: &Dataset, image: &Path) -> PathBuf {
     dir.join(ds.relative(image)).with_extension("pfm")
 }
 
-fn rel_string(p: &Path) -> String {
+pub(crate) fn rel_string(p: &Path) -> String {
     p.components()
         .map(|c| c.as_os_str().to_string_lossy().into_owned())
         .collect::<Vec<_>>()
@@ -289,6 +289,15 @@ impl SynthJob<'_> {
             sha256_left: sha.0.to_string(),
             sha256_right: sha.1.to_string(),
             sha256_inputs: inputs.to_string(),
+            output_version: self.output_version(),
+        }
+    }
+
+    /// The output version tag of the fog this job renders.
+    fn output_version(&self) -> String {
+        match self.imagenet_c() {
+            Some(_) => crate::IMAGENET_C_OUTPUT.tag(),
+            None => crate::FOG_OUTPUT.tag(),
         }
     }
 
@@ -404,7 +413,7 @@ impl SynthJob<'_> {
         if old.settings() != expect_given.settings() && old.settings() != expect_warped.settings() {
             return false;
         }
-        if old.sha256_inputs != inputs {
+        if old.sha256_inputs != inputs || old.output_version != self.output_version() {
             return false;
         }
         let matches =
@@ -418,45 +427,6 @@ impl SynthJob<'_> {
             && matches(&p.out_left, &old.sha256_left)
             && matches(&p.out_right, &old.sha256_right)
     }
-}
-
-/// Refuses a run that would replace files it did not write: every image (and transmission) a
-/// sample would be written to that exists already must be recorded by a row of OUT's manifest
-/// or journals. Checked for all samples before the first write, so a refused run changes
-/// nothing (the case of an OUT that is another dataset, or a copy of one).
-fn ensure_ours(
-    job: &SynthJob,
-    samples: &[&Sample],
-    existing: &std::collections::BTreeMap<String, Row>,
-) -> Result<()> {
-    let recorded: std::collections::HashSet<&str> = existing
-        .values()
-        .flat_map(|r| [r.out_left.as_str(), r.out_right.as_str()])
-        .collect();
-    for s in samples {
-        let mut paths: Vec<(PathBuf, bool)> = [&s.left, &s.right]
-            .iter()
-            .map(|p| {
-                let rel = rel_string(job.dataset.relative(p));
-                let ours = recorded.contains(rel.as_str());
-                (job.out.join(job.dataset.relative(p)), ours)
-            })
-            .collect();
-        // A transmission is the run's own when its sample has a row.
-        let has_row = existing.contains_key(&s.id);
-        paths.extend([true, false].map(|l| (transmission_path(job.out, &s.id, l), has_row)));
-        if let Some((p, _)) = paths.iter().find(|(p, ours)| !ours && p.exists()) {
-            return Err(FogError::InvalidParameter(format!(
-                "{}: already there and not recorded in {} of {}: not fog this command wrote \
-                 (another dataset, or files put there by hand); choose another --out or pass \
-                 --overwrite",
-                p.display(),
-                manifest::MANIFEST,
-                job.out.display()
-            )));
-        }
-    }
-    Ok(())
 }
 
 /// Runs a fogging job. `progress` is called once per sample with its id.
@@ -482,7 +452,7 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         .collect();
     let existing = manifest::read_all(job.out)?;
     if !job.overwrite {
-        ensure_ours(job, &samples, &existing)?;
+        crate::synth_guard::ensure_ours(job, &samples, &existing)?;
     }
     std::fs::create_dir_all(job.out).map_err(|e| stereo_io::IoError::Write {
         path: job.out.to_path_buf(),
