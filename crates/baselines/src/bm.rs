@@ -126,7 +126,20 @@ fn pick(s: &[f32], uniqueness: u32) -> f32 {
     best as f32
 }
 
+/// Output version of block matching (golden test: crates/models/tests/output_versions.rs); bump
+/// it with the hash whenever BM's maps change under the same parameters.
+pub const BM_OUTPUT: matcher::OutputVersion = matcher::OutputVersion {
+    family: "bm",
+    version: 1,
+    golden: "5ca827e252218cf31fbe3620beabb7e351719c2e96268ec78237d0590153467a",
+    file: file!(),
+};
+
 impl Matcher for BlockMatching {
+    fn output_versions(&self) -> Vec<matcher::OutputVersion> {
+        vec![BM_OUTPUT]
+    }
+
     fn name(&self) -> String {
         // Destructured without `..`: a new parameter does not compile until it is named here.
         let BmParams {

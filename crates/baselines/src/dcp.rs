@@ -116,6 +116,15 @@ pub fn dehaze(img: &Image, p: &DcpParams) -> Dehazed {
     dehaze_with(img, airlight(img, p), p)
 }
 
+/// Output version of dark-channel dehazing (golden test: crates/models/tests/output_versions.rs);
+/// bump it with the hash whenever the dehazed bytes change.
+pub const DCP_OUTPUT: matcher::OutputVersion = matcher::OutputVersion {
+    family: "dcp",
+    version: 1,
+    golden: "ff5fc173f7877f39e88be83197d3f1c510c03d924dcd4a27d8f4995edc9bdc08",
+    file: file!(),
+};
+
 /// `dcp+MODEL`: dehazes both views with the left view's airlight, then runs `inner`.
 pub struct Dehazer {
     /// DCP settings used for both views.
@@ -131,6 +140,12 @@ impl Matcher for Dehazer {
 
     fn files(&self) -> Vec<std::path::PathBuf> {
         self.inner.files()
+    }
+
+    fn output_versions(&self) -> Vec<matcher::OutputVersion> {
+        let mut v = vec![DCP_OUTPUT];
+        v.extend(self.inner.output_versions());
+        v
     }
 
     fn cacheable(&self) -> bool {

@@ -11,10 +11,29 @@ use crate::pth::{PthTensor, read_state_dict};
 use crate::teacher::{ContextSource, Quad};
 use crate::weights::{LoadReport, load_official};
 use burn::prelude::*;
-use matcher::{MatchError, Matcher, StereoInput};
+use matcher::{MatchError, Matcher, OutputVersion, StereoInput};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use stereo_io::{DisparityMap, Image};
+
+/// Output version of the RAFT-Stereo backbone's inference: CFDNet students, converted and
+/// official RAFT-Stereo weights (golden test: crates/models/tests/output_versions.rs); bump it
+/// with the hash whenever their disparities change for the same weights.
+pub const RAFT_STEREO_OUTPUT: OutputVersion = OutputVersion {
+    family: "raft-stereo",
+    version: 1,
+    golden: "6dde52c735617875880491a4621e605440caa2b1d3cc3ef34117661368d88294",
+    file: file!(),
+};
+
+/// Output version of the CFDNet teacher's inference (clean and foggy pair), as
+/// [`RAFT_STEREO_OUTPUT`] is the students'.
+pub const CFDNET_TEACHER_OUTPUT: OutputVersion = OutputVersion {
+    family: "cfdnet-teacher",
+    version: 1,
+    golden: "6533cfa0aa9de67b4925129270ce501ecdcea42f2585feacd87efea831b320c7",
+    file: file!(),
+};
 
 /// The network configuration an official state dict was saved from, read off its keys and
 /// shapes: shared backbone (no `fnet.*`), downsampling (mask head width), GRU levels and widths
@@ -194,6 +213,13 @@ impl Matcher for NetMatcher {
 
     fn files(&self) -> Vec<PathBuf> {
         vec![self.path.clone()]
+    }
+
+    fn output_versions(&self) -> Vec<OutputVersion> {
+        vec![match self.network {
+            Network::Student(_) => RAFT_STEREO_OUTPUT,
+            Network::Teacher(_) => CFDNET_TEACHER_OUTPUT,
+        }]
     }
 
     fn needs_clean_pair(&self) -> bool {

@@ -5,9 +5,26 @@ use crate::checkpoint;
 use crate::error::DehazeError;
 use crate::model::DehazeNet;
 use burn::prelude::*;
-use matcher::{MatchError, Matcher, StereoInput};
+use matcher::{MatchError, Matcher, OutputVersion, StereoInput};
 use std::path::{Path, PathBuf};
 use stereo_io::{DisparityMap, Image};
+
+/// Output version of FFA-Net's dehazing (golden test: crates/models/tests/output_versions.rs);
+/// bump it with the hash whenever the dehazed bytes change for the same weights.
+pub const FFA_OUTPUT: OutputVersion = OutputVersion {
+    family: "ffa",
+    version: 1,
+    golden: "3afaf424d7d254d2d378c379cf39f410561610de29b0e29195d98f316bd363ce",
+    file: file!(),
+};
+
+/// Output version of AOD-Net's dehazing, as [`FFA_OUTPUT`] is FFA-Net's.
+pub const AOD_OUTPUT: OutputVersion = OutputVersion {
+    family: "aod",
+    version: 1,
+    golden: "83fc3ad6e737dc93bf68eb1e4c971db3de8b6479589599697d40849213b6431a",
+    file: file!(),
+};
 
 /// A loaded dehazer.
 pub struct Dehazer {
@@ -49,6 +66,14 @@ impl Dehazer {
             });
         }
         Ok(d)
+    }
+
+    /// The output version of the network the weights hold.
+    pub fn output_version(&self) -> OutputVersion {
+        match self.network {
+            DehazeNet::Aod(_) => AOD_OUTPUT,
+            DehazeNet::Ffa(_) => FFA_OUTPUT,
+        }
     }
 
     /// The dehazed image (RGB, 0…1; a grey input is dehazed as RGB).
@@ -111,6 +136,12 @@ impl Matcher for DehazeThenMatch {
         f
     }
 
+    fn output_versions(&self) -> Vec<OutputVersion> {
+        let mut v = vec![self.dehazer.output_version()];
+        v.extend(self.inner.output_versions());
+        v
+    }
+
     fn cacheable(&self) -> bool {
         self.inner.cacheable()
     }
@@ -146,6 +177,9 @@ mod tests {
     impl Matcher for Spy {
         fn name(&self) -> String {
             "spy".into()
+        }
+        fn output_versions(&self) -> Vec<OutputVersion> {
+            vec![]
         }
         fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
             let mut seen = self.0.lock().unwrap();

@@ -7,10 +7,36 @@ use crate::config::JointConfig;
 use crate::error::JointError;
 use crate::model::JointNet;
 use burn::prelude::*;
-use matcher::{FogEstimate, MatchError, Matcher, StereoInput};
+use matcher::{FogEstimate, MatchError, Matcher, OutputVersion, StereoInput};
 use netcore::image::{padded_tensor, padding};
 use std::path::{Path, PathBuf};
 use stereo_io::{DisparityMap, Image};
+
+/// Output version of SDNet's disparity and fog estimates (golden test:
+/// crates/models/tests/output_versions.rs); bump it with the hash whenever they change for the
+/// same weights.
+pub const SDNET_OUTPUT: OutputVersion = OutputVersion {
+    family: "sdnet",
+    version: 1,
+    golden: "4dbaf65c93a17197250550dab506b67a44049b7ce7dbf65ac99ec0a5255f252f",
+    file: file!(),
+};
+
+/// Output version of SSMDNet, as [`SDNET_OUTPUT`] is SDNet's.
+pub const SSMDNET_OUTPUT: OutputVersion = OutputVersion {
+    family: "ssmdnet",
+    version: 1,
+    golden: "1146bbbbd1f0bb1c6662d952a0b0d9d2e57f2c1047a043e8d8b69683d2860f9c",
+    file: file!(),
+};
+
+/// Output version of FoggyStereo, as [`SDNET_OUTPUT`] is SDNet's.
+pub const FOGGYSTEREO_OUTPUT: OutputVersion = OutputVersion {
+    family: "foggystereo",
+    version: 1,
+    golden: "9d6e4563a13d77fab79e0dfc24c7f110968c6cfecf5723b0ab9adcc69695a98c",
+    file: file!(),
+};
 
 /// What a joint network estimates for one pair, at the input's size.
 #[derive(Clone, Debug)]
@@ -112,6 +138,14 @@ impl Matcher for JointMatcher {
 
     fn files(&self) -> Vec<PathBuf> {
         vec![self.path.clone()]
+    }
+
+    fn output_versions(&self) -> Vec<OutputVersion> {
+        vec![match self.network {
+            JointNet::Sdnet(_) => SDNET_OUTPUT,
+            JointNet::Ssmdnet(_) => SSMDNET_OUTPUT,
+            JointNet::Foggystereo(_) => FOGGYSTEREO_OUTPUT,
+        }]
     }
 
     fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {

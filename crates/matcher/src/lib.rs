@@ -12,8 +12,10 @@
 
 mod rescale;
 mod spec;
+mod version;
 
-pub use rescale::{Rescaled, scaled_size};
+pub use rescale::{RESCALE_OUTPUT, Rescaled, scaled_size};
+pub use version::{OutputVersion, output_tag};
 
 pub use spec::{LEARNED_STAGES, ModelSpec, SpecError};
 
@@ -116,6 +118,13 @@ pub trait Matcher: Send + Sync {
     fn files(&self) -> Vec<std::path::PathBuf> {
         vec![]
     }
+
+    /// The output versions of the code that makes this model's maps, its own family's and those
+    /// of its stages (a dehazer in front, a rescaling): caches key on them, so maps made by older
+    /// code are never served after an upgrade. Empty only for models whose output is not made
+    /// by fogbench's code (`cmd:`, `preds:`), whose files are hashed instead. No default: a new
+    /// family does not compile until it declares one.
+    fn output_versions(&self) -> Vec<OutputVersion>;
 
     /// Whether a cache may keep the model's output. False for models that read results another
     /// program may rewrite at any time (`preds:DIR`), which are read afresh every run.

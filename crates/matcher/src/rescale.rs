@@ -10,8 +10,17 @@
 //! enlarged bilinearly (the smooth estimate of a network, not a label, so mixing neighbours is
 //! what the upsampling should do).
 
-use crate::{FogEstimate, MatchError, Matcher, StereoInput};
+use crate::{FogEstimate, MatchError, Matcher, OutputVersion, StereoInput};
 use stereo_io::{DisparityMap, Image};
+
+/// Output version of the resampling around a rescaled model (golden test:
+/// crates/models/tests/output_versions.rs); bump it with the hash when its bytes change.
+pub const RESCALE_OUTPUT: OutputVersion = OutputVersion {
+    family: "rescale",
+    version: 1,
+    golden: "5715ba49c48d2bf753368050583230aa182930da456083f1f291acf6f0a0abc4",
+    file: file!(),
+};
 
 /// A model run at `scale` times the input's resolution.
 pub struct Rescaled {
@@ -92,6 +101,12 @@ impl Matcher for Rescaled {
         self.inner.files()
     }
 
+    fn output_versions(&self) -> Vec<OutputVersion> {
+        let mut v = vec![RESCALE_OUTPUT];
+        v.extend(self.inner.output_versions());
+        v
+    }
+
     fn cacheable(&self) -> bool {
         self.inner.cacheable()
     }
@@ -134,6 +149,9 @@ mod tests {
         fn name(&self) -> String {
             "constant".into()
         }
+        fn output_versions(&self) -> Vec<OutputVersion> {
+            vec![]
+        }
         fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
             let (w, h) = (input.left.width, input.left.height);
             Ok(DisparityMap::from_vec(w, h, vec![self.0; w * h]))
@@ -161,6 +179,9 @@ mod tests {
         impl Matcher for Column {
             fn name(&self) -> String {
                 "column".into()
+            }
+            fn output_versions(&self) -> Vec<OutputVersion> {
+                vec![]
             }
             fn predict(&self, input: &StereoInput) -> Result<DisparityMap, MatchError> {
                 let centroid = |img: &Image| {

@@ -65,6 +65,11 @@ impl Predictions {
 }
 
 impl Matcher for Predictions {
+    /// None: the output is made by code fogbench does not hold (its files are hashed instead).
+    fn output_versions(&self) -> Vec<matcher::OutputVersion> {
+        vec![]
+    }
+
     fn name(&self) -> String {
         format!("preds:{}", self.dir.display())
     }
@@ -106,6 +111,11 @@ pub struct CommandModel {
 }
 
 impl Matcher for CommandModel {
+    /// None: the output is made by code fogbench does not hold (its files are hashed instead).
+    fn output_versions(&self) -> Vec<matcher::OutputVersion> {
+        vec![]
+    }
+
     /// The template and, when not `.pfm`, the output's extension (the command may write a
     /// different map for another format).
     fn name(&self) -> String {

@@ -1,17 +1,20 @@
 //! A model's identity for caches and provenance records: its canonical name with parameters,
 //! plus the SHA-256 of every file the model says it depends on (weights, the scripts and data a
-//! command declares), so that retrained weights or an edited script never pass for the old ones.
+//! command declares), so that retrained weights or an edited script never pass for the old ones,
+//! and the output versions of the code that makes its maps, so that an upgrade that changes them
+//! never serves the old ones either.
 
 use matcher::Matcher;
 use std::path::Path;
 
-/// `name file <sha256> …` for the model built from `spec` (the spec itself when it did not
-/// build, so a failing model still has a stable identity).
+/// `name file <sha256> … output sgm@1 …` for the model built from `spec` (the spec itself when
+/// it did not build, so a failing model still has a stable identity).
 pub fn identity(spec: &str, built: Option<&dyn Matcher>) -> String {
     let Some(m) = built else {
         return spec.to_string();
     };
     let mut id = m.name();
+    let versions = m.output_versions();
     let mut files = m.files();
     files.sort();
     files.dedup();
@@ -19,6 +22,9 @@ pub fn identity(spec: &str, built: Option<&dyn Matcher>) -> String {
         let h = stereo_io::provenance::file_sha256(&f)
             .unwrap_or_else(|| format!("unreadable {}", Path::display(&f)));
         id.push_str(&format!(" file {h}"));
+    }
+    if !versions.is_empty() {
+        id.push_str(&format!(" output {}", matcher::output_tag(&versions)));
     }
     id
 }
@@ -119,6 +125,11 @@ mod tests {
         for s in ["radius=3", "cost=census", "uniq=11", "disp=64"] {
             assert_ne!(id("bm"), id(&format!("bm:{s}")), "bm:{s}");
         }
+        // The code's output versions are part of it, the stages' in front of the model's.
+        assert!(id("sgm").ends_with(" output sgm@1"), "{}", id("sgm"));
+        assert!(id("dcp+sgm").ends_with(" output dcp@1 sgm@1"));
+        assert!(id("sgm:scale=0.5").ends_with(" output rescale@1 sgm@1"));
+        assert!(!id("cmd:true").contains(" output "));
         assert_ne!(id("cmd:true"), id("cmd[ext=png]:true"));
         assert_eq!(id("cmd:true"), id("cmd[timeout=5]:true"));
     }

@@ -171,7 +171,20 @@ impl Sgm {
     }
 }
 
+/// Output version of SGM (golden test: crates/models/tests/output_versions.rs); bump it with the
+/// hash whenever SGM's maps change under the same parameters.
+pub const SGM_OUTPUT: matcher::OutputVersion = matcher::OutputVersion {
+    family: "sgm",
+    version: 1,
+    golden: "3fc9fb3b9744069c225d2b330757df4c4c4464c1c12b602ebd5978f5cbf6b131",
+    file: file!(),
+};
+
 impl Matcher for Sgm {
+    fn output_versions(&self) -> Vec<matcher::OutputVersion> {
+        vec![SGM_OUTPUT]
+    }
+
     /// Every parameter as `key=value` (AD-census with its two λ): the cache identity of the
     /// predictions, so two settings that can give different maps never share a name.
     fn name(&self) -> String {
