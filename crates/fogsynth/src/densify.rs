@@ -262,7 +262,13 @@ fn densify_one(
     if s.disp_left.is_none() {
         files.extend(s.depth_gt.as_ref().map(|d| d.path.as_path()));
     }
-    let inputs = provenance::hash_files(&files, "")?;
+    // The code's output versions count as inputs: maps of an older densifier are stale, so an
+    // upgrade recomputes them rather than erring on another producer.
+    let versions = match method {
+        DensifyMethod::Model(m) => m.output_versions(),
+        DensifyMethod::Background | DensifyMethod::EdgeAware => vec![crate::DENSIFY_OUTPUT],
+    };
+    let inputs = provenance::hash_files(&files, &matcher::output_tag(&versions))?;
     let mut fresh = true;
     for (p, rel) in paths.iter().zip(&rels) {
         match ledger.status(rel, p, producer, &inputs) {

@@ -13,7 +13,7 @@ pub const MANIFEST: &str = "fog_manifest.csv";
 pub const JOURNAL_PREFIX: &str = ".fog_journal";
 
 /// The manifest's columns, in [`Row`]'s field order.
-pub(crate) const HEADER: [&str; 17] = [
+pub(crate) const HEADER: [&str; 18] = [
     "sample_id",
     "out_left",
     "out_right",
@@ -31,6 +31,7 @@ pub(crate) const HEADER: [&str; 17] = [
     "sha256_left",
     "sha256_right",
     "sha256_inputs",
+    "output_version",
 ];
 /// One fogged sample, in the manifest's column order. Every field keeps the exact text it was
 /// written with, so that comparing settings never depends on float formatting.
@@ -73,6 +74,11 @@ pub struct Row {
     /// Empty for a row written before the inputs' hash was recorded: read, but never up to date.
     #[serde(default)]
     pub sha256_inputs: String,
+    /// Output version of the fog code that wrote the images (`fog@1`, `imagenet-c@1`; see
+    /// [`crate::FOG_OUTPUT`]): a row of another version, or of none (written before versions
+    /// were recorded), is never up to date, so an upgrade that changes the fog refogs.
+    #[serde(default)]
+    pub output_version: String,
 }
 
 impl Row {

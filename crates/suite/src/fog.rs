@@ -63,7 +63,12 @@ fn depth_source(
             (DensifyMethod::Model(model.as_ref()), id)
         }
     };
-    let key = format!("densify v1\n{}\n{identity}", d.identity);
+    // A model's identity carries its output versions; the classical fills carry theirs here.
+    let version = match method {
+        DensifyMethod::Model(_) => String::new(),
+        _ => fogsynth::DENSIFY_OUTPUT.tag(),
+    };
+    let key = format!("densify v1\n{}\n{identity}\n{version}", d.identity);
     let h = hex(&Sha256::digest(key.as_bytes()));
     let dir = cache
         .join("dense")
@@ -140,8 +145,14 @@ pub fn fog_all(
                 d,
                 c,
                 &format!(
-                    "fogsynth v1\n{}\n{spec_json}\nseed {seed}\n{depth_key}",
-                    d.identity
+                    "fogsynth v1\n{}\n{spec_json}\nseed {seed}\n{depth_key}\n{}",
+                    d.identity,
+                    // The code's version: an upgrade that changes the fog gets a fresh folder.
+                    if screen_space {
+                        fogsynth::IMAGENET_C_OUTPUT.tag()
+                    } else {
+                        fogsynth::FOG_OUTPUT.tag()
+                    }
                 ),
             );
             let t = std::time::Instant::now();
