@@ -108,6 +108,8 @@ fn execute(
             pb.inc(1);
         },
         training: &mut training,
+        // Above the bar, so it stays readable after the run.
+        warn: &|w| pb.suspend(|| eprintln!("warning: {w}")),
     };
     // A results folder that cannot take the results fails now, not after the whole run.
     stereo_io::atomic::ensure_writable_folder(out, "--out")?;
@@ -170,6 +172,8 @@ fn run_shard(cfg: &BenchConfig, cache: &Path, shard: (usize, usize)) -> anyhow::
             pb.inc(1);
         },
         training: &mut no_training,
+        // Above the bar, so it stays readable after the run.
+        warn: &|w| pb.suspend(|| eprintln!("warning: {w}")),
     };
     let t = std::time::Instant::now();
     let r = suite::predict_shard(cfg, Path::new("."), cache, &mut hooks, shard)?;

@@ -1,6 +1,10 @@
 //! The prediction stage with its content-addressed cache: a prediction is stored under the hash
 //! of the model's identity (name, parameters, the bytes of the files it names) and of the input
-//! images' bytes, so a rerun recomputes only what changed, whatever the config around it.
+//! images' bytes, so a rerun recomputes only what changed, whatever the config around it. The
+//! identity carries the output versions of the code that made the maps (`Matcher::output_versions`),
+//! so an upgrade that changes them never serves the old ones; and every entry records the
+//! SHA-256 of its files when written (`KEY.sha256`), checked before it is served, so a damaged
+//! entry is recomputed, not scored.
 
 use crate::config::hex;
 use crate::error::SuiteError;
@@ -22,6 +26,60 @@ pub struct Predicted {
     pub(crate) cached: bool,
     /// The model's fog estimates (transmission, airlight files), for models that make them.
     pub fog: Option<[PathBuf; 2]>,
+    /// Why a cache entry found for this pair was not served (damaged, incomplete).
+    pub warning: Option<String>,
+}
+
+/// The checksum file of the entry whose disparity is `disp`: `KEY.sha256`.
+fn sums_path(disp: &Path) -> PathBuf {
+    disp.with_extension("sha256")
+}
+
+/// Name of a file of the entry as the checksum file lists it.
+fn entry_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Records the SHA-256 of each of the entry's files (as read back from disk) in `KEY.sha256`,
+/// written last: its presence marks the entry complete.
+fn write_sums(disp: &Path, files: &[&Path]) -> std::result::Result<(), SuiteError> {
+    let mut text = String::new();
+    for f in files {
+        let h = file_hash(f).map_err(|source| SuiteError::ReadInput {
+            path: f.to_path_buf(),
+            source,
+        })?;
+        text.push_str(&format!("{h}  {}\n", entry_name(f)));
+    }
+    stereo_io::atomic::write_bytes_atomic(&sums_path(disp), text.as_bytes())?;
+    Ok(())
+}
+
+/// Whether the entry of `disp` with `files` is whole: `Ok` when every file matches its recorded
+/// SHA-256, else why not (for the warning).
+fn verify_sums(disp: &Path, files: &[&Path]) -> std::result::Result<(), String> {
+    let sums = sums_path(disp);
+    let text = std::fs::read_to_string(&sums)
+        .map_err(|e| format!("{}: no checksum file ({e})", sums.display()))?;
+    let recorded: HashMap<&str, &str> = text
+        .lines()
+        .filter_map(|l| l.split_once("  ").map(|(h, n)| (n, h)))
+        .collect();
+    if recorded.len() != files.len() {
+        return Err(format!("{}: lists another set of files", sums.display()));
+    }
+    for f in files {
+        let got = file_hash(f).map_err(|e| format!("{}: {e}", f.display()))?;
+        if recorded.get(entry_name(f).as_str()) != Some(&got.as_str()) {
+            return Err(format!(
+                "{}: does not match its checksum (damaged)",
+                f.display()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// SHA-256 of the input images, each file read once per run: every model sees the same pairs.
@@ -46,8 +104,9 @@ impl FileHashes {
 }
 
 /// Cache key of a model on a pair (with the clean pair for models that need it). Identities
-/// name parameters and weight files, not code: a change that alters a model's maps under the
-/// same parameters must bump the version line below, or caches serve the old maps.
+/// name parameters, weight files and the code's output versions (each family's constant, held
+/// to its bytes by a golden test), so a change to a model's maps changes the key by itself; the
+/// version line below changes only with the key's own layout.
 pub fn cache_key(
     model: &BenchModel,
     max_disp: Option<usize>,
@@ -79,6 +138,7 @@ pub fn predict_one(
         seconds: None,
         cached: false,
         fog: None,
+        warning: None,
     };
     let m = match &model.matcher {
         Ok(m) => m,
@@ -102,14 +162,27 @@ pub fn predict_one(
     let fog = m
         .estimates_fog()
         .then(|| stereo_io::fog_estimate::paths(&dir, &format!("{key}.fog")));
-    let have_fog = fog.as_ref().is_none_or(|f| f.iter().all(|p| p.is_file()));
-    if model.cacheable && path.is_file() && have_fog {
-        return Predicted {
-            path: Ok(path),
-            seconds: None,
-            cached: true,
-            fog,
-        };
+    let mut files: Vec<&Path> = fog.iter().flatten().map(PathBuf::as_path).collect();
+    files.push(&path);
+    let mut warning = None;
+    if model.cacheable && path.is_file() {
+        match verify_sums(&path, &files) {
+            Ok(()) => {
+                return Predicted {
+                    path: Ok(path.clone()),
+                    seconds: None,
+                    cached: true,
+                    fog,
+                    warning: None,
+                };
+            }
+            Err(why) => {
+                warning = Some(format!(
+                    "cache entry of {} on {}: {why}; recomputed",
+                    model.label, s.id
+                ));
+            }
+        }
     }
     let run = || -> std::result::Result<f64, SuiteError> {
         let (l, r) = (read_image(&left)?, read_image(&right)?);
@@ -143,8 +216,11 @@ pub fn predict_one(
             write_disparity(t_path, &t, None)?;
             stereo_io::fog_estimate::write_airlight(a_path, a)?;
         }
-        // The disparity last: its presence marks the entry complete.
         write_disparity(&path, &disp, None)?;
+        if model.cacheable {
+            // The checksums last: their presence marks the entry complete.
+            write_sums(&path, &files)?;
+        }
         Ok(secs)
     };
     match run() {
@@ -153,8 +229,12 @@ pub fn predict_one(
             seconds: Some(secs),
             cached: false,
             fog,
+            warning,
         },
-        Err(e) => failed(e),
+        Err(e) => Predicted {
+            warning,
+            ..failed(e)
+        },
     }
 }
 
@@ -172,6 +252,74 @@ mod tests {
             cacheable: true,
             train_seconds: None,
         }
+    }
+
+    /// A model whose maps are `value` everywhere, declaring output version `version`.
+    struct Versioned {
+        value: f32,
+        version: u32,
+    }
+
+    impl matcher::Matcher for Versioned {
+        fn name(&self) -> String {
+            "versioned".into()
+        }
+        fn output_versions(&self) -> Vec<matcher::OutputVersion> {
+            vec![matcher::OutputVersion {
+                family: "versioned",
+                version: self.version,
+                golden: "",
+                file: file!(),
+            }]
+        }
+        fn predict(
+            &self,
+            i: &StereoInput,
+        ) -> std::result::Result<stereo_io::DisparityMap, matcher::MatchError> {
+            let (w, h) = (i.left.width, i.left.height);
+            Ok(stereo_io::DisparityMap::from_vec(
+                w,
+                h,
+                vec![self.value; w * h],
+            ))
+        }
+    }
+
+    fn versioned(value: f32, version: u32) -> BenchModel {
+        let m = Versioned { value, version };
+        BenchModel {
+            identity: models::identity("versioned", Some(&m)),
+            matcher: Ok(Box::new(m)),
+            ..model("unused")
+        }
+    }
+
+    #[test]
+    fn an_entry_of_another_output_version_is_recomputed_never_served() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = crate::config::BenchConfig::parse(
+            "title = \"v\"\n[[dataset]]\nname = \"fs\"\nflyingshapes = { count = 1, width = 48, height = 32, seed = 1 }\n[[condition]]\nname = \"clean\"\n[[model]]\nspec = \"sgm\"\n",
+            Path::new("v.toml"),
+        )
+        .unwrap();
+        let cache = dir.path().join("cache");
+        let ds = crate::prepare::datasets(&cfg, dir.path(), &cache, &|| {}).unwrap();
+        let (d, s) = (&ds[0], &ds[0].data.samples[0]);
+        let hs = FileHashes::default();
+        let run = |m: &BenchModel| {
+            let p = predict_one(m, d, s, &Fogged::default(), &cache, &hs);
+            let path = p.path.unwrap();
+            let map = stereo_io::read_disparity(&path, None).unwrap();
+            (p.cached, map.data[0], p.warning)
+        };
+        // Written by version 1, then served to version 1.
+        assert_eq!(run(&versioned(1.0, 1)), (false, 1.0, None));
+        assert_eq!(run(&versioned(1.0, 1)), (true, 1.0, None));
+        // The upgraded code makes other maps under the same name and parameters: recomputed.
+        assert_eq!(run(&versioned(2.0, 2)), (false, 2.0, None));
+        assert_eq!(run(&versioned(2.0, 2)), (true, 2.0, None));
+        // Both versions' entries live side by side (shards of two releases never clobber).
+        assert_eq!(run(&versioned(1.0, 1)), (true, 1.0, None));
     }
 
     #[test]

@@ -20,6 +20,8 @@ pub struct Hooks<'a> {
     pub tick: &'a (dyn Fn(&str) + Sync),
     /// A model is training: (model, step, steps).
     pub training: &'a mut dyn FnMut(&str, usize, usize),
+    /// Something the run recovered from (a damaged cache entry recomputed), in one line.
+    pub warn: &'a (dyn Fn(&str) + Sync),
 }
 
 /// A table cell: scored, or failed with the reason.
@@ -213,6 +215,9 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
                         continue;
                     }
                     let r = predict_one(m, d, s, f, cache, &hashes);
+                    if let Some(w) = &r.warning {
+                        (hooks.warn)(w);
+                    }
                     if let Some(secs) = r.seconds {
                         infos[mi].seconds.push(secs);
                     }
