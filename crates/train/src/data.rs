@@ -540,7 +540,8 @@ impl Sampler {
                     item.disp_right.as_ref(),
                     item.calib.clone(),
                 )?;
-                truth = Some((p.t_left, plan.draw(&key).params.airlight));
+                // ImageNet-C fog has no transmission (empty): no fog truth to train on.
+                truth = (!p.t_left.is_empty()).then(|| (p.t_left, plan.draw(&key).params.airlight));
                 fogged = (p.left, p.right);
                 (&fogged.0, &fogged.1)
             }
