@@ -25,12 +25,12 @@ impl Scheme {
 
     /// The standard five levels, mildest first.
     ///
-    /// Visibility: 500 m (moderate fog), 200 m (the UK Met Office's "thick fog"), 100 m, 50 m
-    /// (its "dense fog"; where German law caps motorway speed at 50 km/h) and 20 m (the densest
-    /// point of the paper's sweeps). Transmission: 0.8, 0.6, 0.4, 0.25, 0.1, i.e. optical
+    /// Visibility: fog is V < 1 km (WMO); 500 m (moderate fog), 200 m (thick fog), 100 m,
+    /// 50 m (below which German traffic law caps speed at 50 km/h) and 20 m (the densest point
+    /// of the paper's sweeps). Transmission: 0.8, 0.6, 0.4, 0.25, 0.1, i.e. optical
     /// depths τ = −ln T of 0.22, 0.51, 0.92, 1.39, 2.30 at the median depth, near-even steps up
     /// to where the median pixel keeps a tenth of its contrast (V ≈ 1.3 × the median depth,
-    /// just beyond the 5 % contrast that defines visibility).
+    /// short of the 5 % contrast that defines visibility).
     pub fn standard_levels(self) -> [f64; 5] {
         match self {
             Scheme::Visibility => [500.0, 200.0, 100.0, 50.0, 20.0],
