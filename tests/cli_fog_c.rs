@@ -67,6 +67,43 @@ fn synth_imagenet_c_is_the_one_image_fog_with_the_recorded_seed() {
     assert!(again.contains("0 fogged, 2 up to date"), "{again}");
 }
 
+#[test]
+fn synth_median_transmission_puts_the_median_valid_pixel_at_t() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = dir.path().join("fs");
+    generate_flyingshapes(&fs, 1, "64x48", 6);
+    let out = dir.path().join("out");
+    ok(&[
+        "synth",
+        "--root",
+        s(&fs),
+        "--out",
+        s(&out),
+        "--median-transmission",
+        "0.3",
+        "--write-transmission",
+    ]);
+    let ds = stereo_io::layout::discover(&fs, None, &Default::default()).unwrap();
+    let sample = &ds.samples[0];
+    let gt = sample.read_disp_left(None).unwrap().unwrap();
+    let t = stereo_io::read_disparity(
+        &fogsynth::synth::transmission_path(&out, &sample.id, true),
+        None,
+    )
+    .unwrap();
+    // T falls with depth, so the median T over the valid GT pixels is T at the median depth.
+    let mut at_valid: Vec<f32> = gt
+        .data
+        .iter()
+        .zip(&t.data)
+        .filter(|(d, _)| d.is_finite() && **d > 0.0)
+        .map(|(_, t)| *t)
+        .collect();
+    at_valid.sort_by(f32::total_cmp);
+    let median = at_valid[at_valid.len() / 2];
+    assert!((median - 0.3).abs() < 2e-3, "median transmission {median}");
+}
+
 const CONFIG: &str = r#"
 title = "fog-c tiny"
 seed = 2
