@@ -341,8 +341,9 @@ impl SynthJob<'_> {
     /// Fogs one sample and writes its two images; returns its manifest row.
     fn process(&self, s: &Sample, p: &Planned, inputs: &str) -> Result<Row> {
         let (left, right) = s.read_pair()?;
-        let fogged = match (self.imagenet_c(), &p.calib) {
-            (Some(_), _) | (None, None) => self
+        // Only ImageNet-C fog is planned without a camera: it reads no depth.
+        let fogged = match &p.calib {
+            None => self
                 .plan
                 .fog(
                     &s.id,
@@ -353,7 +354,7 @@ impl SynthJob<'_> {
                     None,
                 )
                 .map_err(|e| sample_err(s, e))?,
-            (None, Some(calib)) => {
+            Some(calib) => {
                 let (dl, dr) = self.disparities(s, (left.width, left.height))?;
                 fog_pair(
                     &PairInput {
