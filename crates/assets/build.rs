@@ -4,11 +4,12 @@
 use std::path::{Path, PathBuf};
 
 /// Folders embedded whole, relative to the repository.
-const FOLDERS: [&str; 8] = [
+const FOLDERS: [&str; 9] = [
     "datasets/samples",
     "weights/cfdnet-small-flyingshapes",
     "weights/ffa-tiny-flyingshapes",
     "weights/aod-net-flyingshapes",
+    "weights/aod-net-realistic",
     "weights/sdnet-tiny-flyingshapes",
     "weights/ssmdnet-tiny-flyingshapes",
     "weights/foggystereo-tiny-flyingshapes",

@@ -48,7 +48,7 @@ pub struct Shipped {
 }
 
 /// The shipped weights; the first of each network is what its name alone means.
-pub const SHIPPED: [Shipped; 7] = [
+pub const SHIPPED: [Shipped; 8] = [
     Shipped {
         spec: "cfdnet",
         file: "weights/cfdnet-small-flyingshapes/student.cfd",
@@ -68,6 +68,11 @@ pub const SHIPPED: [Shipped; 7] = [
         spec: "aod:tiny",
         file: "weights/aod-net-flyingshapes/aod.cfd",
         what: "AOD-Net dehazer (FlyingShapes fog), for aod:W+MODEL",
+    },
+    Shipped {
+        spec: "aod:realistic",
+        file: "weights/aod-net-realistic/aod.cfd",
+        what: "AOD-Net fine-tuned on realistic scenes (photo textures, streets and rooms, camera effects); better on fog, worse on clean pairs than aod:tiny",
     },
     Shipped {
         spec: "sdnet",
