@@ -9,8 +9,9 @@
 //! the paper's shapes (markdown, LaTeX, CSV; seed groups as mean ± std), a per-sample CSV,
 //! robustness curves (synthetic sweeps and real visibility), qualitative
 //! grids, the dehazing quality (PSNR, SSIM) of models with a dehazing stage, the fog-estimate
-//! errors (transmission, airlight) of models that estimate the fog, and a report with
-//! provenance. A failing model or sample is a table cell marked failed
+//! errors (transmission, airlight) of models that estimate the fog, the robustness scores of
+//! named fog severities (`[[severity]]`: CE, rCE, RR, AUVC and their means against a reference
+//! model, `scores`) with an offline `leaderboard.html`, and a report with provenance. A failing model or sample is a table cell marked failed
 //! with its reason, not an aborted run. A run can be split into shards that each fog and
 //! predict a deterministic slice of the samples into a shared cache ([`predict_shard`]); a plain
 //! run afterwards only scores.
