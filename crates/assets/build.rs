@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 
 /// Folders embedded whole, relative to the repository.
-const FOLDERS: [&str; 9] = [
+const FOLDERS: [&str; 10] = [
     "datasets/samples",
     "weights/cfdnet-small-flyingshapes",
+    "weights/cfdnet-small-realistic",
     "weights/ffa-tiny-flyingshapes",
     "weights/aod-net-flyingshapes",
     "weights/aod-net-realistic",

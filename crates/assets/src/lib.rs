@@ -48,7 +48,7 @@ pub struct Shipped {
 }
 
 /// The shipped weights; the first of each network is what its name alone means.
-pub const SHIPPED: [Shipped; 8] = [
+pub const SHIPPED: [Shipped; 9] = [
     Shipped {
         spec: "cfdnet",
         file: "weights/cfdnet-small-flyingshapes/student.cfd",
@@ -58,6 +58,11 @@ pub const SHIPPED: [Shipped; 8] = [
         spec: "cfdnet:teacher",
         file: "weights/cfdnet-small-flyingshapes/teacher.cfd",
         what: "CFDNet small teacher (clean FlyingShapes); needs the clean pair",
+    },
+    Shipped {
+        spec: "cfdnet:realistic",
+        file: "weights/cfdnet-small-realistic/student.cfd",
+        what: "CFDNet small student fine-tuned on realistic scenes (photo textures, streets and rooms, camera effects, RAFT-Stereo's augmentation); a checkpoint of a run still training: half the shipped student's error on the real samples, still far behind SGM",
     },
     Shipped {
         spec: "ffa:tiny",
