@@ -18,6 +18,7 @@ pub mod error;
 pub mod log;
 pub mod optim;
 mod parallel;
+pub mod pool;
 pub mod run;
 pub mod validate;
 
