@@ -78,12 +78,13 @@ fn residual_at(t: &[f64], q: &[[f64; LEVELS.len()]], a: f64, levels: &[usize]) -
     r
 }
 
-/// Golden-section minimum of a convex `f` on [lo, hi] (60 steps: 1e-12 of the bracket).
-fn golden(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> (f64, f64) {
+/// Golden-section minimum of a unimodal `f` on [lo, hi] after `steps` steps (each shrinks the
+/// bracket by 0.618: 30 steps to 5e-7 of it, 60 to 3e-13): the bracket's middle and f there.
+pub(crate) fn golden(mut lo: f64, mut hi: f64, steps: usize, f: impl Fn(f64) -> f64) -> (f64, f64) {
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
     let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..60 {
+    for _ in 0..steps {
         if f1 < f2 {
             hi = x2;
             x2 = x1;
@@ -109,7 +110,7 @@ fn airlight_at(b: &Bins, beta: f64, levels: &[usize]) -> (Vec<f64>, f64) {
     let a =
         b.q.iter()
             .map(|q| {
-                let (a, r) = golden(0.0, 1.0, |a| residual_at(&t, q, a, levels));
+                let (a, r) = golden(0.0, 1.0, 60, |a| residual_at(&t, q, a, levels));
                 total += r;
                 a
             })
@@ -148,7 +149,7 @@ pub(crate) fn fit_bins(b: &Bins, levels: &[usize]) -> (f64, Vec<f64>, f64) {
         grid(best.saturating_sub(1)).ln(),
         grid((best + 1).min(GRID - 1)).ln(),
     );
-    let (lb, _) = golden(lo, hi, cost);
+    let (lb, _) = golden(lo, hi, 60, cost);
     let beta = lb.exp().clamp(BETA_RANGE.0, BETA_RANGE.1);
     let (a, r) = airlight_at(b, beta, levels);
     let n = (b.z.len() * levels.len() * b.q.len()) as f64;

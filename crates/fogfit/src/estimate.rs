@@ -375,7 +375,7 @@ fn best_beta(s: &Samples, keep: &[bool], near: Option<f64>) -> f64 {
     const N: usize = GRID;
     let at = |k: usize| grid(k).ln();
     let cost = |lb: f64| airlight_and_residual(s, lb.exp(), keep).1;
-    let (mut a, mut b) = match near {
+    let (a, b) = match near {
         Some(beta) => (beta.ln() - 0.1, beta.ln() + 0.1),
         None => {
             let coarse: Vec<bool> = keep
@@ -390,26 +390,8 @@ fn best_beta(s: &Samples, keep: &[bool], near: Option<f64>) -> f64 {
             (at(best.saturating_sub(1)), at((best + 1).min(N - 1)))
         }
     };
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
-    let (mut f1, mut f2) = (cost(x1), cost(x2));
     // 30 steps shrink the bracket by 0.618³⁰ ≈ 5e-7.
-    for _ in 0..30 {
-        if f1 < f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - g * (b - a);
-            f1 = cost(x1);
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + g * (b - a);
-            f2 = cost(x2);
-        }
-    }
-    ((a + b) / 2.0).exp()
+    crate::envelope::golden(a, b, 30, cost).0.exp()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
