@@ -85,7 +85,7 @@ pub struct Photo {
 }
 
 impl Photo {
-    /// A photo from 8-bit RGB pixels (shrunk to [`MAX_SIDE`] first if larger).
+    /// A photo from 8-bit RGB pixels, at their size (the loader shrinks to [`MAX_SIDE`]).
     pub fn from_rgb8(width: usize, height: usize, rgb: Vec<u8>) -> Photo {
         let mut levels = vec![Level { width, height, rgb }];
         while levels.last().is_some_and(|l| l.width.max(l.height) > 1) {

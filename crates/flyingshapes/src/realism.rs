@@ -289,23 +289,15 @@ fn noise(img: &mut Image, sigma: f64, rng: &mut Rng) {
 
 /// Compresses and decompresses at JPEG quality `q` (8-bit, as a camera's file would be).
 fn jpeg(img: &mut Image, q: u8) {
-    let rgb = if img.channels == 3 {
-        img.clone()
-    } else {
-        img.to_rgb()
-    };
-    let bytes: Vec<u8> = rgb
-        .data
-        .iter()
-        .map(|&v| stereo_io::image::quantize8(v))
-        .collect();
+    let (w, h) = (img.width, img.height);
+    let bytes = img.to_rgb8();
     let mut out = Vec::new();
     let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, q.max(1));
     let ok = image::ImageEncoder::write_image(
         enc,
         &bytes,
-        rgb.width as u32,
-        rgb.height as u32,
+        w as u32,
+        h as u32,
         image::ExtendedColorType::Rgb8,
     )
     .is_ok();
@@ -315,13 +307,7 @@ fn jpeg(img: &mut Image, q: u8) {
         return;
     }
     if let Ok(d) = image::load_from_memory_with_format(&out, image::ImageFormat::Jpeg) {
-        let d = d.to_rgb8();
-        *img = Image::from_vec(
-            rgb.width,
-            rgb.height,
-            3,
-            d.as_raw().iter().map(|&v| f32::from(v) / 255.0).collect(),
-        );
+        *img = Image::from_rgb8(w, h, d.to_rgb8().as_raw());
     }
 }
 

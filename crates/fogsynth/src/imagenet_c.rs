@@ -231,23 +231,8 @@ pub fn fog_image(
     severity: u32,
     seed: u64,
 ) -> Result<stereo_io::Image, ImagenetCError> {
-    let rgb = if img.channels == 3 {
-        img.clone()
-    } else {
-        img.to_rgb()
-    };
-    let bytes: Vec<u8> = rgb
-        .data
-        .iter()
-        .map(|&v| stereo_io::image::quantize8(v))
-        .collect();
-    let out = fog_rgb8(&bytes, rgb.width, rgb.height, severity, seed)?;
-    Ok(stereo_io::Image::from_vec(
-        rgb.width,
-        rgb.height,
-        3,
-        out.into_iter().map(|v| f32::from(v) / 255.0).collect(),
-    ))
+    let out = fog_rgb8(&img.to_rgb8(), img.width, img.height, severity, seed)?;
+    Ok(stereo_io::Image::from_rgb8(img.width, img.height, &out))
 }
 
 #[cfg(test)]

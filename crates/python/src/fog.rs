@@ -541,17 +541,10 @@ pub fn imagenet_c_fog<'py>(
         )));
     }
     view.ensure_fits("image")?;
-    let (w, h, c) = (view.width, view.height, view.channels);
+    let (w, h) = (view.width, view.height);
     let img = view.image("image")?;
-    let out = py.detach(move || {
-        let rgb = if c == 3 { img } else { img.to_rgb() };
-        let bytes: Vec<u8> = rgb
-            .data
-            .iter()
-            .map(|&v| stereo_io::image::quantize8(v))
-            .collect();
-        fogsynth::imagenet_c::fog_rgb8(&bytes, w, h, severity, seed)
-    });
+    let out =
+        py.detach(move || fogsynth::imagenet_c::fog_rgb8(&img.to_rgb8(), w, h, severity, seed));
     let out = out.map_err(|e| PyValueError::new_err(e.to_string()))?;
     arrays::pixels_out(py, (OutPixels::U8(out), [h, w, 3]), false)
 }

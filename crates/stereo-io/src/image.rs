@@ -102,6 +102,25 @@ impl Image {
             .collect()
     }
 
+    /// The picture as 8-bit RGB bytes, interleaved ([`quantize8`]; grey is replicated), as an
+    /// 8-bit encoder or an 8-bit algorithm takes it.
+    pub fn to_rgb8(&self) -> Vec<u8> {
+        if self.channels == 3 {
+            return self.data.iter().map(|&v| quantize8(v)).collect();
+        }
+        self.data.iter().flat_map(|&v| [quantize8(v); 3]).collect()
+    }
+
+    /// An RGB image from 8-bit interleaved bytes (`v / 255`, as the decoders convert).
+    pub fn from_rgb8(width: usize, height: usize, rgb: &[u8]) -> Image {
+        Image::from_vec(
+            width,
+            height,
+            3,
+            rgb.iter().map(|&v| f32::from(v) / 255.0).collect(),
+        )
+    }
+
     /// The same picture with three channels (grey is replicated).
     pub fn to_rgb(&self) -> Image {
         if self.channels == 3 {
@@ -555,6 +574,14 @@ mod tests {
             let e = decode_image(p, &bytes[..keep]).unwrap_err().to_string();
             assert!(e.contains("cut.jpg") && e.contains("truncated JPEG"), "{e}");
         }
+    }
+
+    #[test]
+    fn rgb8_bytes_quantise_replicate_grey_and_come_back() {
+        let grey = Image::from_vec(2, 1, 1, vec![0.0, 0.5]);
+        assert_eq!(grey.to_rgb8(), vec![0, 0, 0, 128, 128, 128]);
+        let back = Image::from_rgb8(2, 1, &grey.to_rgb8());
+        assert_eq!((back.channels, back.data[3]), (3, 128.0 / 255.0));
     }
 
     #[test]

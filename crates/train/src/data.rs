@@ -12,6 +12,7 @@ pub(crate) use crate::pool::{Pool, data_err};
 use burn::prelude::*;
 use fogsynth::{FogPlan, FogSpec};
 use rayon::prelude::*;
+use stereo_io::Image;
 use stereo_io::seed::{Rng, sample_seed};
 
 /// A batch on the host: images `[B, 3, H, W]` in 0…255 (8-bit values), disparity and mask
@@ -264,12 +265,17 @@ impl Sampler {
             let t = truth.as_ref().map(|(t, _): &(Vec<f32>, [f32; 3])| {
                 imgproc::resize_bilinear(t, l.width, l.height, 1, size.0, size.1)
             });
+            let scale = |img: &Image| crate::augment::scale_image(img, size);
+            // Without fog the foggy views are the clean ones: resampled once.
+            let foggy = (!std::ptr::eq(fl, l)).then(|| [fl, fr].map(scale));
             scaled = (
-                [l, r, fl, fr].map(|img| crate::augment::scale_image(img, size)),
+                [l, r].map(scale),
+                foggy,
                 crate::augment::scale_disparity(&item.disp_left, size),
             );
-            let [a, b, c, d] = &scaled.0;
-            ([a, b, c, d], &scaled.1, t, size.0)
+            let [a, b] = &scaled.0;
+            let [c, d] = scaled.1.as_ref().unwrap_or(&scaled.0);
+            ([a, b, c, d], &scaled.2, t, size.0)
         } else {
             let t = truth.as_ref().map(|(t, _)| t.clone());
             ([l, r, fl, fr], &item.disp_left, t, l.width)
