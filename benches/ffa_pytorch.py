@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Times the official FFA-Net (PyTorch, CPU), for `fogbench bench-dehaze --pytorch`.
+"""Times the official FFA-Net (PyTorch, CPU), for `fogbench speed dehaze --pytorch`.
 
 The network is imported unchanged from a checkout of zhilin007/FFA-Net (--ffa-dir,
 net/models/FFA.py); it is not part of fogbench. Random initialisation under

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Times the official RAFT-Stereo (PyTorch, CPU), for `fogbench bench-net` and
-`fogbench bench-cfdnet`.
+"""Times the official RAFT-Stereo (PyTorch, CPU), for `fogbench speed net` and
+`fogbench speed cfdnet`.
 
 The network code is imported from a checkout of princeton-vl/RAFT-Stereo (--raft-dir); it is
 not part of fogbench. Inference follows its demo.py: a state dict in DataParallel format,

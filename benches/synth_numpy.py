@@ -1,5 +1,5 @@
 """The per-image numpy + OpenCV script researchers run today, timed the same way as
-`fogbench bench-synth`: read a stereo pair and its disparities, fog both views with
+`fogbench speed synth`: read a stereo pair and its disparities, fog both views with
 T = exp(−β·f·B/d), write both as PNG. Prints median seconds per pair for each stage.
 
 usage: synth_numpy.py LEFT RIGHT DISP_LEFT DISP_RIGHT|- FOCAL BASELINE REPS"""

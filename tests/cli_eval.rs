@@ -267,3 +267,66 @@ fn viz_draws_the_devkit_colour_maps() {
     let e = fails(&["viz", "disparity", s(&out), s(&out)]);
     assert!(e.contains("refusing to overwrite"), "{e}");
 }
+
+#[test]
+fn dehaze_protocol_honours_format_and_json_to_standard_output() {
+    // Dehazed left views (the dark-channel prior) of a small dataset, scored against it.
+    let dir = tempfile::tempdir().unwrap();
+    let (fs, dd) = (dir.path().join("fs"), dir.path().join("dcp"));
+    generate_flyingshapes(&fs, 2, "64x48", 3);
+    ok(&["dehaze", "--root", s(&fs), "--out", s(&dd)]);
+    let eval = |extra: &[&str]| {
+        let out = std::process::Command::new(bin())
+            .current_dir(dir.path())
+            .args([
+                "eval",
+                "--protocol",
+                "dehaze",
+                "--pred",
+                s(&dd),
+                "--root",
+                s(&fs),
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        stdout(&succeeded(out, "eval --protocol dehaze", extra))
+    };
+    // `--json -` is the report on standard output, alone, and no file named `-`.
+    let text = eval(&["--json", "-"]);
+    let v: serde_json::Value = serde_json::from_str(&text).expect(&text);
+    assert_eq!(v["protocol"], "dehaze", "{v}");
+    assert_eq!(v["samples"], 2, "{v}");
+    assert!(v["psnr"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(
+        !dir.path().join("-").exists(),
+        "--json - wrote a file named -"
+    );
+    // --format picks the summary table's form, with the same numbers.
+    let md = eval(&[]);
+    assert!(md.starts_with("| samples | PSNR (dB) ↑ | SSIM ↑ |"), "{md}");
+    let csv = eval(&["--format", "csv"]);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "samples,psnr,ssim", "{csv}");
+    let row: Vec<&str> = lines[1].split(',').collect();
+    assert_eq!(row[0], "2");
+    assert!(
+        md.contains(&format!("| 2 | {} | {} |", row[1], row[2])),
+        "{md} vs {csv}"
+    );
+    let latex = eval(&["--format", "latex"]);
+    assert!(latex.starts_with("\\begin{tabular}{ccc}"), "{latex}");
+    // A format no table has is refused by name.
+    let e = fails(&[
+        "eval",
+        "--protocol",
+        "dehaze",
+        "--pred",
+        s(&dd),
+        "--root",
+        s(&fs),
+        "--format",
+        "html",
+    ]);
+    assert!(e.contains("html") && e.contains("md"), "{e}");
+}

@@ -562,7 +562,8 @@ fn flags_and_configs_share_one_fog_front_end() {
 fn bench_synth_times_fog_as_a_whole_process() {
     // The per-pair table has a whole-process column filled by running this binary's `fog`.
     let out = common::ok(&[
-        "bench-synth",
+        "speed",
+        "synth",
         "--reps",
         "1",
         "--folder-size",

@@ -1,9 +1,10 @@
-//! `fogbench bench-cfdnet`: inference and one training step of the CFDNet / RAFT-Stereo
+//! `fogbench speed cfdnet`: inference and one training step of the CFDNet / RAFT-Stereo
 //! presets at fixed sizes with random weights, peak memory included, next to the official
 //! PyTorch RAFT-Stereo at the same configuration and thread count (`--pytorch`). Each
 //! measurement runs in a fresh process (this command's hidden child mode). The measurements
 //! are `speed::bench_cfdnet`.
 
+use super::speed::{SizeOrder, child_command, child_mode, parse_size};
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -11,12 +12,12 @@ use std::path::PathBuf;
 pub struct Args {
     #[arg(long, value_delimiter = ',', default_values_t = speed::bench_cfdnet::DEFAULT_PRESETS.map(String::from))]
     pub preset: Vec<String>,
-    /// Inference input HxW (batch 1).
-    #[arg(long, default_value = "256x512", value_parser = parse_hw)]
-    pub infer_size: (usize, usize),
-    /// Training crop HxW.
-    #[arg(long, default_value = "128x256", value_parser = parse_hw)]
-    pub train_size: (usize, usize),
+    /// Inference input WxH (batch 1; default 512x256).
+    #[arg(long, value_name = "WxH")]
+    pub infer_size: Option<String>,
+    /// Training crop WxH (default 256x128).
+    #[arg(long, value_name = "WxH")]
+    pub train_size: Option<String>,
     #[arg(long, default_value_t = 2)]
     pub batch: usize,
     #[arg(long, default_value_t = 12)]
@@ -34,21 +35,15 @@ pub struct Args {
     pub child: Option<String>,
 }
 
-fn parse_hw(s: &str) -> Result<(usize, usize), String> {
-    let (h, w) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("{s:?} must be HxW"))?;
-    Ok((
-        h.parse().map_err(|_| format!("bad height in {s:?}"))?,
-        w.parse().map_err(|_| format!("bad width in {s:?}"))?,
-    ))
-}
-
-pub fn run(a: Args) -> anyhow::Result<()> {
+pub fn run(a: Args, order: SizeOrder) -> anyhow::Result<()> {
+    let size = |flag, s: &Option<String>, default| match s {
+        Some(s) => parse_size(flag, s, order, 0),
+        None => Ok(default),
+    };
     let o = speed::bench_cfdnet::Options {
         presets: a.preset,
-        infer_size: a.infer_size,
-        train_size: a.train_size,
+        infer_size: size("--infer-size", &a.infer_size, (256, 512))?,
+        train_size: size("--train-size", &a.train_size, (128, 256))?,
         batch: a.batch,
         iters: a.iters,
         reps: a.reps,
@@ -57,12 +52,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             python: a.python,
         }),
     };
-    if let Some(spec) = &a.child {
-        let t = speed::bench_cfdnet::child(&o, spec)?;
-        println!("{}", serde_json::to_string(&t)?);
-        return Ok(());
+    let child = |spec: &str| -> anyhow::Result<String> {
+        Ok(serde_json::to_string(&speed::bench_cfdnet::child(
+            &o, spec,
+        )?)?)
+    };
+    if let Some(done) = child_mode(a.child.as_deref(), child) {
+        return done;
     }
-    let child = super::child_command("bench-cfdnet")?;
+    let child = child_command("cfdnet")?;
     let table = speed::bench_cfdnet::run(&assets::base()?, &o, &child)?;
     println!("{}", table.caption);
     print!("{}", table.markdown());

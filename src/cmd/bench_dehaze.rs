@@ -1,4 +1,4 @@
-//! `fogbench bench-dehaze`: FFA-Net (or AOD-Net) inference and a training step with random
+//! `fogbench speed dehaze`: FFA-Net (or AOD-Net) inference and a training step with random
 //! weights, next to the official FFA-Net PyTorch code with --pytorch (same size, batch and
 //! threads; the ratio is fogbench's time over PyTorch's). The measurements are
 //! `speed::bench_dehaze`.
@@ -13,8 +13,8 @@ pub struct Args {
     pub preset: String,
     #[arg(long)]
     pub blocks: Option<usize>,
-    /// HxW of the input.
-    #[arg(long, default_value = "256x256")]
+    /// WxH of the input.
+    #[arg(long, default_value = "256x256", value_name = "WxH")]
     pub size: String,
     /// Batch of the training step (inference runs one image).
     #[arg(long, default_value_t = 2)]
@@ -29,8 +29,8 @@ pub struct Args {
     pub ffa_dir: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> anyhow::Result<()> {
-    let size = super::parse_hw_bounded("--size", &a.size)?;
+pub fn run(a: Args, order: super::speed::SizeOrder) -> anyhow::Result<()> {
+    let size = super::speed::parse_size("--size", &a.size, order, 1)?;
     let o = speed::bench_dehaze::Options {
         preset: a.preset,
         blocks: a.blocks,

@@ -1,4 +1,4 @@
-//! `fogbench bench-eval`: scoring speed on one KITTI frame and a 200-frame folder, next to the
+//! `fogbench speed eval`: scoring speed on one KITTI frame and a 200-frame folder, next to the
 //! numpy reference (`benches/eval_numpy.py`) on the same frame in the same invocation. The
 //! measurements are `speed::bench_eval`.
 

@@ -1,11 +1,11 @@
-//! `fogbench bench-net`: a network's inference time and peak memory on real pairs at the
+//! `fogbench speed net`: a network's inference time and peak memory on real pairs at the
 //! sizes of the RAFT-Stereo paper, next to the official PyTorch code with the same weights and
 //! threads. Each measurement runs in a fresh process (this command's hidden child mode). The
 //! pairs and measurements are `speed::bench_net`.
 
 use anyhow::Context;
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Parser, Debug)]
 pub struct Args {
@@ -30,9 +30,10 @@ pub struct Args {
     /// The .pth the PyTorch run loads (default: the path in --model).
     #[arg(long)]
     pub pytorch_weights: Option<PathBuf>,
-    /// Internal: measure one configuration in this process and print JSON.
+    /// Internal: measure one configuration on the pair LEFT,RIGHT in this process and print
+    /// JSON.
     #[arg(long, hide = true)]
-    pub child: bool,
+    pub child: Option<String>,
     /// Internal: where the child writes its disparity.
     #[arg(long, hide = true)]
     pub child_out: Option<PathBuf>,
@@ -47,16 +48,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             Ok((PathBuf::from(l), PathBuf::from(r)))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    // The child finds the samples only when given no pair: unpacking the embedded files
-    // would count in its peak memory.
-    if a.child {
-        let (l, r) = match pairs.first() {
-            Some(p) => p.clone(),
-            None => speed::bench_net::default_pairs(&assets::base()?).remove(0),
-        };
-        let t = speed::bench_net::child(&a.model, (&l, &r), a.reps, a.child_out.as_deref())?;
-        println!("{}", serde_json::to_string(&t)?);
-        return Ok(());
+    let child = |spec: &str| -> anyhow::Result<String> {
+        let (l, r) = spec.split_once(',').context("--child takes LEFT,RIGHT")?;
+        let t = speed::bench_net::child(
+            &a.model,
+            (Path::new(l), Path::new(r)),
+            a.reps,
+            a.child_out.as_deref(),
+        )?;
+        Ok(serde_json::to_string(&t)?)
+    };
+    if let Some(done) = super::speed::child_mode(a.child.as_deref(), child) {
+        return done;
     }
     let o = speed::bench_net::Options {
         model: a.model,
@@ -69,7 +72,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             weights: a.pytorch_weights,
         }),
     };
-    let child = super::child_command("bench-net")?;
+    let child = super::speed::child_command("net")?;
     let table = speed::bench_net::run(&assets::base()?, &o, &child)?;
     println!("{}", table.caption);
     print!("{}", table.markdown());

@@ -1,4 +1,4 @@
-//! `fogbench bench-sgm`: SGM and block matching next to OpenCV StereoSGBM on the real samples,
+//! `fogbench speed sgm`: SGM and block matching next to OpenCV StereoSGBM on the real samples,
 //! clean and fogged: time, cost cells per second, bad-3 (D1 on KITTI), and the memory of one
 //! prediction in a fresh process (this command's hidden child mode). The cases, measurements
 //! and scoring are `speed::bench_sgm`.
@@ -24,18 +24,21 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    if let Some(spec) = &a.child {
+    let child = |spec: &str| -> anyhow::Result<String> {
         let model = a.model.first().ok_or_else(|| anyhow::anyhow!("--model"))?;
-        let mem = speed::bench_sgm::child(model, spec)?;
-        println!("{}", serde_json::to_string(&mem)?);
-        return Ok(());
+        Ok(serde_json::to_string(&speed::bench_sgm::child(
+            model, spec,
+        )?)?)
+    };
+    if let Some(done) = super::speed::child_mode(a.child.as_deref(), child) {
+        return done;
     }
     let o = speed::bench_sgm::Options {
         reps: a.reps,
         models: a.model,
         opencv: (!a.no_opencv).then_some(a.python),
     };
-    let child = super::child_command("bench-sgm")?;
+    let child = super::speed::child_command("sgm")?;
     let report = speed::bench_sgm::run(&assets::base()?, &o, &child)?;
     super::print_report(&report);
     Ok(())

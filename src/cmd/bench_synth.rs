@@ -1,4 +1,4 @@
-//! `fogbench bench-synth`: fog synthesis speed per stage and per folder, next to the
+//! `fogbench speed synth`: fog synthesis speed per stage and per folder, next to the
 //! numpy + OpenCV script (`benches/synth_numpy.py`) run in the same invocation. The cases and
 //! measurements are `speed::bench_synth`.
 

@@ -1,4 +1,4 @@
-//! Dataset selection shared by every command that takes `--root`.
+//! Dataset selection shared by every command that takes `--root` (and `info ROOT`).
 
 use clap::Args;
 use std::path::PathBuf;
@@ -36,6 +36,8 @@ fn parse_sf_baseline(s: &str) -> Result<SceneFlowBaseline, String> {
     }
 }
 
+// Not nested (no `#[command(flatten)]` inside): clap gives a struct with a flattened field an
+// empty argument group, so an `Option<DatasetArgs>` (predict, eval, dehaze) would never be set.
 impl DatasetArgs {
     pub fn open(&self) -> anyhow::Result<Dataset> {
         let opts = LayoutOptions {

@@ -7,7 +7,6 @@ use anyhow::Context;
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use stereo_io::Image;
-use stereo_io::layout::{self, LayoutKind, LayoutOptions};
 use stereo_io::provenance::{self, Ledger, Status};
 
 #[derive(Parser, Debug)]
@@ -18,11 +17,9 @@ pub struct Args {
     /// Where the dehazed image goes (one-image mode).
     #[arg(required_unless_present = "root")]
     pub output: Option<PathBuf>,
-    /// A dataset whose left views to dehaze (with --out).
-    #[arg(long, requires = "out")]
-    pub root: Option<PathBuf>,
-    #[arg(long, value_parser = LayoutKind::parse)]
-    pub layout: Option<LayoutKind>,
+    /// A dataset whose left views to dehaze (--root, with --out).
+    #[command(flatten)]
+    pub data: Option<super::dataset::DatasetArgs>,
     /// With --root: the folder that receives `<sample id>.png`.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -73,7 +70,13 @@ impl Method {
     }
 }
 
-fn dataset(a: &Args, root: &Path, out: &Path, m: &Method) -> anyhow::Result<()> {
+fn dataset(
+    a: &Args,
+    data: &super::dataset::DatasetArgs,
+    out: &Path,
+    m: &Method,
+) -> anyhow::Result<()> {
+    let root = &data.root;
     anyhow::ensure!(a.transmission.is_none(), "--transmission is for one image");
     anyhow::ensure!(
         !stereo_io::atomic::is_within(out, root),
@@ -81,7 +84,7 @@ fn dataset(a: &Args, root: &Path, out: &Path, m: &Method) -> anyhow::Result<()> 
         out.display(),
         root.display()
     );
-    let ds = layout::discover(root, a.layout, &LayoutOptions::default())?;
+    let ds = data.open()?;
     anyhow::ensure!(
         !ds.samples.is_empty(),
         "{} holds no samples",
@@ -127,9 +130,13 @@ fn dataset(a: &Args, root: &Path, out: &Path, m: &Method) -> anyhow::Result<()> 
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        a.data.is_none() || a.out.is_some(),
+        "--root needs --out DIR: the folder that receives <sample id>.png"
+    );
     let m = Method::open(&a.model)?;
-    if let (Some(root), Some(out)) = (&a.root, &a.out) {
-        return dataset(&a, root, out, &m);
+    if let (Some(data), Some(out)) = (&a.data, &a.out) {
+        return dataset(&a, data, out, &m);
     }
     let (Some(input), Some(output)) = (&a.input, &a.output) else {
         anyhow::bail!("give IN OUT, or --root DATASET --out DIR");

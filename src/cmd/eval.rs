@@ -1,11 +1,12 @@
 //! `fogbench eval`: score predictions under a devkit's protocol.
 
+use super::TableFormat;
+use super::dataset::DatasetArgs;
 use anyhow::Context;
 use clap::Parser;
-use metrics::load::{PRED_EXTS, find_prediction, from_dataset, from_files, prediction_pattern};
+use metrics::load::{GroundTruth, LoadOptions};
 use metrics::{Protocol, evaluate};
 use std::path::{Path, PathBuf};
-use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
 use stereo_io::{Calibration, DispFormat};
 
 #[derive(Parser, Debug)]
@@ -17,13 +18,9 @@ pub struct Args {
     /// Ground-truth file or folder (instead of --root).
     #[arg(long, conflicts_with = "root")]
     pub gt: Option<PathBuf>,
-    /// Dataset root: GT, masks, obj_map and calibration come from its layout.
-    #[arg(long)]
-    pub root: Option<PathBuf>,
-    #[arg(long, value_parser = LayoutKind::parse)]
-    pub layout: Option<LayoutKind>,
-    #[arg(long)]
-    pub split: Option<String>,
+    /// The dataset (--root): GT, masks, obj_map and calibration come from its layout.
+    #[command(flatten)]
+    pub data: Option<DatasetArgs>,
     /// sceneflow, dssmd, dssmd-kitti, kitti2015, kitti2015-matlab, kitti2012, middlebury, eth3d,
     /// raft-stereo[:kitti|things|middlebury|eth3d], pixelaccurate[-binned[-anchor]], depth, all
     /// (default: the dataset's, else all); `dehaze`: PSNR and SSIM of dehazed left views
@@ -49,37 +46,12 @@ pub struct Args {
     /// Write one row per sample to FILE.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Summary table format: md, csv, latex.
-    #[arg(long, default_value = "md")]
-    pub format: String,
+    /// Summary table format.
+    #[arg(long, value_enum, default_value_t = TableFormat::Md)]
+    pub format: TableFormat,
     /// Skip samples without a prediction instead of failing.
     #[arg(long)]
     pub allow_missing: bool,
-}
-
-fn stem_id(root: &Path, p: &Path) -> String {
-    let rel = p.strip_prefix(root).unwrap_or(p).with_extension("");
-    rel.components()
-        .map(|c| c.as_os_str().to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join("/")
-}
-
-fn files_in(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            files_in(&p, out);
-        } else if p
-            .extension()
-            .is_some_and(|e| PRED_EXTS.contains(&e.to_string_lossy().as_ref()))
-        {
-            out.push(p);
-        }
-    }
 }
 
 /// The report files may not land on anything eval reads: a prediction, a GT file, anything in
@@ -101,7 +73,7 @@ fn check_outputs(a: &Args) -> anyhow::Result<()> {
         for (what, input) in [
             ("--pred", Some(&a.pred)),
             ("--gt", a.gt.as_ref()),
-            ("--root", a.root.as_ref()),
+            ("--root", a.data.as_ref().map(|d| &d.root)),
         ] {
             let Some(input) = input else { continue };
             let inside = if input.is_dir() {
@@ -121,10 +93,6 @@ fn check_outputs(a: &Args) -> anyhow::Result<()> {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        ["md", "csv", "latex"].contains(&a.format.as_str()),
-        "--format must be md, csv or latex"
-    );
     check_outputs(&a)?;
     if a.protocol.as_deref() == Some("dehaze") {
         return super::eval_quality::run(&a);
@@ -140,13 +108,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         _ => None,
     };
-    let missing_ok = a.allow_missing;
-    let pb;
-    let report = if let Some(root) = &a.root {
-        let mut ds = layout::discover(root, a.layout, &LayoutOptions::default())?;
-        if let Some(s) = &a.split {
-            split::apply(&mut ds, s)?;
-        }
+    let opts = LoadOptions {
+        pred_format: a.pred_format,
+        gt_format: a.gt_format,
+        calib,
+        allow_missing: a.allow_missing,
+    };
+    let ds;
+    let (gt, protocol) = if let Some(data) = &a.data {
+        ds = data.open()?;
         let protocol_name = a
             .protocol
             .clone()
@@ -158,70 +128,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "--pred {} must be a folder when --root is given",
             a.pred.display()
         );
-        let ids: Vec<String> = ds.samples.iter().map(|s| s.id.clone()).collect();
-        let by_id: std::collections::HashMap<&str, &stereo_io::Sample> =
-            ds.samples.iter().map(|s| (s.id.as_str(), s)).collect();
-        pb = super::progress::bar(ids.len() as u64, "eval");
-        let load = |id: &str| -> metrics::Result<Option<metrics::EvalSample>> {
-            let s = by_id[id];
-            match find_prediction(&a.pred, id)? {
-                Some(p) => from_dataset(s, &p, a.pred_format, calib.as_ref()).map(Some),
-                None if missing_ok => Ok(None),
-                None => Err(metrics::MetricsError::MissingPrediction {
-                    id: id.to_string(),
-                    looked: prediction_pattern(&a.pred, id),
-                }),
-            }
-        };
-        evaluate(&protocol, &ids, &load, &|| pb.inc(1))?
+        (GroundTruth::dataset(&ds), protocol)
     } else {
         let gt =
             a.gt.as_ref()
                 .context("give --gt FILE|DIR or --root DATASET")?;
         let protocol = Protocol::parse(a.protocol.as_deref().unwrap_or("all"), None)?;
-        if gt.is_file() {
-            anyhow::ensure!(
-                a.pred.is_file(),
-                "--gt is a file, so --pred must be a file too"
-            );
-            let id = gt
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let load = |_: &str| {
-                from_files(&id, &a.pred, gt, a.pred_format, a.gt_format, calib.as_ref()).map(Some)
-            };
-            pb = super::progress::bar(1, "eval");
-            evaluate(&protocol, std::slice::from_ref(&id), &load, &|| pb.inc(1))?
-        } else {
-            let mut files = Vec::new();
-            files_in(gt, &mut files);
-            anyhow::ensure!(
-                !files.is_empty(),
-                "{}: no ground-truth files ({})",
-                gt.display(),
-                PRED_EXTS.join(", ")
-            );
-            let ids: Vec<String> = files.iter().map(|p| stem_id(gt, p)).collect();
-            let map: std::collections::HashMap<String, PathBuf> =
-                ids.iter().cloned().zip(files).collect();
-            pb = super::progress::bar(ids.len() as u64, "eval");
-            let load = |id: &str| -> metrics::Result<Option<metrics::EvalSample>> {
-                match find_prediction(&a.pred, id)? {
-                    Some(p) => {
-                        from_files(id, &p, &map[id], a.pred_format, a.gt_format, calib.as_ref())
-                            .map(Some)
-                    }
-                    None if missing_ok => Ok(None),
-                    None => Err(metrics::MetricsError::MissingPrediction {
-                        id: id.to_string(),
-                        looked: prediction_pattern(&a.pred, id),
-                    }),
-                }
-            };
-            evaluate(&protocol, &ids, &load, &|| pb.inc(1))?
-        }
+        let gt = GroundTruth::path(gt)?;
+        anyhow::ensure!(
+            !gt.is_file() || a.pred.is_file(),
+            "--gt is a file, so --pred must be a file too"
+        );
+        (gt, protocol)
     };
+    let pb = super::progress::bar(gt.ids().len() as u64, "eval");
+    let load = |id: &str| gt.load(&a.pred, id, &opts);
+    let report = evaluate(&protocol, gt.ids(), &load, &|| pb.inc(1))?;
     pb.finish_and_clear();
     if let Some(j) = &a.json {
         let text = serde_json::to_string_pretty(&report.to_json())?;
@@ -246,7 +168,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 format!(", {} missing", report.missing.len())
             }
         );
-        print!("{}", report.summary_table(&a.format));
+        print!("{}", report.summary_table(a.format.name()));
     }
     Ok(())
 }

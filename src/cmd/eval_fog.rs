@@ -12,9 +12,13 @@ use std::path::Path;
 use stereo_io::fog_estimate;
 
 pub fn run(a: &Args) -> anyhow::Result<()> {
-    let root = a.root.as_ref().context(
-        "--protocol fog needs --root: the output of `fogbench synth --write-transmission`",
-    )?;
+    let root = &a
+        .data
+        .as_ref()
+        .context(
+            "--protocol fog needs --root: the output of `fogbench synth --write-transmission`",
+        )?
+        .root;
     let rows = manifest::read_all(root)?;
     anyhow::ensure!(
         !rows.is_empty(),
@@ -121,12 +125,32 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         }
         None => {}
     }
-    println!(
-        "| samples | transmission MAE ↓ | transmission RMSE ↓ | airlight error ↓ |\n|---:|---:|---:|---:|"
-    );
-    println!(
-        "| {} | {:.4} | {:.4} | {:.4} |",
-        m.samples, m.transmission_mae, m.transmission_rmse, m.airlight
-    );
+    let vals = [
+        m.samples.to_string(),
+        format!("{:.4}", m.transmission_mae),
+        format!("{:.4}", m.transmission_rmse),
+        format!("{:.4}", m.airlight),
+    ];
+    match a.format {
+        super::TableFormat::Md => {
+            println!(
+                "| samples | transmission MAE ↓ | transmission RMSE ↓ | airlight error ↓ |\n|---:|---:|---:|---:|"
+            );
+            println!("| {} | {} | {} | {} |", vals[0], vals[1], vals[2], vals[3]);
+        }
+        f => print!(
+            "{}",
+            metrics::report::summary_table(
+                f.name(),
+                &[
+                    "samples",
+                    "transmission_mae",
+                    "transmission_rmse",
+                    "airlight_error"
+                ],
+                &vals
+            )
+        ),
+    }
     Ok(())
 }

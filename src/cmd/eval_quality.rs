@@ -3,19 +3,17 @@
 //! the clean left views of a dataset, per sample and their means.
 
 use super::eval::Args;
-use stereo_io::layout::{self, LayoutOptions, split};
+use metrics::quality::QualityMeans;
 
 pub fn run(a: &Args) -> anyhow::Result<()> {
-    let root = a
-        .root
+    let data = a
+        .data
         .as_ref()
         .ok_or_else(|| anyhow::anyhow!("--protocol dehaze needs --root: the clean dataset"))?;
-    let mut ds = layout::discover(root, a.layout, &LayoutOptions::default())?;
-    if let Some(s) = &a.split {
-        split::apply(&mut ds, s)?;
-    }
+    let ds = data.open()?;
     let cov = metrics::quality::Covariance::default();
     let mut rows = vec![];
+    let mut means = QualityMeans::default();
     for s in &ds.samples {
         let p = a.pred.join(format!("{}.png", s.id));
         if !p.is_file() {
@@ -32,21 +30,13 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
         let ssim = metrics::quality::ssim(&img, &clean, cov)
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+        means.add(psnr, ssim);
         rows.push((s.id.clone(), psnr, ssim));
     }
-    anyhow::ensure!(
-        !rows.is_empty(),
-        "nothing to evaluate in {}",
-        a.pred.display()
-    );
-    let n = rows.len() as f64;
     // PSNR is averaged per image, as dehazing papers report it.
-    let psnr = rows
-        .iter()
-        .map(|r| r.1.min(metrics::quality::PSNR_CAP))
-        .sum::<f64>()
-        / n;
-    let ssim = rows.iter().map(|r| r.2).sum::<f64>() / n;
+    let Some((psnr, ssim)) = means.means() else {
+        anyhow::bail!("nothing to evaluate in {}", a.pred.display());
+    };
     if let Some(csv) = &a.csv {
         let mut text = String::from("id,psnr,ssim\n");
         for (id, p, s) in &rows {
@@ -54,14 +44,38 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         }
         stereo_io::atomic::write_bytes_atomic(csv, text.as_bytes())?;
     }
-    if let Some(json) = &a.json {
-        let j = format!(
-            "{{\"protocol\": \"dehaze\", \"samples\": {}, \"psnr\": {psnr}, \"ssim\": {ssim}}}\n",
-            rows.len()
-        );
-        stereo_io::atomic::write_bytes_atomic(json, j.as_bytes())?;
+    let json = serde_json::json!({
+        "protocol": "dehaze",
+        "samples": means.samples(),
+        "psnr": psnr,
+        "ssim": ssim,
+    });
+    // `--json -` is the report on standard output, alone (as for every protocol).
+    match a.json.as_deref() {
+        Some(p) if p.as_os_str() == "-" => {
+            println!("{}", serde_json::to_string_pretty(&json)?);
+            return Ok(());
+        }
+        Some(p) => {
+            let text = serde_json::to_string_pretty(&json)? + "\n";
+            stereo_io::atomic::write_bytes_atomic(p, text.as_bytes())?;
+        }
+        None => {}
     }
-    println!("| samples | PSNR (dB) ↑ | SSIM ↑ |\n|---:|---:|---:|");
-    println!("| {} | {psnr:.3} | {ssim:.4} |", rows.len());
+    let vals = [
+        means.samples().to_string(),
+        format!("{psnr:.3}"),
+        format!("{ssim:.4}"),
+    ];
+    match a.format {
+        super::TableFormat::Md => {
+            println!("| samples | PSNR (dB) ↑ | SSIM ↑ |\n|---:|---:|---:|");
+            println!("| {} | {} | {} |", vals[0], vals[1], vals[2]);
+        }
+        f => print!(
+            "{}",
+            metrics::report::summary_table(f.name(), &["samples", "psnr", "ssim"], &vals)
+        ),
+    }
     Ok(())
 }

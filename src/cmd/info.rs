@@ -2,41 +2,24 @@
 
 use anyhow::Context;
 use clap::Parser;
-use std::path::PathBuf;
-use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
 
+// The dataset's root is positional here (`fogbench info ROOT`), the rest as every command that
+// takes `--root` has it.
 #[derive(Parser, Debug)]
+#[command(mut_arg("root", |a| a.long(None)))]
 pub struct Args {
-    /// Dataset root folder.
-    pub root: PathBuf,
-    /// Layout name (default: detected). One of: sceneflow, sceneflow-flat, kitti2012,
-    /// kitti2015, middlebury2014, middlebury2006, eth3d, pixelaccurate, flyingshapes,
-    /// drivingstereo, drivingstereo-weather.
-    #[arg(long, value_parser = LayoutKind::parse)]
-    pub layout: Option<LayoutKind>,
-    /// Restrict to a split (a file of ids or paths, or sceneflow-test, weather:fog45 or weather:foggy, first:N).
-    #[arg(long)]
-    pub split: Option<String>,
-    /// SceneFlow pass: clean or final.
-    #[arg(long)]
-    pub pass: Option<String>,
+    #[command(flatten)]
+    pub data: super::dataset::DatasetArgs,
     /// Print JSON (keys: layout, samples, width, height, disp_min, disp_max, valid_fraction, …).
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let opts = LayoutOptions {
-        pass: a.pass.clone(),
-        ..Default::default()
-    };
-    let mut ds = layout::discover(&a.root, a.layout, &opts)?;
-    if let Some(s) = &a.split {
-        split::apply(&mut ds, s)?;
-    }
+    let ds = a.data.open()?;
     let pb = super::progress::bar(ds.samples.len() as u64, "info");
     let info = stereo_io::info::summarize(&ds, &|| pb.inc(1))
-        .with_context(|| format!("reading {}", a.root.display()))?;
+        .with_context(|| format!("reading {}", a.data.root.display()))?;
     pb.finish_and_clear();
     if a.json {
         println!("{}", serde_json::to_string_pretty(&info)?);

@@ -24,24 +24,27 @@ mod info;
 mod models;
 mod predict;
 mod progress;
+mod speed;
 mod synth;
 mod train;
 mod viz;
 
 use clap::{Parser, Subcommand};
 
-/// fogbench — physically based fog for stereo datasets, exact devkit metrics, and foggy-stereo
-/// networks (CFDNet) with reproducible benchmark tables.
-///
-/// Start with `fogbench demo`, or generate a dataset with nothing downloaded:
-///   fogbench generate flyingshapes --out fs --count 8 --size 320x192 --seed 1
-///   fogbench info fs
+/// What `fogbench --help` opens with: its example commands each on a line of their own.
+const LONG_ABOUT: &str = "fogbench — physically based fog for stereo datasets, exact devkit \
+metrics, and foggy-stereo networks (CFDNet) with reproducible benchmark tables.
+
+Start with `fogbench demo`, or generate a dataset with nothing downloaded:
+  fogbench generate flyingshapes --out fs --count 8 --size 320x192 --seed 1
+  fogbench info fs";
+
 #[derive(Parser, Debug)]
 #[command(
     name = "fogbench",
     version,
     about,
-    long_about,
+    long_about = LONG_ABOUT,
     propagate_version = true
 )]
 pub struct Cli {
@@ -94,23 +97,44 @@ pub enum Command {
     /// Everything at once on the embedded data (FlyingShapes + datasets/samples): fog, SGM,
     /// DCP+SGM, the shipped CFDNet; writes a report (the README's first command).
     Demo(bench::DemoArgs),
-    /// Time fog synthesis (decode / fog / encode per pair, folder throughput) against numpy.
+    /// Speed experiments: fog synthesis, scoring, SGM, the networks, against numpy / OpenCV /
+    /// PyTorch (sizes WxH).
+    Speed(speed::Args),
+    // The speed experiments' old names, hidden, for one release (sizes HxW, as they were).
+    #[command(hide = true)]
     BenchSynth(bench_synth::Args),
-    /// Time scoring (one frame, a 200-frame folder) against the numpy reference.
+    #[command(hide = true)]
     BenchEval(bench_eval::Args),
-    /// A network's inference time and peak memory (KITTI and SceneFlow sizes), next to the
-    /// official PyTorch RAFT-Stereo with --pytorch.
+    #[command(hide = true)]
     BenchNet(bench_net::Args),
-    /// FFA-Net / AOD-Net inference and a training step, next to the official FFA-Net PyTorch code with --pytorch
+    #[command(hide = true)]
     BenchDehaze(bench_dehaze::Args),
-    /// CFDNet / RAFT-Stereo presets: inference and a training step with random weights, peak
-    /// memory, next to the official PyTorch code with --pytorch.
+    #[command(hide = true)]
     BenchCfdnet(bench_cfdnet::Args),
-    /// SDNet, SSMDNet and FoggyStereo presets: inference and a training step with random
-    /// weights, beside CFDNet's small and tiny presets.
+    #[command(hide = true)]
     BenchJoint(bench_joint::Args),
-    /// SGM and block matching against OpenCV StereoSGBM on the samples, clean and fogged.
+    #[command(hide = true)]
     BenchSgm(bench_sgm::Args),
+}
+
+/// A summary table's format (`--format`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TableFormat {
+    /// Markdown.
+    Md,
+    Csv,
+    Latex,
+}
+
+impl TableFormat {
+    /// The name the metrics crate's tables take.
+    pub fn name(self) -> &'static str {
+        match self {
+            TableFormat::Md => "md",
+            TableFormat::Csv => "csv",
+            TableFormat::Latex => "latex",
+        }
+    }
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,27 +154,9 @@ impl From<CpuConvArg> for netcore::conv::CpuConv {
     }
 }
 
-/// Makes `fogbench --threads N --cpu-conv C SUB`: a fresh fogbench process for one measurement
-/// of the sub-command `sub` (its hidden child mode), with this process's thread count and
-/// convolution; the experiment adds the child mode's flags.
-pub fn child_command(sub: &'static str) -> anyhow::Result<impl Fn() -> std::process::Command> {
-    let exe = std::env::current_exe()?;
-    let threads = rayon::current_num_threads().to_string();
-    let conv = match netcore::conv::cpu_conv() {
-        netcore::conv::CpuConv::Burn => "burn",
-        netcore::conv::CpuConv::WinogradF2 => "winograd-f2",
-        netcore::conv::CpuConv::WinogradF4 => "winograd-f4",
-    };
-    Ok(move || {
-        let mut cmd = std::process::Command::new(&exe);
-        cmd.args(["--threads", &threads, "--cpu-conv", conv, sub]);
-        cmd
-    })
-}
-
 /// Prints a speed experiment's report: its warnings on standard error, then each table under
 /// its caption.
-pub fn print_report(report: &speed::report::Report) {
+pub fn print_report(report: &::speed::report::Report) {
     for w in &report.warnings {
         eprintln!("{w}");
     }
@@ -161,21 +167,13 @@ pub fn print_report(report: &speed::report::Report) {
 }
 
 /// Prints a speed experiment's table under its caption, each row as soon as it is measured.
-pub fn print_streamed(t: speed::report::Streamed) -> anyhow::Result<()> {
+pub fn print_streamed(t: ::speed::report::Streamed) -> anyhow::Result<()> {
     println!("{}\n", t.caption);
     println!("{}", t.markdown_header());
     for row in t.rows {
-        println!("{}", speed::report::Streamed::markdown_row(&row?));
+        println!("{}", ::speed::report::Streamed::markdown_row(&row?));
     }
     Ok(())
-}
-
-/// Parses `HxW` (e.g. `256x512`), each 1 to 4096, for the speed experiments' `flag`.
-pub fn parse_hw_bounded(flag: &str, s: &str) -> anyhow::Result<(usize, usize)> {
-    s.split_once('x')
-        .and_then(|(h, w)| Some((h.parse::<usize>().ok()?, w.parse::<usize>().ok()?)))
-        .filter(|&(h, w)| (1..=4096).contains(&h) && (1..=4096).contains(&w))
-        .ok_or_else(|| anyhow::anyhow!("{flag} {s}: HxW, each 1 to 4096"))
 }
 
 /// The most worker threads a command starts: past this, start-up alone takes seconds to
@@ -227,13 +225,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Viz(a) => viz::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => bench::demo(a),
-        Command::BenchSynth(a) => bench_synth::run(a),
-        Command::BenchEval(a) => bench_eval::run(a),
-        Command::BenchSgm(a) => bench_sgm::run(a),
-        Command::BenchNet(a) => bench_net::run(a),
-        Command::BenchDehaze(a) => bench_dehaze::run(a),
-        Command::BenchCfdnet(a) => bench_cfdnet::run(a),
-        Command::BenchJoint(a) => bench_joint::run(a),
+        Command::Speed(a) => speed::run(a.experiment, speed::SizeOrder::WidthHeight),
+        Command::BenchSynth(a) => speed::run_deprecated(speed::Experiment::Synth(a)),
+        Command::BenchEval(a) => speed::run_deprecated(speed::Experiment::Eval(a)),
+        Command::BenchSgm(a) => speed::run_deprecated(speed::Experiment::Sgm(a)),
+        Command::BenchNet(a) => speed::run_deprecated(speed::Experiment::Net(a)),
+        Command::BenchDehaze(a) => speed::run_deprecated(speed::Experiment::Dehaze(a)),
+        Command::BenchCfdnet(a) => speed::run_deprecated(speed::Experiment::Cfdnet(a)),
+        Command::BenchJoint(a) => speed::run_deprecated(speed::Experiment::Joint(a)),
     }
 }
 

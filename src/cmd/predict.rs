@@ -250,13 +250,17 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
             Status::Stale => redone += 1,
             _ => {}
         }
-        let (l, r) = s.read_pair()?;
-        let mut input = StereoInput::new(&l, &r);
-        input.id = Some(&s.id);
-        input.max_disp = max_disp;
-        let (d, fog) = model
-            .predict_with_fog(&input)
-            .with_context(|| format!("{} on sample {}", model.name(), s.id))?;
+        // The runner the benchmark uses: the clean pair for models that need one, the map's
+        // size checked.
+        let run = suite::predict::run_sample(
+            &*model,
+            s,
+            (s.left.as_path(), s.right.as_path()),
+            max_disp,
+            true,
+        )
+        .with_context(|| format!("{} on sample {}", model.name(), s.id))?;
+        let (d, fog) = (run.disparity, run.fog);
         if let Some((dir, l)) = &aux {
             for (rel, sha) in write_aux(dir, &s.id, &model.name(), fog)? {
                 l.record(&rel, &producer, &inputs, &sha)?;

@@ -198,26 +198,24 @@ impl Task for DehazeTask {
             device: dev.clone(),
             path: PathBuf::new(),
         };
-        let (mut psnr, mut ssim, mut n) = (0.0, 0.0, 0usize);
+        let mut means = metrics::quality::QualityMeans::default();
         for h in &set.items {
             let Some((fl, _)) = &h.fog else { continue };
             let out = d.dehaze(fl).map_err(net_error)?;
-            psnr += metrics::quality::psnr(&out, &h.clean.0)
-                .map_err(|e| net_error(e.into()))?
-                .min(metrics::quality::PSNR_CAP);
-            ssim += metrics::quality::ssim(&out, &h.clean.0, Default::default())
+            let psnr = metrics::quality::psnr(&out, &h.clean.0).map_err(|e| net_error(e.into()))?;
+            let ssim = metrics::quality::ssim(&out, &h.clean.0, Default::default())
                 .map_err(|e| net_error(e.into()))?;
-            n += 1;
+            means.add(psnr, ssim);
         }
-        if n == 0 {
+        let Some((psnr, ssim)) = means.means() else {
             return Err(TrainError::Config(
                 "validating a dehazer needs foggy held-out pairs: a [fog] or [validate.fog] table"
                     .into(),
             ));
-        }
+        };
         Ok(vec![
-            ("val_psnr", Some((psnr / n as f64) as f32)),
-            ("val_ssim", Some((ssim / n as f64) as f32)),
+            ("val_psnr", Some(psnr as f32)),
+            ("val_ssim", Some(ssim as f32)),
         ])
     }
     /// Higher PSNR is better.

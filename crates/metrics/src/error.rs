@@ -86,6 +86,9 @@ pub enum MetricsError {
     /// that image quality cannot compare (sizes differ, empty, under 11×11 for SSIM).
     #[error("nothing to evaluate: {0}")]
     Empty(String),
+    /// A ground-truth folder holding no file in any prediction format.
+    #[error("{}: no ground-truth files ({})", .0.display(), crate::load::PRED_EXTS.join(", "))]
+    NoGroundTruth(PathBuf),
 }
 
 /// This crate's results, failing with [`MetricsError`].

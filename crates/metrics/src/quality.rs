@@ -53,8 +53,39 @@ fn planes(img: &Image) -> Vec<Vec<f64>> {
 /// average PSNR per image.
 pub const PSNR_CAP: f64 = 100.0;
 
+/// Means of PSNR and SSIM over images, as dehazing papers report them: per image, each PSNR
+/// capped at [`PSNR_CAP`] (one identical image would make the mean infinite), summed in the
+/// order added, divided by the count. The one place the quality means are taken
+/// (`fogbench eval --protocol dehaze`, the benchmark's dehazing table, a dehazer's validation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QualityMeans {
+    psnr: f64,
+    ssim: f64,
+    samples: usize,
+}
+
+impl QualityMeans {
+    /// Adds one image's PSNR (capped here) and SSIM.
+    pub fn add(&mut self, psnr: f64, ssim: f64) {
+        self.psnr += psnr.min(PSNR_CAP);
+        self.ssim += ssim;
+        self.samples += 1;
+    }
+
+    /// Images added.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// The mean PSNR (dB) and mean SSIM; `None` before any image.
+    pub fn means(&self) -> Option<(f64, f64)> {
+        let n = self.samples as f64;
+        (self.samples > 0).then(|| (self.psnr / n, self.ssim / n))
+    }
+}
+
 /// PSNR in dB with data range 1 over every channel of every pixel; infinite for equal images
-/// (cap it at [`PSNR_CAP`] before averaging).
+/// (cap it at [`PSNR_CAP`] before averaging: [`QualityMeans`] does).
 pub fn psnr(img: &Image, clean: &Image) -> Result<f64> {
     check(img, clean)?;
     let (a, b) = (planes(img), planes(clean));
@@ -188,6 +219,16 @@ mod tests {
             }
         }
         Image::from_vec(w, h, 3, v)
+    }
+
+    #[test]
+    fn quality_means_cap_each_psnr_before_averaging() {
+        let mut m = QualityMeans::default();
+        assert_eq!(m.means(), None);
+        m.add(f64::INFINITY, 1.0);
+        m.add(20.0, 0.5);
+        assert_eq!(m.samples(), 2);
+        assert_eq!(m.means(), Some(((PSNR_CAP + 20.0) / 2.0, 0.75)));
     }
 
     #[test]

@@ -98,31 +98,7 @@ impl EvalReport {
             .iter()
             .map(|(k, v)| self.display(k, *v))
             .collect();
-        match format {
-            "csv" => {
-                let mut s = csv::line(&keys);
-                s.push_str(&csv::line(&vals));
-                s
-            }
-            "latex" => format!(
-                "\\begin{{tabular}}{{{}}}\n\\hline\n{} \\\\\n\\hline\n{} \\\\\n\\hline\n\\end{{tabular}}\n",
-                "c".repeat(keys.len()),
-                keys.iter()
-                    .map(|k| k.replace('_', "\\_"))
-                    .collect::<Vec<_>>()
-                    .join(" & "),
-                vals.iter()
-                    .map(|v| v.replace('%', "\\%"))
-                    .collect::<Vec<_>>()
-                    .join(" & ")
-            ),
-            _ => format!(
-                "| {} |\n|{}|\n| {} |\n",
-                keys.join(" | "),
-                keys.iter().map(|_| "---").collect::<Vec<_>>().join("|"),
-                vals.join(" | ")
-            ),
-        }
+        summary_table(format, &keys, &vals)
     }
 
     /// What `key` means in this report (its label, unit, scale and direction), as its protocol
@@ -158,5 +134,35 @@ impl EvalReport {
         } else {
             format!("{v:.4}")
         }
+    }
+}
+
+/// A summary as a two-row table (names, then values) in `md`, `csv` or `latex` (anything else
+/// is `md`), as `fogbench eval --format` prints it.
+pub fn summary_table(format: &str, keys: &[&str], vals: &[String]) -> String {
+    match format {
+        "csv" => {
+            let mut s = csv::line(keys);
+            s.push_str(&csv::line(vals));
+            s
+        }
+        "latex" => format!(
+            "\\begin{{tabular}}{{{}}}\n\\hline\n{} \\\\\n\\hline\n{} \\\\\n\\hline\n\\end{{tabular}}\n",
+            "c".repeat(keys.len()),
+            keys.iter()
+                .map(|k| k.replace('_', "\\_"))
+                .collect::<Vec<_>>()
+                .join(" & "),
+            vals.iter()
+                .map(|v| v.replace('%', "\\%"))
+                .collect::<Vec<_>>()
+                .join(" & ")
+        ),
+        _ => format!(
+            "| {} |\n|{}|\n| {} |\n",
+            keys.join(" | "),
+            keys.iter().map(|_| "---").collect::<Vec<_>>().join("|"),
+            vals.join(" | ")
+        ),
     }
 }

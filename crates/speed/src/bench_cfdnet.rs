@@ -1,4 +1,4 @@
-//! The `fogbench bench-cfdnet` experiment: inference and one training step of the CFDNet /
+//! The `fogbench speed cfdnet` experiment: inference and one training step of the CFDNet /
 //! RAFT-Stereo presets at fixed sizes with random weights, peak memory included, next to the
 //! official PyTorch RAFT-Stereo at the same configuration and thread count. Each measurement
 //! runs in a fresh process.
@@ -20,7 +20,7 @@ pub struct PyTorch {
     pub python: String,
 }
 
-/// What `bench-cfdnet` measures (sizes are height × width).
+/// What `speed cfdnet` measures (sizes are height × width).
 #[derive(Clone, Debug)]
 pub struct Options {
     /// CFDNet / RAFT-Stereo preset names (default [`DEFAULT_PRESETS`]), each an inference row
@@ -65,9 +65,10 @@ impl Options {
     }
 
     /// The child mode's arguments for `preset` in `phase`: `--child PRESET/PHASE --iters N
-    /// --reps N --batch N --infer-size HxW --train-size HxW`.
+    /// --reps N --batch N --infer-size WxH --train-size WxH` (the command line's sizes are
+    /// width × height; these options' are height × width).
     fn child_args(&self, preset: &str, phase: Phase) -> Vec<String> {
-        let hw = |(h, w): (usize, usize)| format!("{h}x{w}");
+        let hw = |(h, w): (usize, usize)| format!("{w}x{h}");
         vec![
             "--child".into(),
             format!("{preset}/{}", phase.name()),
@@ -231,7 +232,7 @@ mod tests {
         };
         let a = o.child_args("tiny", Phase::TrainStep);
         assert_eq!(a[..2], ["--child", "tiny/train-step"]);
-        assert!(a.windows(2).any(|w| w == ["--train-size", "32x64"]));
+        assert!(a.windows(2).any(|w| w == ["--train-size", "64x32"]));
         assert!(matches!(
             child(&o, "tiny/sideways"),
             Err(BenchError::UnknownPhase(p)) if p == "sideways"

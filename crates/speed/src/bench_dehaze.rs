@@ -1,4 +1,4 @@
-//! The `fogbench bench-dehaze` experiment: FFA-Net (or AOD-Net) inference and a training step
+//! The `fogbench speed dehaze` experiment: FFA-Net (or AOD-Net) inference and a training step
 //! with random weights, next to the official FFA-Net PyTorch code (same size, batch and
 //! threads; the ratio is fogbench's time over PyTorch's).
 
@@ -21,7 +21,7 @@ pub struct PyTorch {
     pub base: PathBuf,
 }
 
-/// What `bench-dehaze` measures.
+/// What `speed dehaze` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// A dehaze preset (ffa-net, ffa-tiny, aod-net).

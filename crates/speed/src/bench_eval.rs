@@ -1,4 +1,4 @@
-//! The `fogbench bench-eval` experiment: scoring speed on the KITTI 2015 devkit's demo frame
+//! The `fogbench speed eval` experiment: scoring speed on the KITTI 2015 devkit's demo frame
 //! and on a folder of copies of it, under the `all` and `kitti2015` protocols, next to the numpy
 //! reference (`benches/eval_numpy.py`) on the same frame.
 
@@ -11,7 +11,7 @@ use crate::scratch::{copy, tempdir};
 use metrics::Protocol;
 use std::path::Path;
 
-/// What `bench-eval` measures.
+/// What `speed eval` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Timed runs of the one-frame measurements (numpy: at most 5).

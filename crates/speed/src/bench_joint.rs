@@ -1,4 +1,4 @@
-//! The `fogbench bench-joint` experiment: the joint networks' inference on one pair and training
+//! The `fogbench speed joint` experiment: the joint networks' inference on one pair and training
 //! step on a batch, with random weights, beside CFDNet's `small` and `tiny` presets timed the
 //! same way in the same process (its preset's iterations), so the table compares them in one
 //! sitting.
@@ -8,7 +8,7 @@ use crate::dehaze_speed::Mode;
 use crate::error::BenchError;
 use crate::report::Streamed;
 
-/// What `bench-joint` measures (sizes are height × width).
+/// What `speed joint` measures (sizes are height × width).
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Joint-network presets (sdnet, sdnet-tiny, ssmdnet, ssmdnet-tiny, foggystereo,

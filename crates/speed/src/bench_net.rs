@@ -1,4 +1,4 @@
-//! The `fogbench bench-net` experiment: a network's inference time and peak memory on real pairs
+//! The `fogbench speed net` experiment: a network's inference time and peak memory on real pairs
 //! at the sizes of the RAFT-Stereo paper (KITTI 1242×375 → 1248×384, SceneFlow 960×540 →
 //! 960×544), next to the official PyTorch code with the same weights and threads. Each
 //! measurement runs in a fresh process.
@@ -23,7 +23,7 @@ pub struct PyTorch {
     pub weights: Option<PathBuf>,
 }
 
-/// What `bench-net` measures.
+/// What `speed net` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// The network as a model spec; `{iters}` is replaced per run
@@ -72,16 +72,15 @@ pub fn child(
     Ok(t)
 }
 
-/// The child mode's arguments: `--child --model SPEC --reps N --pair LEFT,RIGHT --child-out OUT`.
+/// The child mode's arguments: `--child LEFT,RIGHT --model SPEC --reps N --child-out OUT`.
 fn child_args(spec: &str, reps: usize, (l, r): (&Path, &Path), out: &Path) -> Vec<String> {
     vec![
         "--child".into(),
+        format!("{},{}", l.display(), r.display()),
         "--model".into(),
         spec.into(),
         "--reps".into(),
         reps.to_string(),
-        "--pair".into(),
-        format!("{},{}", l.display(), r.display()),
         "--child-out".into(),
         out.display().to_string(),
     ]

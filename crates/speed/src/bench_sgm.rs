@@ -1,4 +1,4 @@
-//! The `fogbench bench-sgm` experiment: SGM and block matching next to OpenCV StereoSGBM (modes
+//! The `fogbench speed sgm` experiment: SGM and block matching next to OpenCV StereoSGBM (modes
 //! SGBM and 3WAY, same disparity range, same grey input) on the real samples, clean and fogged:
 //! time, cost cells per second (W·H·D / time), bad-3 (D1 on KITTI), and the memory of one
 //! prediction in a fresh process (its peak, and how much the prediction added).
@@ -16,7 +16,7 @@ use std::path::Path;
 use std::process::Command;
 use stereo_io::{DisparityMap, LayoutOptions, discover};
 
-/// What `bench-sgm` measures.
+/// What `speed sgm` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Timed predictions after one warm-up (the median is reported).

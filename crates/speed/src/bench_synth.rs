@@ -1,4 +1,4 @@
-//! The `fogbench bench-synth` experiment: fog synthesis per stage on the KITTI 2015 and
+//! The `fogbench speed synth` experiment: fog synthesis per stage on the KITTI 2015 and
 //! SceneFlow samples, and folder throughput with 1 and 2 threads, next to the numpy + OpenCV
 //! script (`benches/synth_numpy.py`) on the same pair.
 
@@ -11,7 +11,7 @@ use crate::synth_speed::{folder_throughput, time_pair};
 use std::path::{Path, PathBuf};
 use stereo_io::{Calibration, Dataset, LayoutOptions, Sample, discover};
 
-/// What `bench-synth` measures.
+/// What `speed synth` measures.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Repetitions per measurement (medians are reported).

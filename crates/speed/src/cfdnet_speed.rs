@@ -1,6 +1,6 @@
 //! CFDNet / RAFT-Stereo configurations timed with random weights on a synthetic pair: one
 //! inference (test mode) and one training step (forward in train mode with every iteration's
-//! disparity, the sequence loss, backward, an AdamW update), for `fogbench bench-cfdnet`.
+//! disparity, the sequence loss, backward, an AdamW update), for `fogbench speed cfdnet`.
 //! One configuration per process, so the peak memory is that configuration's.
 
 use crate::dehaze_speed::read_back;

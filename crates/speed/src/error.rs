@@ -11,8 +11,8 @@ pub enum BenchError {
     /// A sample, image or disparity that could not be read or written.
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),
-    /// Fog that could not be synthesised, or GT that could not be densified for it (bench-sgm's
-    /// foggy inputs, bench-synth).
+    /// Fog that could not be synthesised, or GT that could not be densified for it (speed sgm's
+    /// foggy inputs, speed synth).
     #[error(transparent)]
     Fog(#[from] fogsynth::FogError),
     /// A model that could not produce a disparity.
@@ -33,7 +33,7 @@ pub enum BenchError {
     /// A file or folder of the experiment (copies, scratch output) could not be made.
     #[error("{}", path.display())]
     File {
-        /// The folder being made, the source of a failed copy, or bench-synth's scratch folder.
+        /// The folder being made, the source of a failed copy, or speed synth's scratch folder.
         path: PathBuf,
         /// The operating system's error.
         #[source]
@@ -125,7 +125,7 @@ pub enum BenchError {
     /// A network configuration its network cannot build (its own validation's error).
     #[error("{network}: {source}")]
     InvalidConfig {
-        /// The dehaze preset (bench-dehaze), or the architecture's name (`ffa-net`, `sdnet`, …).
+        /// The dehaze preset (speed dehaze), or the architecture's name (`ffa-net`, `sdnet`, …).
         network: String,
         /// The configuration's validation error (dehazer or joint network).
         #[source]

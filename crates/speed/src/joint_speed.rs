@@ -1,6 +1,6 @@
 //! Joint-network speed (SDNet, SSMDNet, FoggyStereo): inference on one pair and a training step
 //! (forward, the network's own loss against constant targets, backward, an AdamW update) on a
-//! batch, with seeded random weights, in this process, for `fogbench bench-joint`.
+//! batch, with seeded random weights, in this process, for `fogbench speed joint`.
 
 use crate::dehaze_speed::{Mode, read_back, timed_reps, uniform};
 use crate::error::{BenchError, Result};

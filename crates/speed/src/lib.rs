@@ -1,5 +1,5 @@
-//! The speed experiments behind `fogbench bench-synth`, `bench-eval`, `bench-sgm`, `bench-net`,
-//! `bench-cfdnet`, `bench-dehaze` and `bench-joint`: their cases (samples, calibrations, β,
+//! The speed experiments behind `fogbench speed synth`, `speed eval`, `speed sgm`, `speed net`,
+//! `speed cfdnet`, `speed dehaze` and `speed joint`: their cases (samples, calibrations, β,
 //! sizes, model lists), the measurements (medians, peak memory, each network configuration in a
 //! fresh process), the scoring, and the rows of the tables they print, with ratios against a
 //! reference run in the same invocation (numpy, OpenCV, PyTorch scripts under `benches/`).

@@ -10,12 +10,71 @@ use crate::config::hex;
 use crate::error::SuiteError;
 use crate::fog::{Fogged, pair_paths};
 use crate::prepare::{BenchDataset, BenchModel, file_hash};
-use matcher::StereoInput;
+use matcher::{FogEstimate, Matcher, StereoInput};
 use sha2::{Digest, Sha256};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use stereo_io::{read_image, write_disparity};
+use stereo_io::{DisparityMap, read_image, write_disparity};
+
+/// What one run of a model on a sample gave.
+#[derive(Debug)]
+pub struct SampleRun {
+    /// The disparity of the left view, its size checked to be the pair's.
+    pub disparity: DisparityMap,
+    /// The model's fog estimate (only when asked for, and only from models that make one).
+    pub fog: Option<FogEstimate>,
+    /// Seconds the model took (reading the images not included).
+    pub seconds: f64,
+}
+
+/// Runs model `m` on sample `s` of a dataset: on the pair `views` (the sample's own views, or a
+/// fogged copy of them), with the sample's id, `max_disp`, and the sample's own (clean) views as
+/// the clean pair when the model needs one. The one runner of `fogbench predict` on a dataset
+/// and of the benchmark's prediction stage: a disparity that is not the pair's size is an
+/// error ([`SuiteError::WrongSize`]). With `with_fog`, the model's fog estimate is asked for
+/// too (`Matcher::predict_with_fog`).
+pub fn run_sample(
+    m: &dyn Matcher,
+    s: &stereo_io::Sample,
+    views: (&Path, &Path),
+    max_disp: Option<usize>,
+    with_fog: bool,
+) -> std::result::Result<SampleRun, SuiteError> {
+    let own = views == (s.left.as_path(), s.right.as_path());
+    let (l, r) = if own {
+        s.read_pair()?
+    } else {
+        (read_image(views.0)?, read_image(views.1)?)
+    };
+    let clean = match (m.needs_clean_pair(), own) {
+        (false, _) => None,
+        (true, true) => Some((l.clone(), r.clone())),
+        (true, false) => Some((read_image(&s.left)?, read_image(&s.right)?)),
+    };
+    let mut input = StereoInput::new(&l, &r);
+    input.id = Some(&s.id);
+    input.max_disp = max_disp;
+    input.clean = clean.as_ref().map(|(a, b)| (a, b));
+    let t = std::time::Instant::now();
+    let (disparity, fog) = if with_fog {
+        m.predict_with_fog(&input)?
+    } else {
+        (m.predict(&input)?, None)
+    };
+    let seconds = t.elapsed().as_secs_f64();
+    if (disparity.width, disparity.height) != (l.width, l.height) {
+        return Err(SuiteError::WrongSize {
+            got: (disparity.width, disparity.height),
+            pair: (l.width, l.height),
+        });
+    }
+    Ok(SampleRun {
+        disparity,
+        fog,
+        seconds,
+    })
+}
 
 /// One prediction: where it is, or why there is none.
 #[derive(Debug)]
@@ -185,29 +244,17 @@ pub fn predict_one(
         }
     }
     let run = || -> std::result::Result<f64, SuiteError> {
-        let (l, r) = (read_image(&left)?, read_image(&right)?);
-        let clean = if needs_clean {
-            Some((read_image(&s.left)?, read_image(&s.right)?))
-        } else {
-            None
-        };
-        let mut input = StereoInput::new(&l, &r);
-        input.id = Some(&s.id);
-        input.max_disp = d.max_disp;
-        input.clean = clean.as_ref().map(|(a, b)| (a, b));
-        let t = std::time::Instant::now();
-        let (disp, estimate) = if fog.is_some() {
-            m.predict_with_fog(&input)?
-        } else {
-            (m.predict(&input)?, None)
-        };
-        let secs = t.elapsed().as_secs_f64();
-        if (disp.width, disp.height) != (l.width, l.height) {
-            return Err(SuiteError::WrongSize {
-                got: (disp.width, disp.height),
-                pair: (l.width, l.height),
-            });
-        }
+        let SampleRun {
+            disparity: disp,
+            fog: estimate,
+            seconds: secs,
+        } = run_sample(
+            &**m,
+            s,
+            (left.as_path(), right.as_path()),
+            d.max_disp,
+            fog.is_some(),
+        )?;
         if let Some([t_path, a_path]) = &fog {
             let none = |what| SuiteError::NoEstimate { what };
             let e = estimate.ok_or_else(|| none("fog estimate"))?;

@@ -54,7 +54,7 @@ pub fn dehazing(
                         continue;
                     }
                 };
-                let mut sum = (0.0, 0.0, 0usize);
+                let mut sum = metrics::quality::QualityMeans::default();
                 let mut failed = None;
                 for s in &d.data.samples {
                     let one = || -> Result<(f64, f64), SuiteError> {
@@ -64,10 +64,10 @@ pub fn dehazing(
                         let img = dehaze(&foggy)?;
                         let p = metrics::quality::psnr(&img, &clean)?;
                         let q = metrics::quality::ssim(&img, &clean, Default::default())?;
-                        Ok((p.min(metrics::quality::PSNR_CAP), q))
+                        Ok((p, q))
                     };
                     match one() {
-                        Ok((p, q)) => sum = (sum.0 + p, sum.1 + q, sum.2 + 1),
+                        Ok((p, q)) => sum.add(p, q),
                         Err(e) => {
                             failed = Some(format!("sample {}: {e}", s.id));
                             break;
@@ -75,13 +75,13 @@ pub fn dehazing(
                     }
                 }
                 tick(&format!("dehazing quality {}", m.label));
-                let cell = match failed {
-                    Some(e) => Quality::Failed(e),
-                    None if sum.2 == 0 => Quality::Failed("no samples".into()),
-                    None => Quality::Scored {
-                        psnr: sum.0 / sum.2 as f64,
-                        ssim: sum.1 / sum.2 as f64,
-                        samples: sum.2,
+                let cell = match (failed, sum.means()) {
+                    (Some(e), _) => Quality::Failed(e),
+                    (None, None) => Quality::Failed("no samples".into()),
+                    (None, Some((psnr, ssim))) => Quality::Scored {
+                        psnr,
+                        ssim,
+                        samples: sum.samples(),
                     },
                 };
                 out.insert((di, ci, mi), cell);
