@@ -37,7 +37,7 @@ pub struct Args {
 /// A dehazer chosen by name.
 enum Method {
     Dcp,
-    Learned(String, Box<dehaze::inference::Dehazer>),
+    Learned(String, ::models::DehazeFn),
 }
 
 impl Method {
@@ -45,27 +45,16 @@ impl Method {
         if model == "dcp" {
             return Ok(Method::Dcp);
         }
-        let st = matcher::ModelSpec::parse_stage(model)?;
-        anyhow::ensure!(
-            matcher::LEARNED_STAGES.contains(&st.name.as_str()) && st.arg.is_some(),
-            "--model {model}: dcp, ffa:WEIGHTS or aod:WEIGHTS"
-        );
-        st.check_keys(&["device"])?;
-        let device: String = st.get("device", "cpu".to_string())?;
-        let path = PathBuf::from(st.arg.clone().unwrap_or_default());
-        let want = if st.name == "ffa" {
-            "ffa-net"
-        } else {
-            "aod-net"
-        };
-        let d = dehaze::inference::Dehazer::open_as(&path, &device, want)?;
-        Ok(Method::Learned(st.name, Box::new(d)))
+        let name = matcher::ModelSpec::parse_stage(model)?.name;
+        let d = ::models::dehazer_stage(model)
+            .with_context(|| format!("--model {model}: dcp, ffa:WEIGHTS or aod:WEIGHTS"))?;
+        Ok(Method::Learned(name, d))
     }
 
     fn dehaze(&self, img: &Image) -> anyhow::Result<Image> {
         Ok(match self {
             Method::Dcp => baselines::dcp::dehaze(img, &baselines::DcpParams::default()).image,
-            Method::Learned(_, d) => d.dehaze(img)?,
+            Method::Learned(_, d) => d(img)?,
         })
     }
 }

@@ -121,9 +121,15 @@ fn check_aux(
 pub fn run(mut a: Args) -> anyhow::Result<()> {
     if let Some(d) = &a.device {
         a.model = ::models::on_device(&a.model, d).with_context(|| {
+            let networks: Vec<&str> = ::models::Model::ALL
+                .into_iter()
+                .filter(|m| m.is_network())
+                .map(::models::Model::name)
+                .collect();
             format!(
-                "--device {d}: {} is not a network (cfdnet:, raft-stereo:)",
-                a.model
+                "--device {d}: {} is not a network ({})",
+                a.model,
+                networks.join(", ")
             )
         })?;
     }

@@ -65,6 +65,9 @@ pub enum CfdError {
     /// The shared training loop's errors (config, data, output folder, device, files).
     #[error(transparent)]
     Train(#[from] ::train::TrainError),
+    /// A device name that gives no device (not built in, unknown, a bad index).
+    #[error(transparent)]
+    Device(#[from] netcore::device::DeviceError),
 }
 
 /// Why an official RAFT-Stereo state dict's configuration cannot be read off its keys and

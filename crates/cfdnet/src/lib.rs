@@ -32,9 +32,9 @@ pub mod upsample;
 pub mod validate;
 pub mod weights;
 
-/// Device selection lives in the shared training crate; re-exported for callers of this crate.
-pub use ::train::device;
 pub use config::{ConverterKind, NormKind, RaftStereoConfig};
 pub use error::{CfdError, DetectError};
 pub use model::RaftStereo;
 pub use netcore::ConfigError;
+/// Device selection lives in the shared training crate; re-exported for callers of this crate.
+pub use netcore::device;

@@ -34,6 +34,9 @@ pub enum DehazeError {
     /// The shared training loop's failure (config, data, device).
     #[error(transparent)]
     Train(#[from] train::TrainError),
+    /// A device name that gives no device (not built in, unknown, a bad index).
+    #[error(transparent)]
+    Device(#[from] netcore::device::DeviceError),
     /// An image that cannot be read or written.
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),

@@ -36,7 +36,7 @@ pub struct Dehazer {
 impl Dehazer {
     /// A `.cfd` this crate wrote, or an official FFA-Net `.pth` / `.pk` state dict.
     pub fn open(path: &Path, device: &str) -> Result<Self, DehazeError> {
-        let device = train::device::device(device)?;
+        let device = netcore::device::device(device)?;
         let official = path
             .extension()
             .is_some_and(|e| e == "pth" || e == "pt" || e == "pk");

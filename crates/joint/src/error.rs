@@ -61,6 +61,9 @@ pub enum JointError {
     /// The shared training loop's failure (config, data, device).
     #[error(transparent)]
     Train(#[from] train::TrainError),
+    /// A device name that gives no device (not built in, unknown, a bad index).
+    #[error(transparent)]
+    Device(#[from] netcore::device::DeviceError),
     /// An image pair the network cannot take.
     #[error("image {width}x{height}: {reason}")]
     Image {

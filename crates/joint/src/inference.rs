@@ -62,7 +62,7 @@ pub struct JointMatcher {
 impl JointMatcher {
     /// Opens a `.cfd` this crate wrote.
     pub fn open(name: &str, path: &Path, device: &str) -> Result<Self, JointError> {
-        let device = train::device::device(device)?;
+        let device = netcore::device::device(device)?;
         let l = checkpoint::load(path, &device)?;
         Ok(JointMatcher {
             name: name.to_string(),

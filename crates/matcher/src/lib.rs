@@ -17,7 +17,7 @@ mod version;
 pub use rescale::{RESCALE_OUTPUT, Rescaled, scaled_size};
 pub use version::{OutputVersion, output_tag};
 
-pub use spec::{LEARNED_STAGES, ModelSpec, SpecError};
+pub use spec::{ModelSpec, SpecError, StageKind};
 
 use stereo_io::{DisparityMap, Image, IoError};
 

@@ -29,9 +29,45 @@ pub struct SpecError {
 /// Kinds whose argument is a free-form string (a path or a command) rather than `k=v` pairs.
 const VERBATIM: [&str; 2] = ["preds", "cmd"];
 
-/// Dehazing stages whose argument is a weight file, up to the `+`: `ffa:W+MODEL`, `aod:W+MODEL`
-/// (so a weight path may not contain `+`).
-pub const LEARNED_STAGES: [&str; 2] = ["aod", "ffa"];
+/// A pre-processing stage of a composition (`dcp+MODEL`, `ffa:W+MODEL`, `aod:W+MODEL`): every
+/// stage the parser knows, each fact a method with one match, so a new stage is one variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StageKind {
+    /// Dark-channel-prior dehazing: `dcp+MODEL`, no argument.
+    Dcp,
+    /// FFA-Net dehazing: `ffa:W+MODEL`.
+    Ffa,
+    /// AOD-Net dehazing: `aod:W+MODEL`.
+    Aod,
+}
+
+impl StageKind {
+    /// Every stage.
+    pub const ALL: [StageKind; 3] = [StageKind::Dcp, StageKind::Ffa, StageKind::Aod];
+
+    /// Its name in a spec.
+    pub fn name(self) -> &'static str {
+        match self {
+            StageKind::Dcp => "dcp",
+            StageKind::Ffa => "ffa",
+            StageKind::Aod => "aod",
+        }
+    }
+
+    /// Whether its argument is a weight file, up to the `+` (so a weight path may not
+    /// contain `+`); `dcp` takes none.
+    pub fn takes_weights(self) -> bool {
+        match self {
+            StageKind::Dcp => false,
+            StageKind::Ffa | StageKind::Aod => true,
+        }
+    }
+
+    /// The stage called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
 
 impl ModelSpec {
     /// Parses a model name such as `sgm:paths=8` or `dcp+sgm`.
@@ -43,14 +79,20 @@ impl ModelSpec {
         let mut rest = s.trim();
         let mut peeled = vec![];
         loop {
-            if let Some(r) = rest.strip_prefix("dcp+") {
-                peeled.push("dcp".to_string());
+            if let Some((k, r)) = StageKind::ALL
+                .iter()
+                .filter(|k| !k.takes_weights())
+                .find_map(|k| Some((k, rest.strip_prefix(k.name())?.strip_prefix('+')?)))
+            {
+                peeled.push(k.name().to_string());
                 rest = r.trim_start();
                 continue;
             }
-            let Some(k) = LEARNED_STAGES
+            let Some(k) = StageKind::ALL
                 .iter()
-                .find(|k| rest.strip_prefix(**k).is_some_and(|r| r.starts_with(':')))
+                .filter(|k| k.takes_weights())
+                .map(|k| k.name())
+                .find(|k| rest.strip_prefix(*k).is_some_and(|r| r.starts_with(':')))
             else {
                 break;
             };

@@ -29,27 +29,31 @@ pub fn identity(spec: &str, built: Option<&dyn Matcher>) -> String {
     id
 }
 
-/// The networks, the models that run on a burn device.
-const NETWORKS: [&str; 5] = ["cfdnet", "raft-stereo", "sdnet", "ssmdnet", "foggystereo"];
-
 /// `spec` with its network run on burn device `device` (`cpu`, `wgpu`, `cuda`, …): a
 /// `device=` parameter set or replaced; `None` when the model is not a network (SGM, `cmd:`, …
-/// run on the CPU whatever the device). Dehazing stages (`dcp+`, `ffa:W+`) keep their place.
+/// run on the CPU whatever the device). A bare shipped name (`sdnet`) gets `sdnet:device=…`.
+/// Dehazing stages (`dcp+`, `ffa:W+`) keep their place.
 pub fn on_device(spec: &str, device: &str) -> Option<String> {
     let parsed = matcher::ModelSpec::parse(spec).ok()?;
-    let prefix: String = parsed.stages.iter().map(|s| format!("{s}+")).collect();
-    let body = spec.trim().strip_prefix(prefix.as_str()).unwrap_or(spec);
-    let name = body.split([':', '[', ',']).next().unwrap_or(body);
-    if !NETWORKS.contains(&name) || !body.contains(':') {
+    if !crate::Model::from_name(&parsed.name).is_some_and(crate::Model::is_network) {
         return None;
     }
-    let mut parts: Vec<&str> = body
-        .split(',')
-        .filter(|p| !p.trim_start().starts_with("device="))
-        .collect();
+    let prefix: String = parsed.stages.iter().map(|s| format!("{s}+")).collect();
+    let body = spec
+        .trim()
+        .strip_prefix(prefix.as_str())
+        .unwrap_or(spec)
+        .trim();
     let d = format!("device={device}");
+    let Some((name, tail)) = body.split_once(':') else {
+        return Some(format!("{prefix}{body}:{d}"));
+    };
+    let mut parts: Vec<&str> = tail
+        .split(',')
+        .filter(|p| !p.trim().is_empty() && !p.trim_start().starts_with("device="))
+        .collect();
     parts.push(&d);
-    Some(format!("{prefix}{}", parts.join(",")))
+    Some(format!("{prefix}{name}:{}", parts.join(",")))
 }
 
 #[cfg(test)]
@@ -152,7 +156,21 @@ mod tests {
             on_device("ffa:f.cfd,device=cpu+cfdnet:w.cfd,device=cpu", "wgpu").as_deref(),
             Some("ffa:f.cfd,device=cpu+cfdnet:w.cfd,device=wgpu")
         );
+        // A bare shipped network, with or without parameters.
+        assert_eq!(
+            on_device("sdnet", "wgpu").as_deref(),
+            Some("sdnet:device=wgpu")
+        );
+        assert_eq!(
+            on_device("cfdnet:iters=4", "wgpu").as_deref(),
+            Some("cfdnet:iters=4,device=wgpu")
+        );
+        assert_eq!(
+            on_device("cfdnet:device=cpu", "wgpu").as_deref(),
+            Some("cfdnet:device=wgpu")
+        );
         assert_eq!(on_device("sgm:disp=64", "wgpu"), None);
+        assert_eq!(on_device("sgm", "wgpu"), None);
         assert_eq!(on_device("cmd:run cfdnet:x", "wgpu"), None);
     }
 }

@@ -1,10 +1,11 @@
 //! Names to models.
 
+use crate::catalogue::{self, Family, Model};
 use crate::external::{CommandModel, Predictions};
 use baselines::bm::BmCost;
 use baselines::sgm::cost::CostKind;
 use baselines::{BlockMatching, BmParams, DcpParams, Dehazer, Sgm, SgmParams};
-use matcher::{Matcher, ModelSpec, SpecError};
+use matcher::{Matcher, ModelSpec, SpecError, StageKind};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -15,7 +16,7 @@ pub enum ModelsError {
     #[error(transparent)]
     Spec(#[from] SpecError),
     /// The name parses but names no model the registry knows.
-    #[error("unknown model {name:?}; known: {}", MODEL_NAMES.join(", "))]
+    #[error("unknown model {name:?}; known: {}", crate::catalogue::known_names())]
     Unknown {
         /// The model's name as parsed.
         name: String,
@@ -62,80 +63,6 @@ fn load_err(spec: &ModelSpec, e: impl std::error::Error + Send + Sync + 'static)
     }
 }
 
-/// Every name the registry knows, for errors and `fogbench models`.
-pub const MODEL_NAMES: [&str; 12] = [
-    "sgm",
-    "bm",
-    "cfdnet:WEIGHTS",
-    "raft-stereo:PATH",
-    "sdnet:WEIGHTS",
-    "ssmdnet:WEIGHTS",
-    "foggystereo:WEIGHTS",
-    "dcp+MODEL",
-    "ffa:WEIGHTS+MODEL",
-    "aod:WEIGHTS+MODEL",
-    "preds:DIR",
-    "cmd[timeout=S,ext=E,files=F,…]:COMMAND",
-];
-
-/// One line per model: name with its parameters and defaults, and what it is.
-pub fn describe() -> Vec<(&'static str, &'static str)> {
-    vec![
-        (
-            "sgm[:paths=5|3|8|4,disp=192,window=7x7,cost=census|adcensus,p1=6,p2=40,adaptive=0,uniq=5,lr=1,speckle=100,speckle_range=2,median=1,subpixel=1]",
-            "semi-global matching (Hirschmüller 2008) on census costs",
-        ),
-        (
-            "bm[:disp=192,radius=4,cost=sad|census,uniq=10]",
-            "block matching, winner-takes-all",
-        ),
-        (
-            "cfdnet:WEIGHTS[,iters=N,scale=1,device=cpu|ndarray|wgpu|cuda]",
-            "a CFDNet student or teacher trained by `fogbench train` (.cfd); a teacher needs the clean pair too; `cfdnet` alone is the shipped small student, `cfdnet:teacher` its teacher",
-        ),
-        (
-            "raft-stereo:PATH[,iters=32,device=cpu,strict=1]",
-            "RAFT-Stereo from an official .pth (configuration read off its keys) or a converted .cfd",
-        ),
-        (
-            "sdnet:WEIGHTS[,device=cpu]",
-            "SDNet (Song et al. 2018, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight; `sdnet` alone is the shipped tiny one",
-        ),
-        (
-            "ssmdnet:WEIGHTS[,device=cpu]",
-            "SSMDNet (Song et al. 2020, as the DSSMD code re-implements it) trained by `fogbench train`: joint disparity, transmission and airlight; `ssmdnet` alone is the shipped tiny one",
-        ),
-        (
-            "foggystereo:WEIGHTS[,device=cpu]",
-            "FoggyStereo (Yao & Yu 2022, re-implemented from its supplement) trained by `fogbench train`: cost and fog volumes, disparity, extinction and airlight; `foggystereo` alone is the shipped tiny one",
-        ),
-        (
-            "dcp+MODEL",
-            "dark-channel-prior dehazing (He et al. 2009) of both views, then MODEL",
-        ),
-        (
-            "ffa:WEIGHTS[,device=cpu]+MODEL",
-            "FFA-Net (Qin et al. 2020) trained by `fogbench train` dehazes both views, then MODEL (`ffa:tiny` is the shipped one)",
-        ),
-        (
-            "aod:WEIGHTS[,device=cpu]+MODEL",
-            "AOD-Net (Li et al. 2017) trained by `fogbench train` dehazes both views, then MODEL (`aod:tiny` is the shipped one)",
-        ),
-        (
-            "preds:DIR",
-            "predictions from another program: DIR/<sample id>.{pfm,png,npy,exr}",
-        ),
-        (
-            "MODEL[,scale=F]",
-            "any model but preds: run at F × the input's resolution, its disparity rescaled to the input's (RAFT-Stereo's practice on Middlebury; how to choose F: docs/cfdnet.md, Inference beyond the trained range)",
-        ),
-        (
-            "cmd[timeout=S,ext=E,files=F,…]:COMMAND",
-            "runs COMMAND per pair with {left} {right} {out} substituted (default timeout 600 s, out .pfm); files= lists what it reads (modules, weights) so caches notice edits",
-        ),
-    ]
-}
-
 /// Parses `s` as a [`ModelSpec`] and builds it ([`build`]).
 pub fn build_str(s: &str) -> Result<Box<dyn Matcher>, ModelsError> {
     build(&ModelSpec::parse(s)?)
@@ -158,21 +85,7 @@ fn flag(spec: &ModelSpec, key: &str, default: bool) -> Result<bool, ModelsError>
 }
 
 fn sgm(spec: &ModelSpec) -> Result<Sgm, ModelsError> {
-    spec.check_keys(&[
-        "paths",
-        "disp",
-        "window",
-        "cost",
-        "p1",
-        "p2",
-        "adaptive",
-        "uniq",
-        "lr",
-        "speckle",
-        "speckle_range",
-        "median",
-        "subpixel",
-    ])?;
+    spec.check_keys(Model::Sgm.keys())?;
     let d = SgmParams::default();
     let paths: usize = spec.get("paths", d.paths)?;
     if ![8, 4, 5, 3].contains(&paths) {
@@ -230,7 +143,7 @@ fn sgm(spec: &ModelSpec) -> Result<Sgm, ModelsError> {
 }
 
 fn bm(spec: &ModelSpec) -> Result<BlockMatching, ModelsError> {
-    spec.check_keys(&["disp", "radius", "cost", "uniq"])?;
+    spec.check_keys(Model::Bm.keys())?;
     let d = BmParams::default();
     let cost = match spec.params.get("cost").map(String::as_str) {
         None | Some("sad") => BmCost::Sad,
@@ -271,8 +184,8 @@ fn weights(spec: &ModelSpec, name: &str, arg: Option<&str>) -> Result<PathBuf, M
     }
 }
 
-fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
-    spec.check_keys(&["iters", "device", "strict"])?;
+fn network(spec: &ModelSpec, model: Model) -> Result<Box<dyn Matcher>, ModelsError> {
+    spec.check_keys(model.keys())?;
     let path = weights(spec, &spec.name, spec.arg.as_deref())?;
     let iters: Option<usize> = match spec.params.get("iters") {
         Some(_) => Some(spec.get("iters", 0usize)?),
@@ -290,8 +203,8 @@ fn network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
 }
 
 /// `sdnet:W`, `ssmdnet:W`, `foggystereo:W`: a joint dehaze-and-match network.
-fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
-    spec.check_keys(&["device"])?;
+fn joint_network(spec: &ModelSpec, model: Model) -> Result<Box<dyn Matcher>, ModelsError> {
+    spec.check_keys(model.keys())?;
     let path = weights(spec, &spec.name, spec.arg.as_deref())?;
     let device: String = spec.get("device", "cpu".to_string())?;
     let m = joint::inference::JointMatcher::open(&spec.canonical(), &path, &device)
@@ -310,31 +223,22 @@ fn joint_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     Ok(Box::new(m))
 }
 
-/// `ffa:W` / `aod:W` before `inner`: the weights must hold that network.
-fn learned_dehazer(
+/// A learned dehazing stage (`ffa:W,device=…`, `aod:tiny`) opened: its weights (a file, or
+/// the shipped ones a name stands for) must hold the network the stage names. `spec` is the
+/// whole model, for errors.
+fn open_stage(
     spec: &ModelSpec,
     stage: &ModelSpec,
-    label: &str,
-    inner: Box<dyn Matcher>,
-) -> Result<Box<dyn Matcher>, ModelsError> {
-    stage.check_keys(&["device"])?;
-    let want = if stage.name == "ffa" {
-        "ffa-net"
-    } else {
-        "aod-net"
-    };
+    family: Family,
+) -> Result<dehaze::inference::Dehazer, ModelsError> {
+    let label = stage.name.as_str();
     if stage.arg.is_none() {
         return Err(bad(spec, format!("{label}: needs the dehazer's weights")));
     }
     let path = weights(spec, &stage.name, stage.arg.as_deref())?;
     let device: String = stage.get("device", "cpu".to_string())?;
-    let d = dehaze::inference::Dehazer::open_as(&path, &device, want)
-        .map_err(|e| dehazer_err(spec, e))?;
-    Ok(Box::new(dehaze::inference::DehazeThenMatch {
-        label: label.to_string(),
-        dehazer: d,
-        inner,
-    }))
+    dehaze::inference::Dehazer::open_as(&path, &device, family.name())
+        .map_err(|e| dehazer_err(spec, e))
 }
 
 /// A dehazing stage on its own: one image in, the dehazed image out.
@@ -348,6 +252,39 @@ fn dehazer_err(spec: &ModelSpec, source: dehaze::DehazeError) -> ModelsError {
     }
 }
 
+/// One dehazing stage given on its own (`dcp`, `ffa:W`, `ffa:tiny,device=wgpu`, `aod:W`), as
+/// `fogbench dehaze --model` takes it: shipped names resolve as in `ffa:tiny+MODEL`.
+pub fn dehazer_stage(text: &str) -> Result<DehazeFn, ModelsError> {
+    let stage = ModelSpec::parse_stage(text)?;
+    let Some(kind) = StageKind::from_name(&stage.name) else {
+        return Err(bad(
+            &stage,
+            format!(
+                "not a dehazing stage (known: {})",
+                StageKind::ALL.map(StageKind::name).join(", ")
+            ),
+        ));
+    };
+    stage.check_keys(catalogue::stage_keys(kind))?;
+    if !kind.takes_weights() && stage.arg.is_some() {
+        return Err(bad(&stage, format!("{} takes no argument", kind.name())));
+    }
+    stage_fn(&stage, &stage, kind)
+}
+
+/// The function that runs stage `kind` (`stage` its spec, `spec` the whole model for errors).
+fn stage_fn(spec: &ModelSpec, stage: &ModelSpec, kind: StageKind) -> Result<DehazeFn, ModelsError> {
+    Ok(match catalogue::stage_family(kind) {
+        None => Box::new(|img: &stereo_io::Image| {
+            Ok(baselines::dcp::dehaze(img, &DcpParams::default()).image)
+        }),
+        Some(family) => {
+            let d = open_stage(spec, stage, family)?;
+            Box::new(move |img: &stereo_io::Image| d.dehaze(img))
+        }
+    })
+}
+
 /// The dehazer in front of a model (`dcp+…`, `ffa:W+…`, `aod:W+…`), for scoring its images;
 /// `None` when the model dehazes nothing.
 pub fn dehazer(spec: &str) -> Result<Option<DehazeFn>, ModelsError> {
@@ -355,22 +292,11 @@ pub fn dehazer(spec: &str) -> Result<Option<DehazeFn>, ModelsError> {
     let Some(first) = spec.stages.first() else {
         return Ok(None);
     };
-    if first == "dcp" {
-        return Ok(Some(Box::new(|img: &stereo_io::Image| {
-            Ok(baselines::dcp::dehaze(img, &DcpParams::default()).image)
-        })));
-    }
     let st = ModelSpec::parse_stage(first)?;
-    let want = match st.name.as_str() {
-        "ffa" => "ffa-net",
-        "aod" => "aod-net",
-        _ => return Ok(None),
+    let Some(kind) = StageKind::from_name(&st.name) else {
+        return Ok(None);
     };
-    let path = weights(&spec, &st.name, st.arg.as_deref())?;
-    let device: String = st.get("device", "cpu".to_string())?;
-    let d = dehaze::inference::Dehazer::open_as(&path, &device, want)
-        .map_err(|e| dehazer_err(&spec, e))?;
-    Ok(Some(Box::new(move |img: &stereo_io::Image| d.dehaze(img))))
+    stage_fn(&spec, &st, kind).map(Some)
 }
 
 /// `MODEL,scale=F`: the model run at F times the input's resolution, its disparity rescaled
@@ -380,7 +306,7 @@ fn rescaled(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
     if !(scale > 0.0 && scale <= 4.0) {
         return Err(bad(spec, format!("scale={scale}: a factor in (0, 4]")));
     }
-    if spec.name == "preds" {
+    if Model::from_name(&spec.name).is_some_and(|m| !m.rescalable()) {
         return Err(bad(
             spec,
             "scale= cannot apply to preds: (the files are already at the input's size)",
@@ -402,71 +328,92 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
             stages: rest.to_vec(),
             ..spec.clone()
         };
-        if first == "dcp" {
-            return Ok(Box::new(Dehazer {
+        let stage = ModelSpec::parse_stage(first).ok();
+        let Some((st, kind)) = stage.and_then(|st| StageKind::from_name(&st.name).map(|k| (st, k)))
+        else {
+            return Err(bad(
+                spec,
+                format!(
+                    "unknown pre-processing stage {first:?} (known: {})",
+                    StageKind::ALL
+                        .map(|k| catalogue::stage_usage(k).0.trim_end_matches("+MODEL"))
+                        .join(", ")
+                ),
+            ));
+        };
+        st.check_keys(catalogue::stage_keys(kind))?;
+        return match catalogue::stage_family(kind) {
+            None => Ok(Box::new(Dehazer {
                 params: DcpParams::default(),
                 inner: build(&inner)?,
-            }));
-        }
-        let stage = ModelSpec::parse_stage(first).ok();
-        return match stage {
-            Some(st) if matcher::LEARNED_STAGES.contains(&st.name.as_str()) => {
-                learned_dehazer(spec, &st, first, build(&inner)?)
+            })),
+            Some(family) => {
+                let inner = build(&inner)?;
+                let dehazer = open_stage(spec, &st, family)?;
+                Ok(Box::new(dehaze::inference::DehazeThenMatch {
+                    label: first.clone(),
+                    dehazer,
+                    inner,
+                }))
             }
-            _ => Err(bad(
-                spec,
-                format!("unknown pre-processing stage {first:?} (known: dcp, ffa:W, aod:W)"),
-            )),
         };
     }
     if spec.params.contains_key("scale") {
         return rescaled(spec);
     }
-    match spec.name.as_str() {
-        "sgm" => Ok(Box::new(sgm(spec)?)),
-        "cfdnet" | "raft-stereo" => network(spec),
-        "sdnet" | "ssmdnet" | "foggystereo" => joint_network(spec),
-        "bm" => Ok(Box::new(bm(spec)?)),
-        "preds" => Ok(Box::new(Predictions {
-            dir: PathBuf::from(spec.arg.clone().unwrap_or_default()),
-        })),
-        "cmd" => {
-            spec.check_keys(&["timeout", "ext", "files"])?;
-            let declared: Vec<PathBuf> = spec
-                .params
-                .get("files")
-                .map(|f| f.split(',').map(|p| PathBuf::from(p.trim())).collect())
-                .unwrap_or_default();
-            if let Some(missing) = declared.iter().find(|p| !p.is_file()) {
-                return Err(bad(
-                    spec,
-                    format!("files: {} is not a file", missing.display()),
-                ));
-            }
-            let timeout: f64 = spec.get("timeout", 600.0)?;
-            let ext: String = spec.get("ext", "pfm".to_string())?;
-            if !["pfm", "npy", "png", "exr"].contains(&ext.as_str()) {
-                return Err(bad(
-                    spec,
-                    format!("ext={ext}: the command's output must be pfm, npy, png or exr"),
-                ));
-            }
-            // A week bounds it: past that a Duration stops being representable anyway.
-            if !(timeout > 0.0 && timeout <= 604_800.0) {
-                return Err(bad(
-                    spec,
-                    "timeout must be positive seconds, at most 604800 (a week)",
-                ));
-            }
-            Ok(Box::new(CommandModel {
-                template: spec.arg.clone().unwrap_or_default(),
-                timeout: Duration::from_secs_f64(timeout),
-                out_ext: ext,
-                declared,
+    let Some(model) = Model::from_name(&spec.name) else {
+        return Err(ModelsError::Unknown {
+            name: spec.name.clone(),
+        });
+    };
+    match model {
+        Model::Sgm => Ok(Box::new(sgm(spec)?)),
+        Model::Bm => Ok(Box::new(bm(spec)?)),
+        Model::Cfdnet | Model::RaftStereo => network(spec, model),
+        Model::Sdnet | Model::Ssmdnet | Model::FoggyStereo => joint_network(spec, model),
+        Model::Preds => {
+            spec.check_keys(model.keys())?;
+            Ok(Box::new(Predictions {
+                dir: PathBuf::from(spec.arg.clone().unwrap_or_default()),
             }))
         }
-        other => Err(ModelsError::Unknown {
-            name: other.to_string(),
-        }),
+        Model::Cmd => command(spec),
     }
+}
+
+/// `cmd[timeout=S,ext=E,files=F]:COMMAND`.
+fn command(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
+    spec.check_keys(Model::Cmd.keys())?;
+    let declared: Vec<PathBuf> = spec
+        .params
+        .get("files")
+        .map(|f| f.split(',').map(|p| PathBuf::from(p.trim())).collect())
+        .unwrap_or_default();
+    if let Some(missing) = declared.iter().find(|p| !p.is_file()) {
+        return Err(bad(
+            spec,
+            format!("files: {} is not a file", missing.display()),
+        ));
+    }
+    let timeout: f64 = spec.get("timeout", 600.0)?;
+    let ext: String = spec.get("ext", "pfm".to_string())?;
+    if !["pfm", "npy", "png", "exr"].contains(&ext.as_str()) {
+        return Err(bad(
+            spec,
+            format!("ext={ext}: the command's output must be pfm, npy, png or exr"),
+        ));
+    }
+    // A week bounds it: past that a Duration stops being representable anyway.
+    if !(timeout > 0.0 && timeout <= 604_800.0) {
+        return Err(bad(
+            spec,
+            "timeout must be positive seconds, at most 604800 (a week)",
+        ));
+    }
+    Ok(Box::new(CommandModel {
+        template: spec.arg.clone().unwrap_or_default(),
+        timeout: Duration::from_secs_f64(timeout),
+        out_ext: ext,
+        declared,
+    }))
 }

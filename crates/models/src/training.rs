@@ -1,20 +1,11 @@
 //! Which crate trains a config: its `network` key (`cfdnet` when absent, `aod-net`, `ffa-net`,
 //! `sdnet`, `ssmdnet`, `foggystereo`).
 
+use crate::catalogue::Family;
 use std::path::Path;
 
 /// Any error a network's trainer reports, boxed so each crate keeps its own type.
 pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
-
-/// The networks `fogbench train` knows.
-pub const TRAINABLE: [&str; 6] = [
-    "cfdnet",
-    "aod-net",
-    "ffa-net",
-    "sdnet",
-    "ssmdnet",
-    "foggystereo",
-];
 
 /// A prepared run of the network `config` names; errors name the file.
 pub fn trainer(
@@ -23,19 +14,23 @@ pub fn trainer(
     sets: &[String],
 ) -> Result<Box<dyn train::Trainer>, BoxError> {
     let text = train::read_config(config, sets)?;
-    Ok(match text.table.get("network").and_then(|v| v.as_str()) {
-        None | Some("cfdnet") => Box::new(cfdnet::train::Trainer::new(config, out, sets)?),
-        Some("aod-net" | "ffa-net") => Box::new(dehaze::train::Trainer::new(config, out, sets)?),
-        Some("sdnet" | "ssmdnet" | "foggystereo") => {
-            Box::new(joint::train::Trainer::new(config, out, sets)?)
+    let name = text.table.get("network").and_then(|v| v.as_str());
+    let Some(family) = name.map_or(Some(Family::Cfdnet), Family::from_name) else {
+        return Err(format!(
+            "{}: network = {:?} (known: {})",
+            config.display(),
+            name.unwrap_or_default(),
+            Family::ALL.map(Family::name).join(", ")
+        )
+        .into());
+    };
+    Ok(match family {
+        Family::Cfdnet => Box::new(cfdnet::train::Trainer::new(config, out, sets)?),
+        Family::AodNet | Family::FfaNet => {
+            Box::new(dehaze::train::Trainer::new(config, out, sets)?)
         }
-        Some(other) => {
-            return Err(format!(
-                "{}: network = {other:?} (known: {})",
-                config.display(),
-                TRAINABLE.join(", ")
-            )
-            .into());
+        Family::Sdnet | Family::Ssmdnet | Family::FoggyStereo => {
+            Box::new(joint::train::Trainer::new(config, out, sets)?)
         }
     })
 }

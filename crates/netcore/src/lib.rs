@@ -7,12 +7,14 @@
 //! JSON metadata, weights by path, the optimizer state, a SHA-256 trailer), one family of such
 //! files holding a trained network with the metadata all of them record ([`family`]), and the
 //! restricted reader of PyTorch `.pth` state dicts ([`pth`]), and time per layer kind while
-//! profiling ([`profile`]). It holds no block that only one
+//! profiling ([`profile`]), and the burn device a name such as `cpu` or `wgpu:1` means, for
+//! inference and training alike ([`device`]). It holds no block that only one
 //! network uses and interprets no network's configuration: each network crate owns its own.
 #![warn(missing_docs)]
 
 pub mod attention;
 pub mod conv;
+pub mod device;
 pub mod family;
 pub mod image;
 pub mod norm;

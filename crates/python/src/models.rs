@@ -123,6 +123,6 @@ pub fn load(py: Python<'_>, spec: String) -> PyResult<PyModel> {
 
 /// The registry's model names and what each takes.
 #[pyfunction]
-pub fn names() -> Vec<(&'static str, &'static str)> {
+pub fn names() -> Vec<(String, String)> {
     models::describe()
 }

@@ -24,9 +24,12 @@ pub enum BenchError {
     /// A protocol that does not parse, or a frame it cannot read or score.
     #[error(transparent)]
     Metrics(#[from] metrics::MetricsError),
-    /// The burn device of a network (`cpu`) could not be opened.
+    /// The training loop of a measured step failed.
     #[error(transparent)]
     Device(#[from] train::TrainError),
+    /// The burn device of a network (`cpu`) could not be opened.
+    #[error(transparent)]
+    DeviceName(#[from] cfdnet::device::DeviceError),
     /// A tensor could not be read back to the host.
     #[error("reading a tensor back")]
     Tensor(#[source] burn::tensor::DataError),

@@ -28,7 +28,7 @@ pub enum DeviceName {
 }
 
 impl DeviceName {
-    /// The name [`crate::device::device`] takes.
+    /// The name [`netcore::device::device`] takes.
     pub fn as_str(&self) -> &'static str {
         match self {
             DeviceName::Cpu => "cpu",

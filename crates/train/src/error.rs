@@ -76,6 +76,9 @@ pub enum TrainError {
     /// a backend that failed during a step).
     #[error("device {0:?} is not available: {1}")]
     Device(String, String),
+    /// A device name that gives no device (`netcore::device`).
+    #[error(transparent)]
+    DeviceName(#[from] netcore::device::DeviceError),
     /// What the network being trained reported (its weights, its losses).
     #[error(transparent)]
     Network(Box<dyn std::error::Error + Send + Sync>),

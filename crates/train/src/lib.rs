@@ -13,7 +13,6 @@
 pub mod augment;
 pub mod config;
 pub mod data;
-pub mod device;
 pub mod error;
 pub mod log;
 pub mod optim;

@@ -319,8 +319,8 @@ impl Run {
     ) -> Result<Summary, TrainError> {
         task.check(&self.cfg)?;
         let device = match self.cfg.devices.first() {
-            Some(d) => crate::device::device(d)?,
-            None => crate::device::device(self.cfg.device.as_str())?,
+            Some(d) => netcore::device::device(d)?,
+            None => netcore::device::device(self.cfg.device.as_str())?,
         };
         // Data-parallel devices after the first (the CPU's one device may repeat: the parts
         // then run one after another, which tests the summation).
@@ -329,7 +329,7 @@ impl Run {
             .devices
             .iter()
             .skip(1)
-            .map(|d| crate::device::device(d).map(Device::autodiff))
+            .map(|d| netcore::device::device(d).map(Device::autodiff))
             .collect::<Result<Vec<_>, _>>()?;
         let mut data = self.cfg.data.clone();
         for p in [&mut data.root, &mut data.fog_root, &mut data.textures]

@@ -1,8 +1,24 @@
 //! Choosing the burn device by name: `cpu` (burn-flex, the default), `ndarray`, `wgpu`, `cuda`
-//! (the last three only in builds with the matching feature).
+//! (the last three only in builds with the matching feature), for inference and training alike.
 
-use crate::error::TrainError;
 use burn::prelude::*;
+
+/// The device named `name` cannot be used, for `reason` (not built in, unknown, a bad index).
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("device {name:?} is not available: {reason}")]
+pub struct DeviceError {
+    /// The name as given.
+    pub name: String,
+    /// Why it cannot be used.
+    pub reason: String,
+}
+
+fn unavailable(name: &str, reason: impl Into<String>) -> DeviceError {
+    DeviceError {
+        name: name.to_string(),
+        reason: reason.into(),
+    }
+}
 
 /// The device names this build knows.
 pub fn known() -> Vec<&'static str> {
@@ -21,19 +37,16 @@ pub fn known() -> Vec<&'static str> {
 
 /// The device called `name`, optionally with an index: `wgpu:1` (the second discrete GPU;
 /// plain `wgpu` is wgpu's default adapter), `cuda:1`. The CPU backends have one device.
-pub fn device(name: &str) -> Result<Device, TrainError> {
+pub fn device(name: &str) -> Result<Device, DeviceError> {
     if let Some((base, index)) = name.split_once(':') {
-        let index: usize = index.parse().map_err(|_| {
-            TrainError::Device(
-                name.to_string(),
-                "the index after ':' must be a number".into(),
-            )
-        })?;
+        let index: usize = index
+            .parse()
+            .map_err(|_| unavailable(name, "the index after ':' must be a number"))?;
         return indexed(name, base, index);
     }
     let missing = |feature: &str| {
-        TrainError::Device(
-            name.to_string(),
+        unavailable(
+            name,
             format!(
                 "this fogbench was built without the `{feature}` feature (cargo build --release --features {feature})"
             ),
@@ -66,21 +79,20 @@ pub fn device(name: &str) -> Result<Device, TrainError> {
             #[allow(unreachable_code)]
             Err(missing("cuda"))
         }
-        other => Err(TrainError::Device(
-            other.to_string(),
+        other => Err(unavailable(
+            other,
             format!("unknown device (known: {})", known().join(", ")),
         )),
     }
 }
 
-fn indexed(name: &str, base: &str, index: usize) -> Result<Device, TrainError> {
+fn indexed(name: &str, base: &str, index: usize) -> Result<Device, DeviceError> {
     let _ = index;
     match base {
         "cpu" | "flex" | "ndarray" if index == 0 => device(base),
-        "cpu" | "flex" | "ndarray" => Err(TrainError::Device(
-            name.to_string(),
-            "the CPU backends have one device, index 0 (repeat `cpu` to split a batch on it)"
-                .into(),
+        "cpu" | "flex" | "ndarray" => Err(unavailable(
+            name,
+            "the CPU backends have one device, index 0 (repeat `cpu` to split a batch on it)",
         )),
         "wgpu" => {
             #[cfg(feature = "wgpu")]
