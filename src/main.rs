@@ -3,6 +3,10 @@
 //! This binary only parses arguments and wires the library crates together; every capability
 //! lives in `crates/`.
 
+// The command modules' doc comments are clap's `--help` text, written for a terminal
+// (`OUT/<sample id>.png`, `height:scale=H[,pitch=DEG]`), not rustdoc markup.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
+
 mod cmd;
 
 use clap::Parser;
@@ -12,6 +16,18 @@ use clap::Parser;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// A termination signal: deferred while a write is under way (the writer exits when done),
+/// else the default action, now.
+extern "C" fn on_termination(sig: libc::c_int) {
+    if !stereo_io::atomic::defer_termination(sig) {
+        // SAFETY: signal and raise are async-signal-safe.
+        unsafe {
+            libc::signal(sig, libc::SIG_DFL);
+            libc::raise(sig);
+        }
+    }
+}
+
 fn main() {
     // Past a file-size limit (ulimit -f) the default action of SIGXFSZ kills the process
     // between writing a temporary file and renaming it. Ignored, the write fails with EFBIG
@@ -19,6 +35,18 @@ fn main() {
     // SAFETY: setting a signal's disposition to SIG_IGN before any thread starts.
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+    // SIGTERM (a scheduler's cancel or preemption), SIGINT (Ctrl-C) and SIGHUP wait for the
+    // write under way, so that they leave no temporary file and no half-written cache entry
+    // or fogged sample; a signal the parent told us to ignore stays ignored.
+    for sig in [libc::SIGTERM, libc::SIGINT, libc::SIGHUP] {
+        // SAFETY: installing an async-signal-safe handler (atomics, signal, raise).
+        unsafe {
+            let handler = on_termination as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            if libc::signal(sig, handler) == libc::SIG_IGN {
+                libc::signal(sig, libc::SIG_IGN);
+            }
+        }
     }
     let cli = cmd::Cli::parse();
     if let Err(e) = cmd::run(cli) {

@@ -161,3 +161,94 @@ fn a_fog_row_of_another_output_version_is_refogged() {
         "the row is rewritten at this version"
     );
 }
+
+/// Every `pred/XX/ALIAS.latest` with the key and versions it names.
+fn aliases(cache: &Path) -> Vec<(PathBuf, String, String)> {
+    let mut out = Vec::new();
+    for d in std::fs::read_dir(cache.join("pred")).unwrap() {
+        for f in std::fs::read_dir(d.unwrap().path()).unwrap() {
+            let p = f.unwrap().path();
+            if p.extension().is_some_and(|e| e == "latest") {
+                let text = read(&p);
+                let (k, tag) = text.trim_end().split_once(' ').expect("KEY TAG");
+                out.push((p.clone(), k.to_string(), tag.to_string()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn an_older_versions_entry_is_recomputed_unless_offline_asks_for_it_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("c.toml");
+    std::fs::write(&config, CONFIG).unwrap();
+    let cache = dir.path().join("cache");
+    bench(&config, &dir.path().join("fresh"), &cache);
+    let found = aliases(&cache);
+    assert_eq!(found.len(), 4, "one alias per entry: {found:?}");
+    // A simulated upgrade: every entry as an older fogbench left it, under the key of another
+    // output version (`sgm@0`), the alias naming it; this version's entries are not there.
+    let pred = cache.join("pred");
+    let mut old_keys = Vec::new();
+    for (alias, key, tag) in &found {
+        assert!(tag.starts_with("sgm@"), "{tag}");
+        let old = stereo_io::hash::sha256_hex(format!("{key} old"));
+        let (from, to) = (pred.join(&key[..2]), pred.join(&old[..2]));
+        std::fs::create_dir_all(&to).unwrap();
+        std::fs::rename(
+            from.join(format!("{key}.pfm")),
+            to.join(format!("{old}.pfm")),
+        )
+        .unwrap();
+        let sums = read(&from.join(format!("{key}.sha256"))).replace(key.as_str(), &old);
+        std::fs::write(to.join(format!("{old}.sha256")), sums).unwrap();
+        std::fs::remove_file(from.join(format!("{key}.sha256"))).unwrap();
+        std::fs::write(alias, format!("{old} sgm@0\n")).unwrap();
+        old_keys.push((key.clone(), old, tag.clone()));
+    }
+    // --offline: the old entries are served as they are, each with a warning naming the
+    // entry and both versions; nothing is recomputed.
+    let o = ok(&[
+        "bench",
+        s(&config),
+        "--out",
+        s(&dir.path().join("offline")),
+        "--cache",
+        s(&cache),
+        "--offline",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        err.matches("warning: --offline: cache entry").count(),
+        4,
+        "{err}"
+    );
+    for (key, old, tag) in &old_keys {
+        assert!(err.contains(&format!("{old}.pfm")), "{err}");
+        assert!(!pred.join(&key[..2]).join(format!("{key}.pfm")).exists());
+        assert!(
+            err.contains(&format!("made by sgm@0, not this fogbench's {tag}")),
+            "{err}"
+        );
+    }
+    assert_eq!(
+        read(&dir.path().join("offline/table.csv")),
+        read(&dir.path().join("fresh/table.csv"))
+    );
+    // By default they are recomputed, silently, under this version's keys.
+    let o = bench(&config, &dir.path().join("rerun"), &cache);
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("warning"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for (key, _, _) in &old_keys {
+        assert!(pred.join(&key[..2]).join(format!("{key}.pfm")).is_file());
+    }
+    assert_eq!(
+        read(&dir.path().join("rerun/table.csv")),
+        read(&dir.path().join("fresh/table.csv"))
+    );
+}

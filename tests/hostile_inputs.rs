@@ -4,13 +4,11 @@
 
 mod common;
 use common::*;
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn sha(p: &Path) -> String {
-    let d = Sha256::digest(std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
-    d.iter().map(|b| format!("{b:02x}")).collect()
+    stereo_io::hash::sha256_hex(std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
 }
 
 /// Runs a command that must fail: non-zero exit, stderr naming every `needle`, and the `inputs`

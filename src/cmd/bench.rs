@@ -5,6 +5,7 @@ use anyhow::Context;
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use stereo_io::Shard;
 use suite::{BenchConfig, Hooks, Provenance};
 
 #[derive(Parser, Debug)]
@@ -25,8 +26,13 @@ pub struct Args {
     /// Only fog and predict shard I of N (1 ≤ I ≤ N: the samples at positions I − 1 modulo N)
     /// into the cache, and write no results; a plain run afterwards scores them all (a cluster
     /// job array: docs/benchmark.md). Models must be trained first.
-    #[arg(long, value_parser = super::synth::parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    #[arg(long)]
+    pub shard: Option<Shard>,
+    /// Serve predictions an older fogbench made (another output version of the model's code)
+    /// from the cache, each with a warning naming the entry and both versions, instead of
+    /// recomputing them (by default they are recomputed).
+    #[arg(long)]
+    pub offline: bool,
 }
 
 /// Puts every network of `cfg` (and its training) on `device`.
@@ -92,6 +98,7 @@ fn execute(
     out: &Path,
     cache: &Path,
     config_name: String,
+    offline: bool,
 ) -> anyhow::Result<()> {
     let pb = super::progress::bar(0, "bench");
     let train_bar: Mutex<Option<indicatif::ProgressBar>> = Mutex::new(None);
@@ -110,6 +117,7 @@ fn execute(
         training: &mut training,
         // Above the bar, so it stays readable after the run.
         warn: &|w| pb.suspend(|| eprintln!("warning: {w}")),
+        offline,
     };
     // A results folder that cannot take the results fails now, not after the whole run.
     stereo_io::atomic::ensure_writable_folder(out, "--out")?;
@@ -150,7 +158,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     stereo_io::ensure_not_input(&out, &[&a.config])?;
     let cache = a.cache.unwrap_or_else(|| default_cache(&out));
     if let Some(shard) = a.shard {
-        return run_shard(&cfg, &cache, shard);
+        return run_shard(&cfg, &cache, shard, a.offline);
     }
     execute(
         &cfg,
@@ -158,11 +166,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &out,
         &cache,
         a.config.display().to_string(),
+        a.offline,
     )
 }
 
 /// `bench --shard I/N`: this shard's fog and predictions into the cache.
-fn run_shard(cfg: &BenchConfig, cache: &Path, shard: (usize, usize)) -> anyhow::Result<()> {
+fn run_shard(cfg: &BenchConfig, cache: &Path, shard: Shard, offline: bool) -> anyhow::Result<()> {
     let pb = super::progress::bar(0, "bench shard");
     let mut no_training = |_: &str, _: usize, _: usize| {};
     let mut hooks = Hooks {
@@ -174,14 +183,13 @@ fn run_shard(cfg: &BenchConfig, cache: &Path, shard: (usize, usize)) -> anyhow::
         training: &mut no_training,
         // Above the bar, so it stays readable after the run.
         warn: &|w| pb.suspend(|| eprintln!("warning: {w}")),
+        offline,
     };
     let t = std::time::Instant::now();
     let r = suite::predict_shard(cfg, Path::new("."), cache, &mut hooks, shard)?;
     pb.finish_and_clear();
     println!(
-        "shard {}/{}: {} predictions computed, {} found in {}, {} failed ({:.0} s); run the config without --shard to score them",
-        shard.0,
-        shard.1,
+        "shard {shard}: {} predictions computed, {} found in {}, {} failed ({:.0} s); run the config without --shard to score them",
         r.computed,
         r.cached,
         cache.display(),
@@ -211,5 +219,6 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
             "benchmarks/demo.toml (embedded), FlyingShapes count {}",
             a.count
         ),
+        false,
     )
 }

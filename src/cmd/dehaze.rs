@@ -34,7 +34,8 @@ pub struct Args {
     pub overwrite: bool,
 }
 
-/// A dehazer chosen by name.
+/// A dehazer chosen by name: the dark-channel prior (which also gives a transmission map) or
+/// any stage the model catalogue builds (`ffa:tiny`, `aod:W,device=wgpu`).
 enum Method {
     Dcp,
     Learned(String, ::models::DehazeFn),
@@ -42,7 +43,7 @@ enum Method {
 
 impl Method {
     fn open(model: &str) -> anyhow::Result<Self> {
-        if model == "dcp" {
+        if model.trim() == "dcp" {
             return Ok(Method::Dcp);
         }
         let name = matcher::ModelSpec::parse_stage(model)?.name;
@@ -106,7 +107,12 @@ fn dataset(
             stereo_io::image::encode_image(&m.dehaze(&img)?, stereo_io::image::ImageFormat::Png)
                 .with_context(|| format!("encoding {}", path.display()))?;
         stereo_io::atomic::write_bytes_atomic(&path, &bytes)?;
-        ledger.record(&rel, &producer, &inputs, &provenance::sha256_hex(&bytes))?;
+        ledger.record(
+            &rel,
+            &producer,
+            &inputs,
+            &stereo_io::hash::sha256_hex(&bytes),
+        )?;
     }
     ledger.finish()?;
     println!(

@@ -72,11 +72,11 @@ fn write_aux(
     let mut written = vec![];
     if let Some(t) = &fog.transmission {
         let bytes = write_disparity_bytes(&dir.join(&t_rel), t, DispFormat::Pfm)?;
-        written.push((t_rel, provenance::sha256_hex(&bytes)));
+        written.push((t_rel, stereo_io::hash::sha256_hex(&bytes)));
     }
     if let Some(a) = fog.airlight {
         let bytes = stereo_io::fog_estimate::write_airlight(&dir.join(&a_rel), a)?;
-        written.push((a_rel, provenance::sha256_hex(&bytes)));
+        written.push((a_rel, stereo_io::hash::sha256_hex(&bytes)));
     }
     Ok(written)
 }
@@ -273,7 +273,12 @@ pub fn run(mut a: Args) -> anyhow::Result<()> {
             }
         }
         let bytes = write_disparity_bytes(&out, &d, a.format)?;
-        ledger.record(&rel, &producer, &inputs, &provenance::sha256_hex(&bytes))?;
+        ledger.record(
+            &rel,
+            &producer,
+            &inputs,
+            &stereo_io::hash::sha256_hex(&bytes),
+        )?;
         done += 1;
         pb.inc(1);
     }

@@ -8,6 +8,7 @@ use fogsynth::params_list::ParamsList;
 use fogsynth::spec::{Airlight, Amount, FogSpec, camera_height};
 use fogsynth::synth::{DisparitySource, SynthJob, run_synth};
 use std::path::PathBuf;
+use stereo_io::Shard;
 
 #[derive(Parser, Debug)]
 pub struct Args {
@@ -62,8 +63,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Process shard I of N (I in 1..=N), e.g. 2/4.
-    #[arg(long, value_parser = parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    #[arg(long)]
+    pub shard: Option<Shard>,
     /// Samples fogged in parallel (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -83,19 +84,6 @@ pub struct Args {
     pub overwrite: bool,
     #[command(flatten)]
     pub opts: FogOptArgs,
-}
-
-/// `I/N` with 1 ≤ I ≤ N.
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("shard {s:?} must be I/N"))?;
-    let i: usize = i.parse().map_err(|_| format!("bad shard index in {s:?}"))?;
-    let n: usize = n.parse().map_err(|_| format!("bad shard count in {s:?}"))?;
-    if n == 0 || i == 0 || i > n {
-        return Err(format!("shard {s:?} needs 1 ≤ I ≤ N"));
-    }
-    Ok((i, n))
 }
 
 fn parse_disparity(s: &str) -> Result<DisparitySource, String> {
@@ -164,7 +152,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         overwrite: a.overwrite,
     };
     let n = match a.shard {
-        Some((i, k)) => (0..ds.samples.len()).filter(|j| j % k == i - 1).count(),
+        Some(s) => (0..ds.samples.len()).filter(|&j| s.contains(j)).count(),
         None => ds.samples.len(),
     };
     let pb = super::progress::bar(n as u64, "synth");

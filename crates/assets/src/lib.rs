@@ -7,7 +7,6 @@
 
 #![warn(missing_docs)]
 
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -112,20 +111,19 @@ pub fn bytes(name: &str) -> Result<&'static [u8], AssetError> {
         })
 }
 
-/// SHA-256 over every file's name and bytes: the unpacked folder's name.
+/// SHA-256 over every file's name and bytes, its first 16 hex digits: the unpacked folder's
+/// name.
 fn content_hash() -> String {
-    let mut h = Sha256::new();
+    let mut h = stereo_io::hash::Sha256Hex::new();
     for (name, bytes) in files() {
         h.update((name.len() as u64).to_le_bytes());
         h.update(name.as_bytes());
         h.update((bytes.len() as u64).to_le_bytes());
         h.update(bytes);
     }
-    h.finalize()
-        .iter()
-        .take(8)
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    let mut hex = h.finish();
+    hex.truncate(16);
+    hex
 }
 
 /// Where unpacked data lives: `$FOGBENCH_ASSETS`, else `$XDG_CACHE_HOME/fogbench`, else

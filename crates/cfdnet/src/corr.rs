@@ -14,7 +14,7 @@ pub struct CorrPyramid {
 
 impl CorrPyramid {
     /// `f1, f2: [B, C, H, W]` (left and right matching features) → the pyramid;
-    /// corr[b,h,x1,x2] = Σ_c f1[b,c,h,x1]·f2[b,c,h,x2] / √C.
+    /// `corr[b,h,x1,x2] = Σ_c f1[b,c,h,x1]·f2[b,c,h,x2] / √C`.
     pub fn new(f1: Tensor<4>, f2: Tensor<4>, levels: usize, radius: usize) -> Self {
         let c = f1.dims()[1];
         let a = f1.permute([0, 2, 3, 1]); // [B, H, W1, C]

@@ -17,11 +17,20 @@ pub use ::train::{Start, StepLog, Summary, Values};
 /// The trainable stages: the rows of Table I and plain RAFT-Stereo on clean pairs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
-pub struct StageName(pub Stage, bool);
+pub enum StageName {
+    /// A row of Table I (a [`STAGES`](crate::student::STAGES) name).
+    Table(Stage),
+    /// `raft-stereo`: plain RAFT-Stereo on clean pairs, trained as `student-c` is.
+    RaftStereo,
+}
 
 impl StageName {
-    pub(crate) fn is_raft_stereo(&self) -> bool {
-        self.1
+    /// What the run trains (`student-c` for plain RAFT-Stereo).
+    pub fn stage(self) -> Stage {
+        match self {
+            StageName::Table(st) => st,
+            StageName::RaftStereo => Stage::parse("student-c").expect("a stage"),
+        }
     }
 }
 
@@ -29,10 +38,10 @@ impl TryFrom<String> for StageName {
     type Error = CfdError;
     fn try_from(s: String) -> Result<Self, CfdError> {
         if s == "raft-stereo" {
-            return Ok(StageName(Stage::parse("student-c").expect("a stage"), true));
+            return Ok(StageName::RaftStereo);
         }
         match Stage::parse(&s) {
-            Some(st) => Ok(StageName(st, false)),
+            Some(st) => Ok(StageName::Table(st)),
             None => Err(CfdError::UnknownStage { stage: s }),
         }
     }
@@ -46,12 +55,13 @@ impl From<StageName> for String {
 
 impl std::fmt::Display for StageName {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.1 {
-            return f.write_str("raft-stereo");
-        }
+        let stage = match self {
+            StageName::RaftStereo => return f.write_str("raft-stereo"),
+            StageName::Table(st) => *st,
+        };
         let name = crate::student::STAGES
             .iter()
-            .find(|n| Stage::parse(n) == Some(self.0))
+            .find(|n| Stage::parse(n) == Some(stage))
             .copied()
             .unwrap_or("student");
         f.write_str(name)
@@ -270,14 +280,14 @@ impl Trainer {
             )));
         }
         let choice = model_choice(&net.model)?;
-        let stage = net.stage.0;
+        let stage = net.stage.stage();
         if stage.needs_teacher() && net.teacher.is_none() {
             return Err(CfdError::Config(format!(
                 "stage {} distils: give teacher = \"…/model.cfd\"",
                 net.stage
             )));
         }
-        if choice.network.shared_backbone && !net.stage.is_raft_stereo() {
+        if choice.network.shared_backbone && net.stage != StageName::RaftStereo {
             return Err(CfdError::Config(
                 "shared_backbone is supported for plain RAFT-Stereo only".into(),
             ));
@@ -311,7 +321,7 @@ impl Trainer {
         on_step: &mut dyn FnMut(&StepLog),
     ) -> Result<Summary, CfdError> {
         let device = crate::device::device(self.run.cfg.device.as_str())?;
-        let stage = self.net.stage.0;
+        let stage = self.net.stage.stage();
         let teacher = match (&self.net.teacher, stage.needs_teacher()) {
             (Some(p), true) => {
                 let p = self.run.resolve(p);
@@ -367,5 +377,27 @@ impl ::train::Trainer for Trainer {
         on_step: &mut dyn FnMut(&StepLog),
     ) -> Result<Summary, Box<dyn std::error::Error + Send + Sync>> {
         Ok(self.run(start, stop_after, on_step)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stage_names_read_back_as_written() {
+        for name in crate::student::STAGES.into_iter().chain(["raft-stereo"]) {
+            let s = StageName::try_from(name.to_string()).unwrap();
+            assert_eq!(s.to_string(), name);
+        }
+        let raft = StageName::try_from("raft-stereo".to_string()).unwrap();
+        assert_eq!(raft, StageName::RaftStereo);
+        // Plain RAFT-Stereo trains as student-c does, but keeps its own name.
+        assert_eq!(raft.stage(), Stage::parse("student-c").unwrap());
+        assert_ne!(
+            StageName::try_from("student-c".to_string()).unwrap(),
+            StageName::RaftStereo
+        );
+        assert!(StageName::try_from("pupil".to_string()).is_err());
     }
 }

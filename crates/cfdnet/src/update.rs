@@ -42,7 +42,8 @@ impl MotionEncoder {
     }
 }
 
-/// z = σ(Wz[h,x] + cz), r = σ(Wr[h,x] + cr), q = tanh(Wq[r·h, x] + cq), h' = (1 − z)h + zq.
+/// `z = σ(Wz[h,x] + cz)`, `r = σ(Wr[h,x] + cr)`, `q = tanh(Wq[r·h, x] + cq)`,
+/// `h' = (1 − z)h + zq`.
 #[derive(Module, Debug)]
 pub struct ConvGru {
     pub(crate) convz: Conv,

@@ -8,7 +8,6 @@
 //! was drawn from, and the same folder gives the same scenes on any machine.
 
 use crate::GenerateError;
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 /// Longest side a photo is kept at: finer detail than a texture crop ever shows at the sizes
@@ -239,7 +238,7 @@ impl PhotoBank {
                 files.len()
             )));
         }
-        let mut hasher = Sha256::new();
+        let mut hasher = stereo_io::hash::Sha256Hex::new();
         let mut photos = Vec::with_capacity(files.len());
         for (rel, path) in &files {
             let bytes = std::fs::read(path).map_err(|source| stereo_io::IoError::Open {
@@ -253,11 +252,7 @@ impl PhotoBank {
             let img = stereo_io::image::decode_image(path, &bytes)?;
             photos.push(to_photo(&img));
         }
-        let fingerprint: String = hasher
-            .finalize()
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect();
+        let fingerprint = hasher.finish();
         Ok(PhotoBank {
             photos,
             fingerprint,

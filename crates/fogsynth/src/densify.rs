@@ -297,7 +297,7 @@ fn densify_one(
     }
     for ((p, rel), map) in paths.iter().zip(&rels).zip([&l, &r]) {
         let bytes = stereo_io::write_disparity_bytes(p, map, stereo_io::DispFormat::Pfm)?;
-        ledger.record(rel, producer, &inputs, &provenance::sha256_hex(&bytes))?;
+        ledger.record(rel, producer, &inputs, &stereo_io::hash::sha256_hex(&bytes))?;
     }
     Ok(true)
 }

@@ -130,8 +130,6 @@ fn is_sha(s: &str) -> bool {
     s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit())
 }
 
-pub use stereo_io::provenance::sha256_hex;
-
 /// Reads the rows of a manifest (strict) or journal file (lenient: a record cut off by a kill is
 /// skipped). A missing file has no rows. Fields may hold commas, quotes and newlines (sample
 /// ids come from file names).

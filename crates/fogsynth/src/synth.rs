@@ -2,7 +2,7 @@
 //! manifest with parameters and hashes, resume, shards, and parallelism across samples.
 
 use crate::error::{FogError, Result};
-use crate::manifest::{self, JOURNAL_PREFIX, Row, sha256_hex};
+use crate::manifest::{self, JOURNAL_PREFIX, Row};
 use crate::pair::{PairInput, RightDisparity, fog_pair};
 use crate::params::{FogParams, visibility_from_beta};
 use crate::params_list::ParamsList;
@@ -12,8 +12,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
+use stereo_io::hash::sha256_hex;
 use stereo_io::image::{ImageFormat, encode_image};
-use stereo_io::{Calibration, Dataset, DisparityMap, Sample, read_disparity};
+use stereo_io::{Calibration, Dataset, DisparityMap, Sample, Shard, read_disparity};
 
 /// Which disparity the depth comes from.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,8 +33,8 @@ pub struct SynthJob<'a> {
     pub out: &'a Path,
     /// Each sample's fog; for samples `params_list` names, only its options and noise salt.
     pub plan: &'a FogPlan,
-    /// `(i, n)`: process samples whose index (in id order) is `i − 1` modulo `n`.
-    pub shard: Option<(usize, usize)>,
+    /// Process only the samples of this shard (by their index in id order).
+    pub shard: Option<Shard>,
     /// Where each sample's depth comes from.
     pub disparity: DisparitySource,
     /// Go on past failed samples (listed in the report) instead of stopping at the first.
@@ -338,8 +339,17 @@ impl SynthJob<'_> {
         }
     }
 
-    /// Fogs one sample and writes its two images; returns its manifest row.
-    fn process(&self, s: &Sample, p: &Planned, inputs: &str) -> Result<Row> {
+    /// Fogs one sample and writes its two images; returns its manifest row. The row is passed
+    /// to `record` (the journal) before the images are written: a run that dies or fails
+    /// between the two has recorded them, with hashes they do not match yet, so the rerun
+    /// refogs them instead of refusing files it finds unrecorded.
+    fn process(
+        &self,
+        s: &Sample,
+        p: &Planned,
+        inputs: &str,
+        record: &dyn Fn(&Row) -> Result<()>,
+    ) -> Result<Row> {
         let (left, right) = s.read_pair()?;
         // Only ImageNet-C fog is planned without a camera: it reads no depth.
         let fogged = match &p.calib {
@@ -392,19 +402,25 @@ impl SynthJob<'_> {
             || encode(&fogged.right, &p.out_right, &s.right),
         );
         let (bl, br) = (bl?, br?);
-        // Both views land together or neither does: a view that cannot be written (a
-        // read-only folder) never leaves the other carrying a new β beside an old one.
-        stereo_io::atomic::write_set_atomic(&[(&p.out_left, &bl), (&p.out_right, &br)])?;
         let sha = [sha256_hex(&bl), sha256_hex(&br)];
-        // ImageNet-C fog has no transmission to write.
-        if self.write_transmission && self.imagenet_c().is_none() {
-            let (w, h) = (fogged.left.width, fogged.left.height);
-            for (path, t) in t_paths.iter().zip([fogged.t_left, fogged.t_right]) {
-                let map = stereo_io::DisparityMap::from_vec(w, h, t);
-                stereo_io::write_disparity(path, &map, Some(stereo_io::DispFormat::Pfm))?;
+        let row = self.row(s, p, fogged.right_source, (&sha[0], &sha[1]), inputs);
+        // The record, then the files, as one under a termination signal.
+        stereo_io::atomic::uninterrupted(|| -> Result<()> {
+            record(&row)?;
+            // Both views land together or neither does: a view that cannot be written (a
+            // read-only folder) never leaves the other carrying a new β beside an old one.
+            stereo_io::atomic::write_set_atomic(&[(&p.out_left, &bl), (&p.out_right, &br)])?;
+            // ImageNet-C fog has no transmission to write.
+            if self.write_transmission && self.imagenet_c().is_none() {
+                let (w, h) = (fogged.left.width, fogged.left.height);
+                for (path, t) in t_paths.iter().zip([fogged.t_left, fogged.t_right]) {
+                    let map = stereo_io::DisparityMap::from_vec(w, h, t);
+                    stereo_io::write_disparity(path, &map, Some(stereo_io::DispFormat::Pfm))?;
+                }
             }
-        }
-        Ok(self.row(s, p, fogged.right_source, (&sha[0], &sha[1]), inputs))
+            Ok(())
+        })?;
+        Ok(row)
     }
 
     /// Whether `old` already describes outputs equal to what `p` would write.
@@ -448,7 +464,7 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         .samples
         .iter()
         .enumerate()
-        .filter(|(i, _)| job.shard.is_none_or(|(k, n)| i % n == k - 1))
+        .filter(|&(i, _)| job.shard.is_none_or(|s| s.contains(i)))
         .map(|(_, s)| s)
         .collect();
     let existing = manifest::read_all(job.out)?;
@@ -460,7 +476,7 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         source: e,
     })?;
     let journal_name = match job.shard {
-        Some((k, n)) => format!("{JOURNAL_PREFIX}.{k}-of-{n}.csv"),
+        Some(s) => format!("{JOURNAL_PREFIX}.{}-of-{}.csv", s.index(), s.count()),
         None => format!("{JOURNAL_PREFIX}.csv"),
     };
     let journal_path = job.out.join(&journal_name);
@@ -507,15 +523,18 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
                 {
                     return Ok((Outcome::Skipped, Some(old.clone())));
                 }
-                let row = job.process(s, &p, &inputs)?;
-                let line = row.journal_line();
-                let mut j = journal.lock().expect("journal lock");
-                j.write_all(line.as_bytes())
-                    .and_then(|_| j.flush())
-                    .map_err(|e| stereo_io::IoError::Write {
-                        path: journal_path.clone(),
-                        source: e,
-                    })?;
+                let record = |row: &Row| -> Result<()> {
+                    let line = row.journal_line();
+                    let mut j = journal.lock().expect("journal lock");
+                    j.write_all(line.as_bytes())
+                        .and_then(|_| j.flush())
+                        .map_err(|e| stereo_io::IoError::Write {
+                            path: journal_path.clone(),
+                            source: e,
+                        })?;
+                    Ok(())
+                };
+                let row = job.process(s, &p, &inputs, &record)?;
                 Ok((Outcome::Fogged, Some(row)))
             })();
             if r.is_err() && !job.keep_going {
@@ -546,6 +565,12 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
             Err(e) => {
                 if first_error.is_none() {
                     first_error = Some(e.to_string());
+                }
+                // Its journal row was an intent: the sample keeps the row it had before the
+                // run, whose hashes tell the rerun whether its files changed (a new sample
+                // keeps its intent, so that files it may have written stay its own).
+                if let Some(old) = existing.get(&id) {
+                    rows.insert(id.clone(), old.clone());
                 }
                 report.failed.push((id, e.to_string()));
             }

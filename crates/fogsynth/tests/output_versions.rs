@@ -7,8 +7,8 @@
 use fogsynth::params::{BetaProfile, Distance, FogOptions, FogParams, SkyPolicy};
 use fogsynth::{PairInput, fog_pair, fog_pair_u8};
 use matcher::OutputVersion;
+use stereo_io::hash::sha256_hex;
 use stereo_io::image::{ImageFormat, encode_image};
-use stereo_io::provenance::sha256_hex;
 use stereo_io::{Calibration, DisparityMap, Image};
 
 fn image(w: usize, h: usize, seed: u32) -> Image {

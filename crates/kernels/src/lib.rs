@@ -2,7 +2,8 @@
 //! slices in NCHW order: the 3×3 stride-1 convolution by Winograd's minimal filtering,
 //! F(2×2, 3×3) and F(4×4, 3×3), and its two gradients for training ([`winograd`]), and a plain
 //! direct convolution and its gradients from their definitions, which they are tested against
-//! ([`reference`]). Results depend only on the inputs and shapes, never on the thread count.
+//! ([`reference`](mod@reference)). Results depend only on the inputs and shapes, never on the
+//! thread count.
 //!
 //! It is not a tensor library and knows nothing of burn or autodiff: `netcore::conv` decides
 //! when a network's convolution runs here (inference and training on burn's CPU backend) and

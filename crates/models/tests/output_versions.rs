@@ -4,7 +4,7 @@
 //! serve maps of older code. Inputs are tiny and networks run few iterations: a few seconds.
 
 use matcher::{Matcher, OutputVersion, StereoInput};
-use stereo_io::provenance::sha256_hex;
+use stereo_io::hash::sha256_hex;
 use stereo_io::{DisparityMap, Image};
 
 /// A deterministic texture (an LCG per pixel, smoothed a little so matchers find structure).

@@ -1,5 +1,5 @@
 //! One family of weight files (its magic, its format version) holding a network trained by the
-//! shared loop: the [`record`](crate::record) container with the metadata every such network
+//! shared loop: the [`record`] container with the metadata every such network
 //! records — its configuration, the optimizer steps taken, the seed and the training config's
 //! hash — and always the checksum.
 

@@ -3,8 +3,9 @@
 //! official PyTorch RAFT-Stereo at the same configuration and thread count. Each measurement
 //! runs in a fresh process.
 
-use crate::cfdnet_speed::{Phase, measure};
+use crate::cfdnet_speed::measure;
 use crate::error::Result;
+use crate::harness::Phase;
 use crate::net_speed::{NetTiming, run_pytorch};
 use crate::process::run_child;
 use crate::report::Table;
@@ -42,8 +43,6 @@ pub struct Options {
 
 /// The presets timed by default.
 pub const DEFAULT_PRESETS: [&str; 4] = ["tiny", "cfdnet", "realtime", "raft-stereo"];
-
-const PHASES: [Phase; 2] = [Phase::Inference, Phase::TrainStep];
 
 /// The official code's configuration matching a preset, when there is one, and how they differ.
 pub fn official(preset: &str) -> Option<(&'static str, &'static str)> {
@@ -103,7 +102,7 @@ pub fn run(base: &Path, o: &Options, child: &dyn Fn() -> Command) -> Result<Tabl
     let script = base.join("benches/raft_pytorch.py");
     let mut rows = Vec::new();
     for preset in &o.presets {
-        for phase in PHASES {
+        for phase in Phase::ALL {
             let pname = phase.name();
             let ((h, w), b) = o.size_batch(phase);
             let mut cmd = child();

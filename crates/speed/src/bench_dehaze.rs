@@ -2,8 +2,9 @@
 //! with random weights, next to the official FFA-Net PyTorch code (same size, batch and
 //! threads; the ratio is fogbench's time over PyTorch's).
 
-use crate::dehaze_speed::{Mode, time};
+use crate::dehaze_speed::time;
 use crate::error::{BenchError, Result};
+use crate::harness::Phase;
 use crate::net_speed::NetTiming;
 use crate::process::{json_line, run_script};
 use crate::report::Streamed;
@@ -59,12 +60,13 @@ pub fn run(o: &Options) -> Result<Streamed<'_>> {
         DehazeConfig::FfaNet(f) => Some(f.blocks),
         _ => None,
     };
-    let modes = [
-        (Mode::Inference, "inference", 1),
-        (Mode::TrainStep, "train-step", o.batch),
-    ];
-    let rows = modes.into_iter().map(move |(mode, name, batch)| {
-        let ours = time(&cfg, mode, (h, w), batch, o.reps)?;
+    let rows = Phase::ALL.into_iter().map(move |phase| {
+        let name = phase.name();
+        let batch = match phase {
+            Phase::Inference => 1,
+            Phase::TrainStep => o.batch,
+        };
+        let ours = time(&cfg, phase, (h, w), batch, o.reps)?;
         let theirs = match (&o.pytorch, blocks) {
             (Some(p), Some(b)) => {
                 let script = p.base.join("benches/ffa_pytorch.py");

@@ -3,9 +3,9 @@
 //! same way in the same process (its preset's iterations), so the table compares them in one
 //! sitting.
 
-use crate::cfdnet_speed::{Phase, measure};
-use crate::dehaze_speed::Mode;
+use crate::cfdnet_speed::measure;
 use crate::error::BenchError;
+use crate::harness::Phase;
 use crate::report::Streamed;
 
 /// What `speed joint` measures (sizes are height × width).
@@ -41,8 +41,8 @@ pub fn run(o: &Options) -> Streamed<'_> {
             preset: p.clone(),
             known: joint::config::PRESETS.to_vec(),
         })?;
-        let i = crate::joint_speed::time(&cfg, Mode::Inference, infer, 1, o.reps)?;
-        let t = crate::joint_speed::time(&cfg, Mode::TrainStep, crop, o.batch, o.reps)?;
+        let i = crate::joint_speed::time(&cfg, Phase::Inference, infer, 1, o.reps)?;
+        let t = crate::joint_speed::time(&cfg, Phase::TrainStep, crop, o.batch, o.reps)?;
         Ok(vec![
             p.clone(),
             format!("{:.3}", i.median_s),

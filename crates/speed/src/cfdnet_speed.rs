@@ -3,43 +3,13 @@
 //! disparity, the sequence loss, backward, an AdamW update), for `fogbench speed cfdnet`.
 //! One configuration per process, so the peak memory is that configuration's.
 
-use crate::dehaze_speed::read_back;
 use crate::error::{BenchError, Result};
+use crate::harness::{Phase, read_back};
 use crate::net_speed::NetTiming;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use cfdnet::loss::{SequenceWeights, sequence_loss};
 use cfdnet::{RaftStereo, RaftStereoConfig};
-
-/// What is timed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
-    /// One forward pass in test mode, its last disparity read back.
-    Inference,
-    /// Forward in train mode, sequence loss, backward and an AdamW update.
-    TrainStep,
-}
-
-impl Phase {
-    /// The phase's name on the command line and in tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Phase::Inference => "inference",
-            Phase::TrainStep => "train-step",
-        }
-    }
-}
-
-impl std::str::FromStr for Phase {
-    type Err = BenchError;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "inference" => Ok(Phase::Inference),
-            "train-step" => Ok(Phase::TrainStep),
-            _ => Err(BenchError::UnknownPhase(s.to_string())),
-        }
-    }
-}
 
 /// A smooth 0…255 pattern `[b, 3, h, w]`, shifted by `phase` (the right view).
 fn pattern(b: usize, h: usize, w: usize, phase: f32, device: &Device) -> Tensor<4> {
@@ -53,7 +23,9 @@ fn pattern(b: usize, h: usize, w: usize, phase: f32, device: &Device) -> Tensor<
     Tensor::<4>::from_data(TensorData::new(v, [b, 3, h, w]), device)
 }
 
-/// Median seconds of `reps` runs of `phase` after one warm-up, with the peak memory.
+/// Median seconds of `reps` runs of `phase` after one warm-up, with the peak memory: inference
+/// reads the last disparity back; a training step is the sequence loss on every iteration's
+/// disparity.
 pub fn measure(
     preset: &str,
     phase: Phase,

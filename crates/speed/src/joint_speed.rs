@@ -2,8 +2,8 @@
 //! (forward, the network's own loss against constant targets, backward, an AdamW update) on a
 //! batch, with seeded random weights, in this process, for `fogbench speed joint`.
 
-use crate::dehaze_speed::{Mode, read_back, timed_reps, uniform};
 use crate::error::{BenchError, Result};
+use crate::harness::{Phase, read_back, timed_reps, uniform};
 use crate::net_speed::NetTiming;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
@@ -13,7 +13,7 @@ use joint::{JointConfig, JointNet};
 /// Median of `reps` runs after one warm-up, for `cfg` on `[batch, 3, h, w]` pairs.
 pub fn time(
     cfg: &JointConfig,
-    mode: Mode,
+    phase: Phase,
     (h, w): (usize, usize),
     batch: usize,
     reps: usize,
@@ -35,8 +35,8 @@ pub fn time(
     let dev = Device::flex();
     dev.seed(0);
     let shape = [batch, 3, h, w];
-    let times = match mode {
-        Mode::Inference => {
+    let times = match phase {
+        Phase::Inference => {
             let net = JointNet::new(cfg, &dev);
             let (l, r) = (uniform(shape, &dev), uniform(shape, &dev));
             timed_reps(reps, || {
@@ -47,7 +47,7 @@ pub fn time(
                 }
             })?
         }
-        Mode::TrainStep => {
+        Phase::TrainStep => {
             let ad = dev.clone().autodiff();
             let mut net = JointNet::new(cfg, &dev).fork(&ad).train();
             let losses =

@@ -6,13 +6,15 @@
 //!
 //! Each `bench_*` module is one command's experiment: an `Options` struct and a `run` function
 //! returning a [`report::Report`], a [`report::Table`] or a [`report::Streamed`] table (rows
-//! measured as they are read); the `*_speed` modules time one thing. Where an experiment reads
-//! the samples or runs a reference script it takes the folder holding `datasets/samples` and
-//! `benches` from the caller. Experiments that measure memory in a fresh process take the
-//! command that starts it from the caller (who knows its own program); the child side is each
-//! module's `child` function. Those that measure this process's peak memory (dehaze, joint)
-//! should be run before anything large is loaded (finding the embedded assets pages them in).
-//! Errors are [`error::BenchError`]: a kind per failure, with the cause as its source.
+//! measured as they are read); the `*_speed` modules time one thing, with what the network
+//! timings share (the [`harness::Phase`] timed, warm-up and repetitions) in [`harness`]. Where
+//! an experiment reads the samples or runs a reference script it takes the folder holding
+//! `datasets/samples` and `benches` from the caller. Experiments that measure memory in a
+//! fresh process take the command that starts it from the caller (who knows its own program);
+//! the child side is each module's `child` function. Those that measure this process's peak
+//! memory (dehaze, joint) should be run before anything large is loaded (finding the embedded
+//! assets pages them in). Errors are [`error::BenchError`]: a kind per failure, with the cause
+//! as its source.
 //!
 //! It is not where models, metrics or fog live, nor the accuracy benchmarks of models (`suite`
 //! crate, `fogbench bench`). Nor is it the command line: the `fogbench` binary parses the
@@ -32,6 +34,7 @@ pub mod cfdnet_speed;
 pub mod dehaze_speed;
 pub mod error;
 pub mod eval_speed;
+pub mod harness;
 pub mod joint_speed;
 pub mod model_speed;
 pub mod net_speed;

@@ -107,7 +107,8 @@ fn errors_have_kinds() {
         rows.next(),
         Some(Err(BenchError::UnknownPreset { kind: "joint", .. }))
     ));
-    use speed::cfdnet_speed::{Phase, measure};
+    use speed::cfdnet_speed::measure;
+    use speed::harness::Phase;
     assert!(matches!(
         measure("tiny", Phase::Inference, (33, 64), 1, 1, 1),
         Err(BenchError::Size { h: 33, .. })

@@ -28,15 +28,15 @@ static SWEPT: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 fn host_tag() -> &'static str {
     static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     TAG.get_or_init(|| {
-        use sha2::{Digest, Sha256};
         let host = fs::read_to_string("/proc/sys/kernel/hostname")
             .or_else(|_| fs::read_to_string("/etc/hostname"))
             .unwrap_or_default();
         let ns = fs::read_link("/proc/self/ns/pid")
             .map(|p| p.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let h = Sha256::digest(format!("{}\n{ns}", host.trim()).as_bytes());
-        h[..4].iter().map(|b| format!("{b:02x}")).collect()
+        let mut h = crate::hash::sha256_hex(format!("{}\n{ns}", host.trim()));
+        h.truncate(8);
+        h
     })
 }
 
@@ -84,6 +84,64 @@ pub fn sweep_stale_temps(dir: &Path) -> usize {
     removed
 }
 
+/// Writers inside [`uninterrupted`] now, all threads together.
+static WRITING: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+/// A termination signal (SIGTERM, SIGINT, SIGHUP) that arrived while a write was under way.
+static PENDING: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+
+thread_local! {
+    /// How deep this thread is in [`uninterrupted`] (a cache entry holds its files' writes).
+    static DEPTH: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Called by the binary's handler of a termination signal `sig` (only atomics: safe in a
+/// signal handler): `true` when a write is under way, which then ends the process itself as
+/// soon as it is complete (exit status 128 + `sig`); `false` when nothing is being written and
+/// the caller should terminate now. So a signal never leaves a temporary file, nor half of a
+/// set of files that must agree (a cache entry, a pair's views and their record).
+pub fn defer_termination(sig: i32) -> bool {
+    PENDING.store(sig, Ordering::SeqCst);
+    WRITING.load(Ordering::SeqCst) > 0
+}
+
+fn terminate_now() -> ! {
+    std::process::exit(128 + PENDING.load(Ordering::SeqCst))
+}
+
+/// Runs `f` (writes) so that a termination signal arriving meanwhile takes effect only after
+/// it: the process then exits once no thread is inside. A thread that would start a write after
+/// the signal waits for that exit instead. Nested calls on one thread hold the same section.
+pub fn uninterrupted<R>(f: impl FnOnce() -> R) -> R {
+    let depth = DEPTH.with(std::cell::Cell::get);
+    if depth == 0 {
+        loop {
+            WRITING.fetch_add(1, Ordering::SeqCst);
+            if PENDING.load(Ordering::SeqCst) == 0 {
+                break;
+            }
+            // Terminating: write nothing new; the last writer to finish ends the process.
+            if WRITING.fetch_sub(1, Ordering::SeqCst) == 1 {
+                terminate_now();
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    } else {
+        WRITING.fetch_add(1, Ordering::SeqCst);
+    }
+    DEPTH.with(|d| d.set(depth + 1));
+    struct Leave(usize);
+    impl Drop for Leave {
+        fn drop(&mut self) {
+            DEPTH.with(|d| d.set(self.0));
+            if WRITING.fetch_sub(1, Ordering::SeqCst) == 1 && PENDING.load(Ordering::SeqCst) != 0 {
+                terminate_now();
+            }
+        }
+    }
+    let _leave = Leave(depth);
+    f()
+}
+
 fn sweep_once(dir: &Path) {
     let key = dir.to_path_buf();
     let first = SWEPT.lock().is_ok_and(|mut s| s.insert(key));
@@ -123,6 +181,13 @@ where
         .unwrap_or(Path::new("."));
     fs::create_dir_all(parent).map_err(|e| IoError::write(parent, e))?;
     sweep_once(parent);
+    uninterrupted(|| write_through_temp(path, fill))
+}
+
+fn write_through_temp<F>(path: &Path, fill: F) -> Result<()>
+where
+    F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
+{
     let tmp = temp_name(path);
     let result = (|| -> std::io::Result<()> {
         let file = fs::File::create(&tmp)?;
@@ -144,6 +209,10 @@ where
 /// and only when all are complete are they renamed over their final names. A failed write
 /// leaves the old set as it was.
 pub fn write_set_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    uninterrupted(|| write_set_through_temps(files))
+}
+
+fn write_set_through_temps(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut temps: Vec<PathBuf> = Vec::with_capacity(files.len());
     let cleanup = |temps: &[PathBuf]| {
         for t in temps {
@@ -229,10 +298,12 @@ pub fn ensure_writable_folder(dir: &Path, flag: &str) -> Result<()> {
         reason: format!("{flag}: cannot write into this folder: {e}"),
     };
     fs::create_dir_all(dir).map_err(fail)?;
-    let probe = temp_name(&dir.join("write-probe"));
-    fs::write(&probe, b"").map_err(fail)?;
-    let _ = fs::remove_file(&probe);
-    Ok(())
+    uninterrupted(|| {
+        let probe = temp_name(&dir.join("write-probe"));
+        fs::write(&probe, b"").map_err(fail)?;
+        let _ = fs::remove_file(&probe);
+        Ok(())
+    })
 }
 
 /// Writes a byte buffer atomically.

@@ -1,6 +1,6 @@
 //! Stereo data in and out: images, disparity maps, calibration and dataset layouts.
 //!
-//! This crate is what every other fogbench crate reads the world through. It reads and writes
+//! This crate is what the other fogbench crates read stereo data through. It reads and writes
 //! the files stereo researchers exchange (PNG/JPEG/WebP images; PFM, KITTI and Middlebury PNG,
 //! uint16 PNG at other scales, NumPy and OpenEXR disparity), parses every calibration format of
 //! the supported datasets, and enumerates the samples of SceneFlow, KITTI 2012/2015, Middlebury
@@ -11,7 +11,9 @@
 //! checks memory estimates before large buffers are allocated (`memory`), and owns the
 //! project's deterministic randomness (`seed`: per-sample seeds from (run seed, sample id) and
 //! a generator fixed by this code), because every crate that draws numbers already reads data
-//! through this one and must draw them the same way.
+//! through this one and must draw them the same way. For the same reason it holds the two
+//! small rules that several crates must apply alike: which samples a `--shard K/N` takes
+//! (`shard`) and how a SHA-256 is written (`hash`).
 //!
 //! It is not for processing: fog, metrics and matching live in their own crates.
 #![warn(missing_docs)]
@@ -25,12 +27,14 @@ pub mod disparity;
 pub mod error;
 pub mod fog_estimate;
 pub mod formats;
+pub mod hash;
 pub mod image;
 pub mod info;
 pub mod layout;
 pub mod memory;
 pub mod provenance;
 pub mod seed;
+pub mod shard;
 
 pub use atomic::{ensure_not_input, write_atomic};
 pub use calib::Calibration;
@@ -40,3 +44,4 @@ pub use disparity::{
 pub use error::{IoError, ParseError, Result};
 pub use image::{BitDepth, Image, read_image, write_image};
 pub use layout::{Dataset, LayoutKind, LayoutOptions, Sample, discover};
+pub use shard::Shard;

@@ -12,7 +12,7 @@
 //! file does not depend on the order or number of threads.
 
 use crate::error::{IoError, Result};
-use sha2::{Digest, Sha256};
+use crate::hash::{Sha256Hex, sha256_hex};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -52,26 +52,17 @@ pub struct Ledger {
     file: Mutex<Option<std::fs::File>>,
 }
 
-/// SHA-256 (hex) of a byte string.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    hex(&Sha256::digest(bytes))
-}
-
-fn hex(d: &[u8]) -> String {
-    d.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// SHA-256 over the contents of `files` in order (each prefixed by its length, so that moving
 /// bytes from one file to the next changes the hash), then `extra`.
 pub fn hash_files(files: &[&Path], extra: &str) -> Result<String> {
-    let mut h = Sha256::new();
+    let mut h = Sha256Hex::new();
     for f in files {
         let bytes = crate::bounded::read_file(f).map_err(|e| IoError::open(*f, e))?;
         h.update((bytes.len() as u64).to_le_bytes());
         h.update(&bytes);
     }
-    h.update(extra.as_bytes());
-    Ok(hex(&h.finalize()))
+    h.update(extra);
+    Ok(h.finish())
 }
 
 /// The SHA-256 of a file, or `None` if it cannot be read.
@@ -232,6 +223,19 @@ impl Ledger {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hash_files_is_the_length_prefixed_sha256() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+        std::fs::write(&a, b"left bytes").unwrap();
+        std::fs::write(&b, b"\x00\x01right").unwrap();
+        // Python: sha256 over (len as u64 LE, bytes) per file, then the extra text.
+        assert_eq!(
+            hash_files(&[&a, &b], "calib").unwrap(),
+            "fa0e373c131c885e463260525b979997f983cfff4006fbd14fa69ceaa27d13dc"
+        );
+    }
 
     #[test]
     fn status_follows_producer_inputs_and_content() {

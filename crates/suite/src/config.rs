@@ -6,7 +6,6 @@ use crate::error::{ConfigProblem, Result, SuiteError};
 use crate::severity::{ScoresConfig, SeverityEntry};
 use fogsynth::spec::FogSpec;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -278,7 +277,7 @@ impl BenchConfig {
     /// SHA-256 of the config as parsed (comments and formatting do not change it).
     pub fn hash(&self) -> String {
         let json = serde_json::to_string(self).unwrap_or_default();
-        hex(&Sha256::digest(json.as_bytes()))
+        stereo_io::hash::sha256_hex(json)
     }
 
     fn check(&self) -> std::result::Result<(), ConfigProblem> {
@@ -497,10 +496,6 @@ fn model(m: &ModelEntry, rule: String) -> ConfigProblem {
         name: m.label(),
         rule,
     }
-}
-
-pub(crate) fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]

@@ -74,14 +74,6 @@ pub enum SuiteError {
         #[source]
         source: Box<fogsynth::FogError>,
     },
-    /// A shard `I/N` outside 1 ≤ I ≤ N.
-    #[error("shard {i}/{n}: needs 1 ≤ I ≤ N")]
-    Shard {
-        /// The shard asked for (1-based).
-        i: usize,
-        /// The number of shards.
-        n: usize,
-    },
     /// A model whose training failed, or whose weights a shard run finds missing.
     #[error("training model {model}: {reason}")]
     Train {

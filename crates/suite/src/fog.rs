@@ -2,14 +2,14 @@
 //! keyed by the dataset's identity, the condition's fog and the seed; fogsynth's manifest makes
 //! a rerun skip what is already there and redo what changed.
 
-use crate::config::{BenchConfig, hex};
+use crate::config::BenchConfig;
 use crate::error::{Result, SuiteError};
 use crate::prepare::{BenchDataset, Condition, fog_for};
 use fogsynth::densify::{DensifyMethod, densify_dataset};
 use fogsynth::synth::{DisparitySource, SynthJob, run_synth};
-use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use stereo_io::hash::sha256_hex;
 
 /// Where one condition's fogged images of one dataset are, and the samples fogsynth rejected.
 #[derive(Clone, Debug, Default)]
@@ -23,7 +23,7 @@ pub struct Fogged {
 
 /// Folder name of a fogged copy: readable prefix plus the hash of everything that shapes it.
 fn fog_dir(cache: &Path, d: &BenchDataset, cond: &Condition, key: &str) -> PathBuf {
-    let h = hex(&Sha256::digest(key.as_bytes()));
+    let h = sha256_hex(key);
     cache.join("fog").join(format!(
         "{}-{}-{}",
         crate::config::slug(&d.name),
@@ -69,7 +69,7 @@ fn depth_source(
         _ => fogsynth::DENSIFY_OUTPUT.tag(),
     };
     let key = format!("densify v1\n{}\n{identity}\n{version}", d.identity);
-    let h = hex(&Sha256::digest(key.as_bytes()));
+    let h = sha256_hex(&key);
     let dir = cache
         .join("dense")
         .join(format!("{}-{}", crate::config::slug(&d.name), &h[..16]));
@@ -85,8 +85,7 @@ fn depth_source(
 }
 
 /// Renders every (dataset, foggy condition) into the cache, with each view's transmission when
-/// `transmission` (the truth fog estimates are scored against); with a shard `(i, n)`, only the
-/// samples at positions `i − 1` modulo `n`.
+/// `transmission` (the truth fog estimates are scored against); with a shard, only its samples.
 #[allow(clippy::too_many_arguments)]
 pub fn fog_all(
     cfg: &BenchConfig,
@@ -94,7 +93,7 @@ pub fn fog_all(
     conditions: &[Condition],
     cache: &Path,
     transmission: bool,
-    shard: Option<(usize, usize)>,
+    shard: Option<stereo_io::Shard>,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<BTreeMap<(String, String), Fogged>> {
     let mut out = BTreeMap::new();

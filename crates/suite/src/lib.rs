@@ -39,4 +39,4 @@ pub mod tables;
 pub use config::BenchConfig;
 pub use error::{Result, SuiteError};
 pub use output::{Provenance, Written, write};
-pub use run::{Cell, Hooks, Results, Shard, ShardReport, predict_shard, run};
+pub use run::{Cell, Hooks, Results, ShardReport, predict_shard, run};

@@ -6,12 +6,10 @@
 //! SHA-256 of its files when written (`KEY.sha256`), checked before it is served, so a damaged
 //! entry is recomputed, not scored.
 
-use crate::config::hex;
 use crate::error::SuiteError;
 use crate::fog::{Fogged, pair_paths};
 use crate::prepare::{BenchDataset, BenchModel, file_hash};
 use matcher::{FogEstimate, Matcher, StereoInput};
-use sha2::{Digest, Sha256};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -172,18 +170,91 @@ pub fn cache_key(
     inputs: &[&Path],
     hashes: &FileHashes,
 ) -> std::result::Result<String, SuiteError> {
-    let mut h = Sha256::new();
-    h.update(b"fogbench prediction v1\n");
-    h.update(model.identity.as_bytes());
+    key_of(
+        b"fogbench prediction v1\n",
+        &model.identity,
+        max_disp,
+        inputs,
+        hashes,
+    )
+}
+
+fn key_of(
+    head: &[u8],
+    identity: &str,
+    max_disp: Option<usize>,
+    inputs: &[&Path],
+    hashes: &FileHashes,
+) -> std::result::Result<String, SuiteError> {
+    let mut h = stereo_io::hash::Sha256Hex::new();
+    h.update(head);
+    h.update(identity.as_bytes());
     h.update(format!("\nmax_disp {max_disp:?}\n").as_bytes());
     for p in inputs {
         h.update(hashes.get(p)?.as_bytes());
         h.update(b"\n");
     }
-    Ok(hex(&h.finalize()))
+    Ok(h.finish())
 }
 
-/// Runs (or finds in the cache) `model` on sample `s` under a condition.
+/// The model's identity without its output versions, and those versions (`sgm@1`): `None`
+/// for models that declare none (`cmd:`, `preds:`).
+fn split_versions(identity: &str) -> Option<(&str, &str)> {
+    identity.rsplit_once(" output ")
+}
+
+/// `pred/XX/ALIAS.latest`: the key of the latest entry made for this (model less its output
+/// versions, inputs), with those versions, so that `--offline` can find an entry an older
+/// fogbench made. Nothing else reads it: an entry is only ever served under its own key.
+fn alias_path(
+    cache: &Path,
+    model: &BenchModel,
+    max_disp: Option<usize>,
+    inputs: &[&Path],
+    hashes: &FileHashes,
+) -> Option<PathBuf> {
+    let (loose, _) = split_versions(&model.identity)?;
+    let k = key_of(
+        b"fogbench prediction alias v1\n",
+        loose,
+        max_disp,
+        inputs,
+        hashes,
+    )
+    .ok()?;
+    Some(cache.join("pred").join(&k[..2]).join(format!("{k}.latest")))
+}
+
+/// The files of the entry `key` (fog estimates first, the disparity last) and its disparity.
+fn entry_files(cache: &Path, key: &str, fog: bool) -> (PathBuf, Option<[PathBuf; 2]>) {
+    let dir = cache.join("pred").join(&key[..2]);
+    let fog = fog.then(|| stereo_io::fog_estimate::paths(&dir, &format!("{key}.fog")));
+    (dir.join(format!("{key}.pfm")), fog)
+}
+
+/// With `--offline`: the entry another output version of the model made on these inputs, if
+/// the alias names one that is whole, with the versions it was made by.
+fn older_entry(
+    alias: &Path,
+    key: &str,
+    cache: &Path,
+    fog: bool,
+) -> Option<(PathBuf, Option<[PathBuf; 2]>, String)> {
+    let text = std::fs::read_to_string(alias).ok()?;
+    let (old, tag) = text.trim_end().split_once(' ')?;
+    if old == key || old.len() < 2 || !old.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return None;
+    }
+    let (path, fog) = entry_files(cache, old, fog);
+    let mut files: Vec<&Path> = fog.iter().flatten().map(PathBuf::as_path).collect();
+    files.push(&path);
+    verify_sums(&path, &files).ok()?;
+    Some((path, fog, tag.to_string()))
+}
+
+/// Runs (or finds in the cache) `model` on sample `s` under a condition. With `offline`, an
+/// entry made by another output version of the model (an older fogbench) is served, with a
+/// warning naming it and both versions, when this version's entry is missing.
 pub fn predict_one(
     model: &BenchModel,
     d: &BenchDataset,
@@ -191,6 +262,7 @@ pub fn predict_one(
     fogged: &Fogged,
     cache: &Path,
     hashes: &FileHashes,
+    offline: bool,
 ) -> Predicted {
     let failed = |e: SuiteError| Predicted {
         path: Err(e),
@@ -216,11 +288,11 @@ pub fn predict_one(
         Ok(k) => k,
         Err(e) => return failed(e),
     };
-    let dir = cache.join("pred").join(&key[..2]);
-    let path = dir.join(format!("{key}.pfm"));
-    let fog = m
-        .estimates_fog()
-        .then(|| stereo_io::fog_estimate::paths(&dir, &format!("{key}.fog")));
+    let (path, fog) = entry_files(cache, &key, m.estimates_fog());
+    let alias = model
+        .cacheable
+        .then(|| alias_path(cache, model, d.max_disp, &inputs, hashes))
+        .flatten();
     let mut files: Vec<&Path> = fog.iter().flatten().map(PathBuf::as_path).collect();
     files.push(&path);
     let mut warning = None;
@@ -243,6 +315,26 @@ pub fn predict_one(
             }
         }
     }
+    if offline
+        && warning.is_none()
+        && let Some(a) = &alias
+        && let Some((old, old_fog, old_tag)) = older_entry(a, &key, cache, fog.is_some())
+    {
+        let now = split_versions(&model.identity).map_or("", |(_, t)| t);
+        return Predicted {
+            warning: Some(format!(
+                "--offline: cache entry {} of {} on {} was made by {old_tag}, not this \
+                 fogbench's {now}; served as it is, not recomputed",
+                old.display(),
+                model.label,
+                s.id
+            )),
+            path: Ok(old),
+            seconds: None,
+            cached: true,
+            fog: old_fog,
+        };
+    }
     let run = || -> std::result::Result<f64, SuiteError> {
         let SampleRun {
             disparity: disp,
@@ -255,19 +347,26 @@ pub fn predict_one(
             d.max_disp,
             fog.is_some(),
         )?;
-        if let Some([t_path, a_path]) = &fog {
-            let none = |what| SuiteError::NoEstimate { what };
-            let e = estimate.ok_or_else(|| none("fog estimate"))?;
-            let t = e.transmission.ok_or_else(|| none("transmission"))?;
-            let a = e.airlight.ok_or_else(|| none("airlight"))?;
-            write_disparity(t_path, &t, None)?;
-            stereo_io::fog_estimate::write_airlight(a_path, a)?;
-        }
-        write_disparity(&path, &disp, None)?;
-        if model.cacheable {
-            // The checksums last: their presence marks the entry complete.
-            write_sums(&path, &files)?;
-        }
+        // The entry's files as one: a termination signal waits for the whole entry.
+        stereo_io::atomic::uninterrupted(|| -> std::result::Result<(), SuiteError> {
+            if let Some([t_path, a_path]) = &fog {
+                let none = |what| SuiteError::NoEstimate { what };
+                let e = estimate.ok_or_else(|| none("fog estimate"))?;
+                let t = e.transmission.ok_or_else(|| none("transmission"))?;
+                let a = e.airlight.ok_or_else(|| none("airlight"))?;
+                write_disparity(t_path, &t, None)?;
+                stereo_io::fog_estimate::write_airlight(a_path, a)?;
+            }
+            write_disparity(&path, &disp, None)?;
+            if model.cacheable {
+                // The checksums last: their presence marks the entry complete.
+                write_sums(&path, &files)?;
+            }
+            if let (Some(a), Some((_, tag))) = (&alias, split_versions(&model.identity)) {
+                stereo_io::atomic::write_bytes_atomic(a, format!("{key} {tag}\n").as_bytes())?;
+            }
+            Ok(())
+        })?;
         Ok(secs)
     };
     match run() {
@@ -354,7 +453,7 @@ mod tests {
         let (d, s) = (&ds[0], &ds[0].data.samples[0]);
         let hs = FileHashes::default();
         let run = |m: &BenchModel| {
-            let p = predict_one(m, d, s, &Fogged::default(), &cache, &hs);
+            let p = predict_one(m, d, s, &Fogged::default(), &cache, &hs, false);
             let path = p.path.unwrap();
             let map = stereo_io::read_disparity(&path, None).unwrap();
             (p.cached, map.data[0], p.warning)
@@ -367,6 +466,65 @@ mod tests {
         assert_eq!(run(&versioned(2.0, 2)), (true, 2.0, None));
         // Both versions' entries live side by side (shards of two releases never clobber).
         assert_eq!(run(&versioned(1.0, 1)), (true, 1.0, None));
+    }
+
+    #[test]
+    fn offline_serves_an_older_versions_entry_with_a_warning_and_only_then() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = crate::config::BenchConfig::parse(
+            "title = \"v\"\n[[dataset]]\nname = \"fs\"\nflyingshapes = { count = 1, width = 48, height = 32, seed = 1 }\n[[condition]]\nname = \"clean\"\n[[model]]\nspec = \"sgm\"\n",
+            Path::new("v.toml"),
+        )
+        .unwrap();
+        let cache = dir.path().join("cache");
+        let ds = crate::prepare::datasets(&cfg, dir.path(), &cache, &|| {}).unwrap();
+        let (d, s) = (&ds[0], &ds[0].data.samples[0]);
+        let hs = FileHashes::default();
+        let run = |m: &BenchModel, offline: bool| {
+            let p = predict_one(m, d, s, &Fogged::default(), &cache, &hs, offline);
+            let path = p.path.unwrap();
+            let map = stereo_io::read_disparity(&path, None).unwrap();
+            (p.cached, map.data[0], p.warning)
+        };
+        assert_eq!(run(&versioned(1.0, 1), false), (false, 1.0, None));
+        // The upgrade, offline: version 1's entry served as it is, saying so.
+        let (cached, value, warning) = run(&versioned(2.0, 2), true);
+        assert_eq!((cached, value), (true, 1.0));
+        let w = warning.expect("a warning");
+        assert!(
+            w.contains("versioned@1") && w.contains("versioned@2") && w.contains(".pfm"),
+            "{w}"
+        );
+        // Not offline: recomputed, and from then on version 2's entry is served, offline too.
+        assert_eq!(run(&versioned(2.0, 2), false), (false, 2.0, None));
+        assert_eq!(run(&versioned(2.0, 2), true), (true, 2.0, None));
+        // A damaged older entry is not served even offline.
+        let dir3 = tempfile::tempdir().unwrap();
+        let cache3 = dir3.path().join("cache");
+        let p = predict_one(
+            &versioned(1.0, 1),
+            d,
+            s,
+            &Fogged::default(),
+            &cache3,
+            &hs,
+            false,
+        );
+        let old = p.path.unwrap();
+        let mut bytes = std::fs::read(&old).unwrap();
+        let n = bytes.len();
+        bytes[n - 1] ^= 0x40;
+        std::fs::write(&old, bytes).unwrap();
+        let p = predict_one(
+            &versioned(2.0, 2),
+            d,
+            s,
+            &Fogged::default(),
+            &cache3,
+            &hs,
+            true,
+        );
+        assert_eq!((p.cached, p.warning), (false, None));
     }
 
     #[test]

@@ -1,12 +1,11 @@
 //! From the config to what the run works on: opened datasets (FlyingShapes generated into the
 //! cache), the fog conditions per dataset, and built models (trained first where asked).
 
-use crate::config::{BenchConfig, DatasetEntry, hex, sweep_condition_name};
+use crate::config::{BenchConfig, DatasetEntry, sweep_condition_name};
 use crate::error::{Result, SuiteError};
 use fogsynth::spec::FogSpec;
 use matcher::Matcher;
 use metrics::Protocol;
-use sha2::{Digest, Sha256};
 use std::path::Path;
 use stereo_io::layout::{self, LayoutKind, LayoutOptions, split};
 
@@ -149,7 +148,7 @@ pub fn datasets(
                     f.height,
                     f.count,
                     f.seed,
-                    &short_hash(&identity)[..8]
+                    &stereo_io::hash::sha256_hex(&identity)[..8]
                 ));
                 flyingshapes::write_dataset(&dir, &sc, f.seed, f.count, progress)
                     .map_err(|e| ds_err(&d.name, e))?;
@@ -225,14 +224,9 @@ pub fn datasets(
     Ok(out)
 }
 
-/// SHA-256 of a string, as hex.
-pub fn short_hash(s: &str) -> String {
-    hex(&Sha256::digest(s.as_bytes()))
-}
-
 /// SHA-256 of a file's bytes, as hex.
 pub fn file_hash(path: &Path) -> std::io::Result<String> {
-    Ok(hex(&Sha256::digest(std::fs::read(path)?)))
+    Ok(stereo_io::hash::sha256_hex(std::fs::read(path)?))
 }
 
 /// Builds every model, training the ones with a `[model.train]` table whose weights are missing

@@ -11,6 +11,7 @@ use crate::quality::{Quality, dehazing};
 use metrics::EvalReport;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use stereo_io::Shard;
 
 /// What the caller sees of a run while it goes.
 pub struct Hooks<'a> {
@@ -22,6 +23,9 @@ pub struct Hooks<'a> {
     pub training: &'a mut dyn FnMut(&str, usize, usize),
     /// Something the run recovered from (a damaged cache entry recomputed), in one line.
     pub warn: &'a (dyn Fn(&str) + Sync),
+    /// Serve cache entries an older output version of a model made (`bench --offline`), each
+    /// with a warning, instead of recomputing them.
+    pub offline: bool,
 }
 
 /// A table cell: scored, or failed with the reason.
@@ -114,13 +118,9 @@ pub fn default_metrics(protocol: &str, available: &[String]) -> Vec<String> {
     }
 }
 
-/// A slice of the predictions: shard `i` of `n` (1-based) takes the samples whose position in
-/// their dataset is `i − 1` modulo `n`, fogs just those and predicts them into the cache.
-pub type Shard = (usize, usize);
-
 /// Whether the sample at position `k` of its dataset belongs to `shard`.
 fn in_shard(shard: Option<Shard>, k: usize) -> bool {
-    shard.is_none_or(|(i, n)| k % n == i - 1)
+    shard.is_none_or(|s| s.contains(k))
 }
 
 /// What the stages before prediction produced.
@@ -197,7 +197,14 @@ struct Predictions {
 }
 
 /// Predicts (or finds in the cache) every model on the shard's samples under every condition.
-fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) -> Predictions {
+/// A cache that cannot take an entry (the disk full, a read-only folder) stops the run: every
+/// further prediction would fail the same way, and a table of such failures would be a lie.
+fn predict_all(
+    p: &Prepared,
+    cache: &Path,
+    hooks: &Hooks,
+    shard: Option<Shard>,
+) -> Result<Predictions> {
     let mut infos: Vec<ModelInfo> = p.models.iter().map(model_info).collect();
     let mut preds = BTreeMap::new();
     let mut estimates: EstimateFiles = BTreeMap::new();
@@ -214,7 +221,7 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
                     if !in_shard(shard, k) {
                         continue;
                     }
-                    let r = predict_one(m, d, s, f, cache, &hashes);
+                    let r = predict_one(m, d, s, f, cache, &hashes, hooks.offline);
                     if let Some(w) = &r.warning {
                         (hooks.warn)(w);
                     }
@@ -229,6 +236,9 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
                                 estimates.insert((di, ci, mi, s.id.clone()), f);
                             }
                         }
+                        Err(crate::error::SuiteError::Io(e @ stereo_io::IoError::Write { .. })) => {
+                            return Err(e.into());
+                        }
                         Err(e) => failures
                             .entry((di, ci, mi))
                             .or_default()
@@ -239,12 +249,12 @@ fn predict_all(p: &Prepared, cache: &Path, hooks: &Hooks, shard: Option<Shard>) 
             }
         }
     }
-    Predictions {
+    Ok(Predictions {
         infos,
         preds,
         estimates,
         failures,
-    }
+    })
 }
 
 /// What one shard did.
@@ -258,7 +268,8 @@ pub struct ShardReport {
     pub failed: usize,
 }
 
-/// Computes shard `i` of `n` of the predictions into `cache` (for a cluster's job array: the
+/// Computes one shard of the predictions into `cache` (shard `i` of `n` fogs and predicts the
+/// samples at positions `i − 1` modulo `n` of each dataset; for a cluster's job array: the
 /// cache is content-addressed, so shards on a shared file system write disjoint or identical
 /// files); a plain [`run`] afterwards finds them all and only scores. Models must be trained
 /// already: a shard does not train.
@@ -269,14 +280,8 @@ pub fn predict_shard(
     hooks: &mut Hooks,
     shard: Shard,
 ) -> Result<ShardReport> {
-    if shard.1 == 0 || shard.0 == 0 || shard.0 > shard.1 {
-        return Err(crate::error::SuiteError::Shard {
-            i: shard.0,
-            n: shard.1,
-        });
-    }
     let p = prepare_run(cfg, base, cache, hooks, Some(shard))?;
-    let r = predict_all(&p, cache, hooks, Some(shard));
+    let r = predict_all(&p, cache, hooks, Some(shard))?;
     let cached: usize = r.infos.iter().map(|i| i.cached).sum();
     let failed = r.failures.values().map(Vec::len).sum();
     Ok(ShardReport {
@@ -296,7 +301,7 @@ pub fn run(cfg: &BenchConfig, base: &Path, cache: &Path, hooks: &mut Hooks) -> R
         preds,
         estimates,
         failures,
-    } = predict_all(&p, cache, hooks, None);
+    } = predict_all(&p, cache, hooks, None)?;
     let Prepared {
         models,
         datasets,

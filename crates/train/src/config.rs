@@ -9,7 +9,6 @@ use crate::optim::OptimConfig;
 use crate::validate::ValidateConfig;
 use fogsynth::FogSpec;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 /// The burn device a run trains on.
@@ -154,10 +153,7 @@ impl ConfigText {
     /// SHA-256 of the config text and its overrides, hex (a checkpoint records it so that a run
     /// is resumed only under the config that started it).
     pub fn sha256(&self) -> String {
-        Sha256::digest(self.hashed.as_bytes())
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect()
+        stereo_io::hash::sha256_hex(&self.hashed)
     }
 }
 
@@ -205,10 +201,7 @@ pub fn read_config(path: &Path, sets: &[String]) -> Result<ConfigText, TrainErro
     fitted_presets(&toml::Value::Table(table.clone()), &mut fitted);
     for f in fitted {
         if let Ok(bytes) = stereo_io::bounded::read_bounded(Path::new(&f), 256 << 20) {
-            let sha: String = Sha256::digest(&bytes)
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect();
+            let sha = stereo_io::hash::sha256_hex(&bytes);
             hashed.push_str(&format!("\n# fitted:{f} sha256 {sha}"));
         }
     }

@@ -38,12 +38,20 @@ pub struct HostBatch {
     pub disp: Vec<f32>,
     /// 1 where `disp` is supervised (finite and below the network's limit), else 0.
     pub valid: Vec<f32>,
-    /// Empty unless every sample's fog was rendered on the fly.
-    pub t_left: Vec<f32>,
-    /// Empty unless every sample's fog was rendered on the fly.
-    pub airlight: Vec<f32>,
+    /// What the fog was drawn with, when every sample's fog was rendered on the fly (`None`
+    /// when any sample's fog was pre-rendered or ImageNet-C's, or the data is not fogged).
+    pub fog_truth: Option<FogTruth>,
     /// Each sample's id, in batch order.
     pub ids: Vec<String>,
+}
+
+/// What fog rendered on the fly was drawn with, for every sample of a [`HostBatch`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FogTruth {
+    /// The left view's transmission, `[B, 1, H, W]`.
+    pub t_left: Vec<f32>,
+    /// The airlight, `[B, 3]` (0…1).
+    pub airlight: Vec<f32>,
 }
 
 /// One sample of a batch (see [`HostBatch`]).
@@ -62,7 +70,6 @@ impl HostBatch {
     pub fn split(&self, n: usize) -> Vec<HostBatch> {
         let n = n.clamp(1, self.batch.max(1));
         let px = self.height * self.width;
-        let fog_truth = self.t_left.len() == self.batch * px;
         let mut out = Vec::with_capacity(n);
         let mut start = 0;
         for k in 0..n {
@@ -84,16 +91,10 @@ impl HostBatch {
                 fog_right: cut(&self.fog_right, 3 * px),
                 disp: cut(&self.disp, px),
                 valid: cut(&self.valid, px),
-                t_left: if fog_truth {
-                    cut(&self.t_left, px)
-                } else {
-                    Vec::new()
-                },
-                airlight: if fog_truth {
-                    cut(&self.airlight, 3)
-                } else {
-                    Vec::new()
-                },
+                fog_truth: self.fog_truth.as_ref().map(|f| FogTruth {
+                    t_left: cut(&f.t_left, px),
+                    airlight: cut(&f.airlight, 3),
+                }),
                 ids: self.ids[start..start + len].to_vec(),
             });
             start += len;
@@ -137,17 +138,13 @@ impl HostBatch {
     /// The left transmission `[B, 1, H, W]` and airlight `[B, 3]`, if the fog was rendered on
     /// the fly for every sample.
     pub fn fog_truth(&self, dev: &Device) -> Option<(Tensor<4>, Tensor<2>)> {
-        let n = self.batch * self.height * self.width;
-        (self.t_left.len() == n && self.airlight.len() == 3 * self.batch).then(|| {
+        self.fog_truth.as_ref().map(|f| {
             (
                 Tensor::from_data(
-                    TensorData::new(
-                        self.t_left.clone(),
-                        [self.batch, 1, self.height, self.width],
-                    ),
+                    TensorData::new(f.t_left.clone(), [self.batch, 1, self.height, self.width]),
                     dev,
                 ),
-                Tensor::from_data(TensorData::new(self.airlight.clone(), [self.batch, 3]), dev),
+                Tensor::from_data(TensorData::new(f.airlight.clone(), [self.batch, 3]), dev),
             )
         })
     }
@@ -192,7 +189,10 @@ impl Sampler {
             width: cw,
             ..Default::default()
         };
-        let mut all_truth = true;
+        let mut truth = Some(FogTruth {
+            t_left: Vec::new(),
+            airlight: Vec::new(),
+        });
         for p in parts {
             let Slot {
                 id,
@@ -208,18 +208,15 @@ impl Sampler {
             b.fog_right.extend(fr);
             b.disp.extend(disp);
             b.valid.extend(valid);
-            match fog_truth {
-                Some((t, a)) if all_truth => {
-                    b.t_left.extend(t);
-                    b.airlight.extend(a);
+            match (fog_truth, &mut truth) {
+                (Some((t, a)), Some(all)) => {
+                    all.t_left.extend(t);
+                    all.airlight.extend(a);
                 }
-                _ => all_truth = false,
+                _ => truth = None,
             }
         }
-        if !all_truth {
-            b.t_left.clear();
-            b.airlight.clear();
-        }
+        b.fog_truth = truth;
         Ok(b)
     }
 
@@ -422,14 +419,15 @@ mod tests {
         s.augment.jitter = 0.0;
         let a = s.batch(1).unwrap();
         let n = 32 * 48;
-        assert_eq!((a.t_left.len(), a.airlight.len()), (2 * n, 6));
+        let truth = a.fog_truth.as_ref().expect("fog rendered on the fly");
+        assert_eq!((truth.t_left.len(), truth.airlight.len()), (2 * n, 6));
         // Each foggy pixel is J·T + A·(1 − T) of its clean pixel, up to 8-bit rounding.
         for k in 0..2 {
             for c in 0..3 {
                 for i in (0..n).step_by(37) {
-                    let t = a.t_left[k * n + i];
+                    let t = truth.t_left[k * n + i];
                     let j = a.clean_left[(k * 3 + c) * n + i] / 255.0;
-                    let want = j * t + a.airlight[k * 3 + c] * (1.0 - t);
+                    let want = j * t + truth.airlight[k * 3 + c] * (1.0 - t);
                     let got = a.fog_left[(k * 3 + c) * n + i] / 255.0;
                     assert!((got - want).abs() < 1.5 / 255.0, "{got} vs {want}");
                 }

@@ -272,6 +272,17 @@ impl Run {
                     names()
                 ),
             }),
+            // A run that stopped before its first checkpoint (killed, the disk full) has
+            // nothing to continue from but is this run: it starts again from step 0 (the log
+            // is rewritten from there, the weights of a finished run are never there).
+            Start::Resume
+                if !has_checkpoint
+                    && !existing.is_empty()
+                    && !self.weights_path().exists()
+                    && self.log_path().exists() =>
+            {
+                Ok(false)
+            }
             Start::Resume if !has_checkpoint => Err(TrainError::Output {
                 path: self.out.clone(),
                 reason: format!(

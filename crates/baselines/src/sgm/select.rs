@@ -5,7 +5,7 @@
 //! A pixel's sums are read once: one pass finds the best cost, its first index and, per lane of
 //! 16 disparities, the two smallest costs, from which the uniqueness test's "best cost more than
 //! one disparity away" follows. The single-pass mode selects each pixel as its sums become final
-//! ([`select_pixel`], [`RightView`]), while they are still in L1; the 8-path mode selects whole
+//! (`select_pixel`, `RightView`), while they are still in L1; the 8-path mode selects whole
 //! rows ([`select_row`]). Both give the same disparities.
 
 /// Selection settings for one row of aggregated costs, taken from [`crate::SgmParams`].

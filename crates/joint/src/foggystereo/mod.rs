@@ -4,7 +4,7 @@
 //! ([`fog_volume`], from the airlight and extinction of [`scattering`]), each aggregated in 3-D
 //! ([`volume3d`]), fused by their variance along disparity and regressed ([`fusion`]); its three
 //! losses ([`loss`]). Everything its sources leave open is a field of
-//! [`FoggyStereoConfig`](crate::config::FoggyStereoConfig) and listed in docs/joint.md.
+//! [`FoggyStereoConfig`] and listed in docs/joint.md.
 
 pub mod cost_volume;
 pub mod features;
