@@ -36,6 +36,12 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
+    // A closed pipe (`fogbench info … | head`) ends the process quietly, as it does other
+    // command-line tools, instead of a panic on the next line printed.
+    // SAFETY: restoring a signal's default action.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     // SIGTERM (a scheduler's cancel or preemption), SIGINT (Ctrl-C) and SIGHUP wait for the
     // write under way, so that they leave no temporary file and no half-written cache entry
     // or fogged sample; a signal the parent told us to ignore stays ignored.

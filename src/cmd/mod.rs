@@ -1,5 +1,6 @@
 //! Command-line interface: one module per sub-command, each only argument parsing and wiring.
 
+mod adapt;
 mod bench;
 mod bench_cfdnet;
 mod bench_dehaze;
@@ -84,6 +85,8 @@ pub enum Command {
     Models,
     /// Train CFDNet (teacher or a student variant), RAFT-Stereo, AOD-Net, FFA-Net, SDNet, SSMDNet or FoggyStereo from a TOML config.
     Train(train::Args),
+    /// Adapt a network to your own stereo pairs without ground truth (self-supervised).
+    Adapt(Box<adapt::Args>),
     /// Convert an official RAFT-Stereo .pth to fogbench's .cfd weight format.
     ConvertWeights(convert_weights::Args),
     /// Dehaze one image: dark-channel prior, or a trained FFA-Net / AOD-Net (--model ffa:W).
@@ -211,6 +214,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Predict(a) => predict::run(*a),
         Command::Dehaze(a) => dehaze::run(a),
         Command::Train(a) => train::run(a),
+        Command::Adapt(a) => adapt::run(*a),
         Command::ConvertWeights(a) => convert_weights::run(a),
         Command::Models => {
             for (name, what) in ::models::describe() {

@@ -50,13 +50,28 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         sets.push(format!("devices=[{}]", list.join(", ")));
     }
     let t = models::training::trainer(&a.config, &a.out, &sets).map_err(|e| anyhow::anyhow!(e))?;
-    let r = t.run_config();
-    stereo_io::ensure_not_input(&r.weights_path(), &[&a.config])?;
+    stereo_io::ensure_not_input(&t.run_config().weights_path(), &[&a.config])?;
     let start = match (a.resume, a.overwrite) {
         (true, _) => Start::Resume,
         (_, true) => Start::Overwrite,
         _ => Start::Fresh,
     };
+    drive(
+        t.as_ref(),
+        start,
+        a.stop_after,
+        &format!("training with {}", a.config.display()),
+    )
+}
+
+/// Runs a prepared training (or adaptation) with a progress bar, and says where it stopped.
+pub(crate) fn drive(
+    t: &dyn train::Trainer,
+    start: Start,
+    stop_after: Option<usize>,
+    context: &str,
+) -> anyhow::Result<()> {
+    let r = t.run_config();
     let steps = r.cfg.steps;
     let pb = super::progress::bar(steps as u64, "train");
     let mut on_step = |l: &train::StepLog| {
@@ -73,9 +88,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         pb.set_message(msg);
     };
     let s = t
-        .train(start, a.stop_after, &mut on_step)
+        .train(start, stop_after, &mut on_step)
         .map_err(|e| anyhow::anyhow!(e))
-        .with_context(|| format!("training with {}", a.config.display()))?;
+        .with_context(|| context.to_string())?;
     pb.finish_and_clear();
     let last = s
         .last
@@ -93,9 +108,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         })
         .unwrap_or_default();
     if s.resumed_from + s.steps_run >= steps {
+        // An adaptation's label is its stage, `adapt`.
+        let what = match t.label().as_str() {
+            "adapt" => "adapted".to_string(),
+            l => format!("trained {l}"),
+        };
         println!(
-            "trained {} ({} steps, {:.0} s{last}) -> {}",
-            t.label(),
+            "{what} ({} steps, {:.0} s{last}) -> {}",
             s.steps_run,
             s.seconds,
             s.weights.display()

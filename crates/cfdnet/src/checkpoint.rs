@@ -56,6 +56,24 @@ pub struct Meta {
     pub config_sha256: String,
 }
 
+impl Meta {
+    /// The metadata of a student of configuration `network` that no run of fogbench trained
+    /// (converted official weights): stage `stage`, step 0, seed 0, no config hash.
+    pub fn untrained_student(network: RaftStereoConfig, stage: &str) -> Self {
+        Meta {
+            format: FORMAT,
+            kind: Kind::Student,
+            stage: stage.into(),
+            network,
+            teacher_context: ContextSource::Clean,
+            separate_converters: false,
+            step: 0,
+            seed: 0,
+            config_sha256: String::new(),
+        }
+    }
+}
+
 /// A network of either kind.
 // Networks are built once and moved rarely; boxing would hide them from burn's Module derive.
 #[allow(clippy::large_enum_variant)]

@@ -3,12 +3,12 @@
 //! 0…255 RGB, replicate padding to a multiple of 32 split evenly (extra pixel right/bottom),
 //! unpadding, positive disparity out.
 
-use crate::checkpoint::{self, Kind, Meta, Network};
+use crate::checkpoint::{self, Meta, Network};
 use crate::config::{NormKind, RaftStereoConfig};
 use crate::error::{CfdError, DetectError};
 use crate::model::RaftStereo;
 use crate::pth::{PthTensor, read_state_dict};
-use crate::teacher::{ContextSource, Quad};
+use crate::teacher::Quad;
 use crate::weights::{LoadReport, load_official};
 use burn::prelude::*;
 use matcher::{MatchError, Matcher, OutputVersion, StereoInput};
@@ -139,17 +139,7 @@ pub fn init_from(net: Network, path: &Path, device: &Device) -> Result<Network, 
 pub fn convert_pth(input: &Path, output: &Path, strict: bool) -> Result<LoadReport, CfdError> {
     let device = Device::flex();
     let (net, report) = load_pth(input, strict, &device)?;
-    let meta = Meta {
-        format: crate::checkpoint::FORMAT,
-        kind: Kind::Student,
-        stage: "raft-stereo".into(),
-        network: net.config.clone(),
-        teacher_context: ContextSource::Clean,
-        separate_converters: false,
-        step: 0,
-        seed: 0,
-        config_sha256: String::new(),
-    };
+    let meta = Meta::untrained_student(net.config.clone(), "raft-stereo");
     checkpoint::save(output, &meta, Network::Student(net), None)?;
     Ok(report)
 }

@@ -4,12 +4,14 @@
 //!
 //! One file per part of the architecture figure: [`extractor`], [`converter`], [`corr`],
 //! [`update`], [`upsample`], [`model`], [`teacher`], [`student`], [`loss`], and around them the
-//! training stages on the shared loop ([`train`], [`task`], [`validate`]), checkpoints and the PyTorch
+//! training stages on the shared loop ([`train`], [`task`], [`validate`], and [`adapt`] for
+//! unlabelled pairs), checkpoints and the PyTorch
 //! weight reader. It holds no training loop, data pipeline or dataset code of its own: those are
 //! `crates/train`'s, samples come from `stereo-io` layouts or the FlyingShapes generator, fog
 //! from `fogsynth`.
 #![warn(missing_docs)]
 
+pub mod adapt;
 pub mod checkpoint;
 pub mod config;
 pub use netcore::conv;

@@ -305,6 +305,7 @@ impl Trainer {
                 out: out.to_path_buf(),
                 base,
                 config_sha256: config_sha256.to_string(),
+                labeler: None,
             },
             net,
             choice,

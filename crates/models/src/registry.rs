@@ -164,7 +164,11 @@ fn bm(spec: &ModelSpec) -> Result<BlockMatching, ModelsError> {
 
 /// The weights `NAME:ARG` names: the file ARG, else the shipped weights `NAME` (ARG absent) or
 /// `NAME:ARG` (`cfdnet:teacher`) stand for.
-fn weights(spec: &ModelSpec, name: &str, arg: Option<&str>) -> Result<PathBuf, ModelsError> {
+pub(crate) fn weights(
+    spec: &ModelSpec,
+    name: &str,
+    arg: Option<&str>,
+) -> Result<PathBuf, ModelsError> {
     if let Some(a) = arg
         && std::path::Path::new(a).exists()
     {

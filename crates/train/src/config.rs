@@ -39,7 +39,7 @@ impl DeviceName {
 }
 
 /// The keys of [`RunConfig`], which [`split`] takes out of a config file.
-pub const RUN_KEYS: [&str; 13] = [
+pub const RUN_KEYS: [&str; 14] = [
     "network",
     "steps",
     "batch",
@@ -53,6 +53,7 @@ pub const RUN_KEYS: [&str; 13] = [
     "augment",
     "fog",
     "validate",
+    "adapt",
 ];
 
 /// What every training run is configured with.
@@ -97,6 +98,9 @@ pub struct RunConfig {
     pub fog: Option<FogSpec>,
     /// Scores on a held-out set every few steps (absent: no validation).
     pub validate: Option<ValidateConfig>,
+    /// `[adapt]`: adaptation without ground truth (`fogbench adapt`): the self-supervised
+    /// losses' weights (absent: the network's own supervised losses).
+    pub adapt: Option<crate::adapt::AdaptConfig>,
 }
 
 fn default_steps() -> usize {
@@ -122,6 +126,9 @@ impl RunConfig {
         }
         if let Some(v) = &self.validate {
             v.check()?;
+        }
+        if let Some(a) = &self.adapt {
+            a.check().map_err(TrainError::Config)?;
         }
         // `--devices ","` splits into empty names, which are no device at all.
         if self.devices.iter().any(|d| d.trim().is_empty()) {

@@ -241,7 +241,7 @@ impl Sampler {
                     &key,
                     l,
                     r,
-                    &item.disp_left,
+                    item.fog_disp.as_ref().unwrap_or(&item.disp_left),
                     item.disp_right.as_ref(),
                     item.calib.clone(),
                 )?;
@@ -379,7 +379,7 @@ mod tests {
         };
         let spec = FogSpec::visibility(30.0);
         Sampler {
-            pool: Pool::load(&data).unwrap(),
+            pool: Pool::load(&data, None).unwrap(),
             fog: fog_plan(Some(&spec), 3, None).unwrap(),
             augment: AugmentConfig {
                 crop: [32, 48],

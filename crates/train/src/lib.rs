@@ -3,13 +3,18 @@
 //! checkpoints with the optimizer state so `--resume` continues exactly, the data pipeline
 //! (FlyingShapes of any scene kind, photo textures and camera effects, or any `stereo-io`
 //! layout; fog from `fogsynth` on the fly; RAFT-Stereo's augmentation: scale and stretch,
-//! crops, colour jitter, eraser; every random choice from (seed, step, slot)), data-parallel steps over several devices,
-//! validation on a held-out set, `log.csv` and `training.png`.
+//! crops, colour jitter, eraser; every random choice from (seed, step, slot)), data-parallel
+//! steps over several devices, validation on a held-out set, `log.csv` and `training.png`.
+//! For `fogbench adapt` it also reads unlabelled pairs, labelled by a caller's
+//! [`adapt::PseudoLabeler`], and holds the self-supervised adaptation losses ([`adapt`]),
+//! which every network computes the same way from its own disparities.
 //!
 //! A network takes part by implementing [`Task`]: its loss terms for a batch, how its weights
-//! are stored, how it is scored. This crate knows no network, no loss and no weight format.
+//! are stored, how it is scored. This crate knows no network, no network's own loss and no
+//! weight format.
 #![warn(missing_docs)]
 
+pub mod adapt;
 pub mod augment;
 pub mod config;
 pub mod data;

@@ -15,7 +15,9 @@ use stereo_io::{Calibration, DisparityMap, Image};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DataConfig {
-    /// `flyingshapes` (generated in memory) or `dataset` (read from `root`).
+    /// `flyingshapes` (generated in memory), `dataset` (read from `root`, with its ground
+    /// truth) or `unlabelled` (read from `root`, any layout or a plain `left/`, `right/` folder;
+    /// its ground truth is never read: a run's pseudo-labeler, if any, gives the labels).
     #[serde(default = "default_source")]
     pub source: String,
     /// FlyingShapes: number of scenes (default 256).
@@ -131,6 +133,9 @@ pub(crate) struct Item {
     pub disp_left: DisparityMap,
     pub disp_right: Option<DisparityMap>,
     pub calib: Option<Calibration>,
+    /// Dense disparity the fog's depth is taken from where `disp_left` has holes (unlabelled
+    /// pairs: the pseudo-labels filled as the KITTI devkit fills sparse maps).
+    pub fog_disp: Option<DisparityMap>,
 }
 
 /// The clean pool: every sample decoded once and kept in memory (training sets here are small;
@@ -154,7 +159,12 @@ fn data_source(e: impl std::error::Error + Send + Sync + 'static) -> TrainError 
 }
 
 impl Pool {
-    pub fn load(cfg: &DataConfig) -> Result<Self, TrainError> {
+    /// The pool of `cfg`; an `unlabelled` source takes its labels from `labeler` (none: every
+    /// pixel unsupervised).
+    pub fn load(
+        cfg: &DataConfig,
+        labeler: Option<&dyn crate::adapt::PseudoLabeler>,
+    ) -> Result<Self, TrainError> {
         let mut camera = None;
         let mut textures_sha256 = None;
         let items = match cfg.source.as_str() {
@@ -214,6 +224,7 @@ impl Pool {
                             disp_left: p.disp_left,
                             disp_right: Some(p.disp_right),
                             calib: Some(calibs[k].clone()),
+                            fog_disp: None,
                         }
                     })
                     .collect()
@@ -223,9 +234,14 @@ impl Pool {
                 camera = cam;
                 items
             }
+            "unlabelled" => {
+                let (items, cam) = load_unlabelled(cfg, labeler)?;
+                camera = cam;
+                items
+            }
             other => {
                 return Err(data_err(format!(
-                    "data.source = {other:?}: flyingshapes or dataset"
+                    "data.source = {other:?}: flyingshapes, dataset or unlabelled"
                 )));
             }
         };
@@ -239,11 +255,12 @@ impl Pool {
 
 type Loaded = (Vec<Item>, Option<fogsynth::spec::CameraHeight>);
 
-fn load_dataset(cfg: &DataConfig) -> Result<Loaded, TrainError> {
+/// The dataset under `data.root` (its layout named or detected, its split applied).
+fn open_dataset(cfg: &DataConfig) -> Result<layout::Dataset, TrainError> {
     let root = cfg
         .root
         .as_ref()
-        .ok_or_else(|| data_err("data.source = \"dataset\" needs data.root"))?;
+        .ok_or_else(|| data_err(format!("data.source = {:?} needs data.root", cfg.source)))?;
     let kind = match &cfg.layout {
         Some(l) => Some(LayoutKind::parse(l).map_err(data_source)?),
         None => None,
@@ -255,6 +272,72 @@ fn load_dataset(cfg: &DataConfig) -> Result<Loaded, TrainError> {
     if ds.samples.is_empty() {
         return Err(data_err(format!("{} holds no samples", root.display())));
     }
+    Ok(ds)
+}
+
+/// Pairs without their ground truth: the labeler's confident disparities (NaN elsewhere) as
+/// the supervised map, and those filled (KITTI's background interpolation, then the nearest
+/// valid pixel) as the fog's depth.
+fn load_unlabelled(
+    cfg: &DataConfig,
+    labeler: Option<&dyn crate::adapt::PseudoLabeler>,
+) -> Result<Loaded, TrainError> {
+    if cfg.fog_root.is_some() {
+        return Err(data_err(
+            "data.fog_root: unlabelled pairs are fogged on the fly from their pseudo-labels",
+        ));
+    }
+    let ds = open_dataset(cfg)?;
+    let camera = fogsynth::spec::camera_height(&ds);
+    // One sample at a time: the labeler (SGM) parallelises within a pair.
+    let items = ds
+        .samples
+        .iter()
+        .map(|s| {
+            let clean = s.read_pair()?;
+            let (w, h) = (clean.0.width, clean.0.height);
+            let (disp_left, fog_disp) = match labeler {
+                Some(lab) => {
+                    let d = lab.label(&clean.0, &clean.1).map_err(|e| {
+                        data_err(format!(
+                            "pseudo-labels of {} ({}): {e}",
+                            s.id,
+                            lab.identity()
+                        ))
+                    })?;
+                    if (d.width, d.height) != (w, h) {
+                        return Err(data_err(format!(
+                            "pseudo-labels of {}: {}x{} for a {w}x{h} pair",
+                            s.id, d.width, d.height
+                        )));
+                    }
+                    let mut dense = d.data.clone();
+                    imgproc::background::kitti_interpolate_background(&mut dense, w, h);
+                    let valid: Vec<bool> = dense.iter().map(|v| v.is_finite()).collect();
+                    if !imgproc::nearest::nearest_fill(&mut dense, w, h, &valid) {
+                        // Nothing confident: a far plane (1 px) gives the fog its depth.
+                        dense.fill(1.0);
+                    }
+                    (d, Some(DisparityMap::from_vec(w, h, dense)))
+                }
+                None => (DisparityMap::from_vec(w, h, vec![f32::NAN; w * h]), None),
+            };
+            Ok(Item {
+                id: s.id.clone(),
+                disp_right: None,
+                calib: s.calibration().ok(),
+                clean,
+                fog: None,
+                disp_left,
+                fog_disp,
+            })
+        })
+        .collect::<Result<_, TrainError>>()?;
+    Ok((items, camera))
+}
+
+fn load_dataset(cfg: &DataConfig) -> Result<Loaded, TrainError> {
+    let ds = open_dataset(cfg)?;
     let fog_ds = match &cfg.fog_root {
         Some(f) => Some(layout::discover(
             f,
@@ -293,6 +376,7 @@ fn load_dataset(cfg: &DataConfig) -> Result<Loaded, TrainError> {
                 clean,
                 fog,
                 disp_left,
+                fog_disp: None,
             })
         })
         .collect::<Result<_, TrainError>>()?;

@@ -169,6 +169,9 @@ pub struct Run {
     pub base: PathBuf,
     /// SHA-256 (hex) of the config text and its `--set` overrides; checkpoints record it.
     pub config_sha256: String,
+    /// The pseudo-labels of an `unlabelled` data source (`fogbench adapt`), set by the caller:
+    /// the loop names no model.
+    pub labeler: Option<std::sync::Arc<dyn crate::adapt::PseudoLabeler>>,
 }
 
 impl Run {
@@ -201,6 +204,7 @@ impl Run {
                 .map(Path::to_path_buf)
                 .unwrap_or_default(),
             config_sha256: text.sha256(),
+            labeler: None,
         };
         Ok((run, rest))
     }
@@ -349,7 +353,7 @@ impl Run {
         {
             *p = self.resolve(p);
         }
-        let pool = Pool::load(&data)?;
+        let pool = Pool::load(&data, self.labeler.as_deref())?;
         let sampler = Sampler {
             fog: fog_plan(self.cfg.fog.as_ref(), self.cfg.seed, pool.camera)?,
             pool,

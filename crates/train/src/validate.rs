@@ -135,7 +135,7 @@ impl ValSet {
         run_fog: Option<&FogSpec>,
     ) -> Result<Self, TrainError> {
         cfg.check()?;
-        let pool = Pool::load(&data)?;
+        let pool = Pool::load(&data, None)?;
         let plan = match cfg.fog.as_ref().or(run_fog) {
             // The fog's seed is the validation data's, so it never follows the training seed.
             Some(s) => Some(s.plan_for(data.seed, pool.camera)?),

@@ -7,6 +7,7 @@
 pub mod drivingstereo;
 mod kitti;
 mod middlebury;
+mod pairs;
 pub mod pixelaccurate;
 pub use sceneflow::FLYINGSHAPES_MARKER;
 mod sceneflow;
@@ -47,11 +48,13 @@ pub enum LayoutKind {
     DrivingStereo,
     /// DrivingStereo's weather sets: `{foggy,rainy,sunny,cloudy}/left-image-{half,full}-size/…`.
     DrivingStereoWeather,
+    /// A plain folder of pairs: `left/NAME.png` and `right/NAME.png`, no ground truth.
+    Pairs,
 }
 
 impl LayoutKind {
     /// Every layout, in detection order: the first whose detector finds samples wins.
-    pub(crate) const ALL: [LayoutKind; 11] = [
+    pub(crate) const ALL: [LayoutKind; 12] = [
         LayoutKind::FlyingShapes,
         LayoutKind::SceneFlowFlat,
         LayoutKind::SceneFlow,
@@ -63,6 +66,7 @@ impl LayoutKind {
         LayoutKind::Eth3d,
         LayoutKind::Middlebury2014,
         LayoutKind::Middlebury2006,
+        LayoutKind::Pairs,
     ];
 
     /// The kebab-case name `--layout` takes and `datasets/layouts.toml` is keyed by.
@@ -79,6 +83,7 @@ impl LayoutKind {
             LayoutKind::FlyingShapes => "flyingshapes",
             LayoutKind::DrivingStereo => "drivingstereo",
             LayoutKind::DrivingStereoWeather => "drivingstereo-weather",
+            LayoutKind::Pairs => "pairs",
         }
     }
 
@@ -429,6 +434,7 @@ pub fn discover(root: &Path, layout: Option<LayoutKind>, opts: &LayoutOptions) -
             LayoutKind::PixelAccurate => pixelaccurate::samples(root),
             LayoutKind::DrivingStereo => drivingstereo::train_test(root),
             LayoutKind::DrivingStereoWeather => drivingstereo::weather(root),
+            LayoutKind::Pairs => pairs::samples(root),
         }
     };
     let finish = |layout: LayoutKind, mut samples: Vec<Sample>| -> Result<Dataset> {
