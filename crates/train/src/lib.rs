@@ -16,6 +16,7 @@
 
 pub mod adapt;
 pub mod augment;
+pub mod batch;
 pub mod config;
 pub mod data;
 pub mod error;
