@@ -15,6 +15,22 @@ const FAST: [&str; 4] = [
     "checkpoint_every=2",
 ];
 
+/// `model`'s disparity file for the first pair of the FlyingShapes set at `root`, by `predict`.
+fn predict_first_pair(model: &str, root: &Path, out: &Path) -> Vec<u8> {
+    ok(&[
+        "predict",
+        "--model",
+        model,
+        "--left",
+        s(&root.join("RGB_cleanpass/left/000000.png")),
+        "--right",
+        s(&root.join("RGB_cleanpass/right/000000.png")),
+        "--out",
+        s(out),
+    ]);
+    std::fs::read(out).unwrap()
+}
+
 fn adapt(model: &str, root: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "adapt",
@@ -81,24 +97,9 @@ fn adapted_weights_load_and_an_interrupted_run_resumes_to_the_same_bytes() {
     );
     // The adapted network predicts through the registry like any student, and differs from
     // the source.
-    let clean = dir.path().join("clean");
-    generate_flyingshapes(&clean, 1, "160x96", 4);
-    let left = clean.join("RGB_cleanpass/left/000000.png");
-    let right = clean.join("RGB_cleanpass/right/000000.png");
-    let predict = |model: &str, out: &Path| {
-        ok(&[
-            "predict",
-            "--model",
-            model,
-            "--left",
-            s(&left),
-            "--right",
-            s(&right),
-            "--out",
-            s(out),
-        ]);
-        std::fs::read(out).unwrap()
-    };
+    let fs_root = dir.path().join("clean");
+    generate_flyingshapes(&fs_root, 1, "160x96", 4);
+    let predict = |model: &str, out: &Path| predict_first_pair(model, &fs_root, out);
     let spec = format!("cfdnet:{}", whole.join("model.cfd").display());
     let adapted = predict(&spec, &dir.path().join("a.pfm"));
     let source = predict("cfdnet", &dir.path().join("s.pfm"));
@@ -152,4 +153,44 @@ fn bad_input_is_a_clear_error_naming_what_is_wrong() {
     let e = run("sgm", &fs);
     assert!(e.contains("not a network"), "{e}");
     assert!(!out.join("model.cfd").exists());
+}
+
+#[test]
+fn joint_networks_adapt_and_load_as_their_own_family() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = dir.path().join("fs");
+    generate_flyingshapes(&fs, 2, "160x96", 4);
+    let predict = |model: &str, out: &Path| predict_first_pair(model, &fs, out);
+    for (name, file) in [
+        ("sdnet", "weights/sdnet-tiny-flyingshapes/sdnet.cfd"),
+        (
+            "foggystereo",
+            "weights/foggystereo-tiny-flyingshapes/foggystereo.cfd",
+        ),
+    ] {
+        let out = dir.path().join(name);
+        let o = adapt(name, &fs, &out, &["--steps", "2"]);
+        assert!(stdout(&o).contains("adapted"), "{}", stdout(&o));
+        let spec = format!("{name}:{}", out.join("model.cfd").display());
+        let adapted = predict(&spec, &dir.path().join(format!("{name}-a.pfm")));
+        let source = predict(
+            &format!("{name}:{}", repo().join(file).display()),
+            &dir.path().join(format!("{name}-s.pfm")),
+        );
+        assert_ne!(adapted, source, "{name}: adaptation changed nothing");
+    }
+    // Weights of another joint network under this one's name.
+    let ssmdnet = repo().join("weights/ssmdnet-tiny-flyingshapes/ssmdnet.cfd");
+    let out = dir.path().join("wrong");
+    let e = fails(&[
+        "adapt",
+        "--model",
+        &format!("sdnet:{}", ssmdnet.display()),
+        "--root",
+        s(&fs),
+        "--out",
+        s(&out),
+    ]);
+    assert!(e.contains(s(&ssmdnet)) && e.contains("ssmdnet"), "{e}");
+    assert!(!out.exists() || !out.join("model.cfd").exists());
 }

@@ -6,7 +6,7 @@
 use crate::checkpoint::{self, Kind, Meta, Network};
 use crate::error::CfdError;
 use crate::model::RaftStereo;
-use ::train::adapt::{AdaptConfig, AdaptInputs, PseudoLabeler, adapt_losses};
+use ::train::adapt::{AdaptConfig, AdaptPasses, PseudoLabeler, adapt_step, prepare_adaptation};
 use ::train::data::HostBatch;
 use ::train::{Resumed, Run, Start, StepLog, Summary, Task, Terms, TrainError};
 use burn::optim::ModuleOptimizer;
@@ -53,11 +53,6 @@ struct AdaptTask {
     iters: usize,
     device: Device,
     factor: usize,
-}
-
-/// `[B, C, H, W]` mirrored left to right.
-fn mirror(t: Tensor<4>) -> Tensor<4> {
-    t.flip([3])
 }
 
 impl AdaptTask {
@@ -136,84 +131,40 @@ impl Task for AdaptTask {
         let Network::Student(net) = model else {
             return Err(TrainError::Config("adapt trains a student".into()));
         };
-        let (left, right) = (
-            hb.images(&hb.clean_left, dev),
-            hb.images(&hb.clean_right, dev),
-        );
-        let cfg = &self.cfg;
-        let b = hb.batch;
-        // Clean and fogged pairs in one batch, as the student trains.
-        let with_fog = cfg.fog > 0.0;
-        let (l_in, r_in) = if with_fog {
-            (
-                Tensor::cat(vec![left.clone(), hb.images(&hb.fog_left, dev)], 0),
-                Tensor::cat(vec![right.clone(), hb.images(&hb.fog_right, dev)], 0),
-            )
-        } else {
-            (left.clone(), right.clone())
+        let passes = Passes {
+            net,
+            source: &self.source,
+            iters: self.iters,
         };
-        // Detached passes without autodiff, beside the trained one (they need none of its
-        // results, and batch-1 training leaves a core idle): the right view's disparity (the
-        // mirrored pair) for the left-right check, the frozen source's answer for the anchor.
-        let host = |v: &[f32]| hb.images(v, &self.device);
-        let detached = || {
-            let right_disp = (cfg.photometric > 0.0 && cfg.lr_check).then(|| {
-                let inner = net.clone().valid();
-                let d = inner.forward(
-                    mirror(host(&hb.clean_right)),
-                    mirror(host(&hb.clean_left)),
-                    self.iters,
-                    true,
-                );
-                mirror(d.disparities.last().cloned().expect("an iteration")).into_data()
-            });
-            let source = (cfg.anchor > 0.0).then(|| {
-                let d = self.source.forward(
-                    host(&hb.clean_left),
-                    host(&hb.clean_right),
-                    self.iters,
-                    true,
-                );
-                d.disparities
-                    .last()
-                    .cloned()
-                    .expect("an iteration")
-                    .into_data()
-            });
-            (right_disp, source)
-        };
-        let (out, (right_disp, source)) =
-            rayon::join(|| net.forward(l_in, r_in, self.iters, false), detached);
-        let to_dev = |d: TensorData| Tensor::<4>::from_data(d, dev);
-        let (right_disp, source) = (right_disp.map(to_dev), source.map(to_dev));
-        let (clean, fog): (Vec<Tensor<4>>, Option<Vec<Tensor<4>>>) = if with_fog {
-            let part = |k: usize| {
-                out.disparities
-                    .iter()
-                    .map(|d| d.clone().narrow(0, k * b, b))
-                    .collect()
-            };
-            (part(0), Some(part(1)))
-        } else {
-            (out.disparities, None)
-        };
-        let pseudo = (cfg.pseudo > 0.0).then(|| hb.disparity(dev));
-        let terms = adapt_losses(
-            cfg,
-            &AdaptInputs {
-                left,
-                right,
-                clean,
-                right_disp,
-                fog,
-                source,
-                pseudo,
-            },
-        );
-        Ok(Terms {
-            total: terms.total,
-            values: terms.values,
-        })
+        Ok(adapt_step(&self.cfg, hb, dev, &self.device, &passes))
+    }
+}
+
+/// The student's passes: every iteration's disparity, the last its answer.
+struct Passes<'a> {
+    net: &'a RaftStereo,
+    source: &'a RaftStereo,
+    iters: usize,
+}
+
+fn answer(mut d: Vec<Tensor<4>>) -> Tensor<4> {
+    d.pop().expect("at least one iteration")
+}
+
+impl AdaptPasses for Passes<'_> {
+    fn trained(&self, left: Tensor<4>, right: Tensor<4>) -> Vec<Tensor<4>> {
+        self.net.forward(left, right, self.iters, false).disparities
+    }
+    fn detached(&self, left: Tensor<4>, right: Tensor<4>) -> Tensor<4> {
+        let inner = self.net.clone().valid();
+        answer(inner.forward(left, right, self.iters, true).disparities)
+    }
+    fn source(&self, left: Tensor<4>, right: Tensor<4>) -> Tensor<4> {
+        answer(
+            self.source
+                .forward(left, right, self.iters, true)
+                .disparities,
+        )
     }
 }
 
@@ -235,7 +186,9 @@ impl Adapter {
         source: &Path,
         labeler: Option<Arc<dyn PseudoLabeler>>,
     ) -> Result<Self, CfdError> {
-        let (mut run, rest) = Run::prepare(config, out, sets)?;
+        // Fail on bad weights now, before any pair is read.
+        checkpoint_kind(source)?;
+        let (run, rest) = prepare_adaptation(config, out, sets, source, labeler)?;
         let mut iters = None;
         for (k, v) in &rest {
             match (k.as_str(), v.as_integer()) {
@@ -250,30 +203,6 @@ impl Adapter {
                 }
             }
         }
-        if run.cfg.adapt.is_none() {
-            return Err(CfdError::ConfigFile {
-                path: config.to_path_buf(),
-                reason: "an adaptation config needs an [adapt] table".into(),
-            });
-        }
-        if run.cfg.data.source != "unlabelled" {
-            return Err(CfdError::ConfigFile {
-                path: config.to_path_buf(),
-                reason: format!(
-                    "data.source = {:?}: adaptation reads unlabelled pairs (source = \"unlabelled\")",
-                    run.cfg.data.source
-                ),
-            });
-        }
-        // Fail on bad weights now, before any pair is read.
-        checkpoint_kind(source)?;
-        // A checkpoint resumes only under the same config, source weights and labeler.
-        let labels = labeler.as_ref().map(|l| l.identity()).unwrap_or_default();
-        run.config_sha256 = stereo_io::provenance::hash_files(
-            &[source],
-            &format!("{}\nlabels {labels}", run.config_sha256),
-        )?;
-        run.labeler = labeler;
         Ok(Adapter {
             run,
             source_path: source.to_path_buf(),

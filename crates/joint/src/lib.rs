@@ -6,11 +6,13 @@
 //! airlight and re-hazing losses ([`loss`]); and FoggyStereo (Yao & Yu, CVPR 2022) from its
 //! supplement and poster, its boxes and losses in [`foggystereo`]. They train on the shared loop (`crates/train`, [`train`]), are stored as
 //! `.cfd` files of their own family ([`checkpoint`]) and run as stereo matchers that also return
-//! their transmission and airlight estimates ([`inference`]).
+//! their transmission and airlight estimates ([`inference`]); [`adapt`] fine-tunes their disparity
+//! on unlabelled pairs (`fogbench adapt`).
 //!
 //! It holds no training loop, no dehaze-then-match pipeline (`crates/dehaze`) and no metric.
 #![warn(missing_docs)]
 
+pub mod adapt;
 pub mod airlight;
 pub mod blocks;
 pub mod checkpoint;

@@ -2,7 +2,7 @@
 //! the pseudo-labels its config asks for, built by the registry from a model spec so that the
 //! training loop names no model.
 
-use crate::catalogue::Model;
+use crate::catalogue::{Family, Model};
 use crate::training::BoxError;
 use matcher::{Matcher, ModelSpec, StereoInput};
 use std::path::Path;
@@ -28,8 +28,8 @@ impl train::adapt::PseudoLabeler for MatcherLabels {
 }
 
 /// A prepared adaptation of the network `spec` names (`cfdnet`, `cfdnet:W`,
-/// `raft-stereo:W.pth`, …) under `config` (read with `sets`) into `out`. Errors name the
-/// model or the file.
+/// `raft-stereo:W.pth`, `sdnet`, `ssmdnet:W`, `foggystereo:W`) under `config` (read with
+/// `sets`) into `out`. Errors name the model or the file.
 pub fn adapter(
     spec: &str,
     config: &Path,
@@ -39,22 +39,19 @@ pub fn adapter(
     let s = ModelSpec::parse(spec)?;
     let model = Model::from_name(&s.name)
         .ok_or_else(|| format!("{spec}: unknown model (fogbench models lists them)"))?;
-    match model {
-        Model::Cfdnet | Model::RaftStereo => {}
-        other => {
-            return Err(format!(
-                "{spec}: adapt fine-tunes CFDNet students and RAFT-Stereo (cfdnet, cfdnet:W, \
-                 raft-stereo:W); {} is {}",
-                other.name(),
-                if other.is_network() {
-                    "a network whose adaptation is not built yet"
-                } else {
-                    "not a network"
-                }
-            )
-            .into());
-        }
-    }
+    let Some(family) = model.trained_as() else {
+        let networks: Vec<&str> = Model::ALL
+            .into_iter()
+            .filter(|m| m.trained_as().is_some())
+            .map(Model::name)
+            .collect();
+        return Err(format!(
+            "{spec}: adapt fine-tunes networks ({}); {} is not a network",
+            networks.join(", "),
+            model.name()
+        )
+        .into());
+    };
     if !s.stages.is_empty() || !s.params.is_empty() {
         return Err(
             format!("{spec}: adapt takes the network and its weights only (NAME:W)").into(),
@@ -89,7 +86,15 @@ pub fn adapter(
         } else {
             None
         };
-    Ok(Box::new(cfdnet::adapt::Adapter::new(
-        config, out, sets, &weights, labeler,
-    )?))
+    Ok(match family {
+        Family::Cfdnet => Box::new(cfdnet::adapt::Adapter::new(
+            config, out, sets, &weights, labeler,
+        )?),
+        Family::Sdnet | Family::Ssmdnet | Family::FoggyStereo => Box::new(
+            joint::adapt::Adapter::new(family.name(), config, out, sets, &weights, labeler)?,
+        ),
+        Family::AodNet | Family::FfaNet => {
+            return Err(format!("{spec}: a dehazer; adapt fine-tunes stereo networks").into());
+        }
+    })
 }

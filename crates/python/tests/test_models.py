@@ -26,6 +26,25 @@ def test_predict_equals_the_cli(tmp_path, flyingshapes, spec):
     assert (np.abs(got - s["disp_left"])[valid] < 3).mean() > 0.5
 
 
+@pytest.mark.parametrize("network", ["cfdnet", "sdnet"])
+def test_adapted_weights_load_like_any_other(tmp_path, flyingshapes, network):
+    """`fogbench adapt` writes weights of the source's own family, which models.load reads as
+    it reads trained ones: the same disparities as `fogbench predict` with them."""
+    out = tmp_path / "adapted"
+    cli("adapt", "--model", network, "--root", flyingshapes, "--out", out, "--steps", 2,
+        "--set", "augment.crop=[64, 128]")
+    spec = f"{network}:{out / 'model.cfd'}"
+    s = fogbench.datasets.open(flyingshapes)[0]
+    pred = tmp_path / "pred.pfm"
+    cli("predict", "--model", spec, "--left", s["paths"]["left"], "--right", s["paths"]["right"],
+        "--out", pred)
+    want = pngio.read_pfm(str(pred))
+    got = fogbench.models.load(spec).predict(s["left"], s["right"])
+    np.testing.assert_array_equal(got, np.where(np.isfinite(want), want, np.nan))
+    source = fogbench.models.load(network).predict(s["left"], s["right"])
+    assert not np.array_equal(got, source), "adaptation changed nothing"
+
+
 def test_model_errors():
     with pytest.raises(ValueError, match="unknown model"):
         fogbench.models.load("nosuchmodel")

@@ -6,8 +6,8 @@
 //! crops, colour jitter, eraser; every random choice from (seed, step, slot)), data-parallel
 //! steps over several devices, validation on a held-out set, `log.csv` and `training.png`.
 //! For `fogbench adapt` it also reads unlabelled pairs, labelled by a caller's
-//! [`adapt::PseudoLabeler`], and holds the self-supervised adaptation losses ([`adapt`]),
-//! which every network computes the same way from its own disparities.
+//! [`adapt::PseudoLabeler`], and holds the self-supervised adaptation losses and step
+//! ([`adapt`]), which every network runs the same way from its own passes.
 //!
 //! A network takes part by implementing [`Task`]: its loss terms for a batch, how its weights
 //! are stored, how it is scored. This crate knows no network, no network's own loss and no

@@ -19,6 +19,9 @@ use burn::tensor::module::avg_pool2d;
 use burn::tensor::ops::{AvgPoolOptions, PadMode};
 use serde::{Deserialize, Serialize};
 
+mod step;
+pub use step::{AdaptPasses, adapt_step, prepare_adaptation};
+
 /// The weights and settings of the adaptation losses (`[adapt]` in a config).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
