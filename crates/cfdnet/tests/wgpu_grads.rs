@@ -7,8 +7,9 @@
 //!
 //! State (docs/cfdnet.md, "Backends"): every single op and the three cuts of the student's graph
 //! agree with flex (input gradients ≤ 4e-6); the full student step does not (fnet and converter
-//! weight gradients 0.1–0.7 relative off), so `every_student_parameter_…` and the encoder row of
-//! `student_parts_…` fail on wgpu until the cause is found and fixed.
+//! weight gradients 0.1–0.7 relative off), so `every_student_parameter_…`, the encoder row of
+//! `student_parts_…` and the refine tail of `feature_weight_gradients_…` (the smallest graph
+//! that shows it) fail on wgpu until the cause is found and fixed.
 #![cfg(feature = "wgpu")]
 
 use burn::module::{Module, ModuleVisitor, Param};
@@ -665,5 +666,98 @@ fn student_graph_cut_in_three_has_flex_gradients_on_wgpu() {
     assert!(
         bad.is_empty(),
         "cuts whose wgpu gradient differs from flex: {bad:?}"
+    );
+}
+
+/// The encoder's and converter's weight gradients through `tail` (the matching features of
+/// two domains, narrowed from one batch of four views, to a map whose Σ·r is the loss), flex
+/// against wgpu: the rows above `REL`, biases left out (those ahead of norms have a true
+/// gradient of 0, so only rounding).
+fn feature_weight_rows(
+    name: &str,
+    tail: &dyn Fn(&RaftStereo, Tensor<4>, Tensor<4>) -> Tensor<4>,
+) -> Vec<(f32, String)> {
+    let dev = flex();
+    dev.seed(9);
+    let start = RaftStereo::new(&RaftStereoConfig::preset("tiny").unwrap(), &dev);
+    let run = |device: &Device| {
+        let ad = device.clone().autodiff();
+        let net = start.clone().fork(&ad).train();
+        let f = net.features(cfdnet::model::normalize(images(4, 32, 64, 0.3, &ad)));
+        let side = |i: usize| f.converted.clone().narrow(0, i, 1);
+        let f1 = Tensor::cat(vec![side(0), side(2)], 0);
+        let f2 = Tensor::cat(vec![side(1), side(3)], 0);
+        let d = tail(&net, f1, f2);
+        let r = Tensor::<4>::from_data(data(d.dims(), 1.7), &ad);
+        let grads = GradientsParams::from_grads((d * r).sum().backward(), &net);
+        collect(&net, Some(&grads))
+    };
+    let (gf, gg) = (run(&flex()), run(&gpu()));
+    let floor = 1e-3 * global_max(&gf);
+    let mut rows: Vec<(f32, String)> = gf
+        .iter()
+        .filter(|(k, _)| k.starts_with("fnet.") || k.starts_with("converter."))
+        .map(|(k, a)| (rel_diff_floor(a, &gg[k], floor), k.clone()))
+        .collect();
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let worst = rows.first().cloned().unwrap_or_default();
+    println!("{name:<48} worst weight {:<40} {:9.2e}", worst.1, worst.0);
+    rows.into_iter()
+        .filter(|(d, k)| *d > REL && !k.ends_with(".bias"))
+        .collect()
+}
+
+/// The joined cut of `student_graph_cut_in_three_…` differentiated with respect to the
+/// parameters, then with shorter tails: which part after the features makes the encoder's
+/// weight gradients differ while the input gradients agree.
+#[test]
+fn feature_weight_gradients_through_each_tail_match_flex_on_wgpu() {
+    let ctx = |net: &RaftStereo, dev: &Device| {
+        net.context(cfdnet::model::normalize(images(2, 32, 64, 0.0, dev)))
+    };
+    let tails: [(
+        &str,
+        &dyn Fn(&RaftStereo, Tensor<4>, Tensor<4>) -> Tensor<4>,
+    ); 4] = [
+        ("refine, 3 iterations", &|net, f1, f2| {
+            let c = ctx(net, &f1.device());
+            Tensor::cat(net.refine(f1, f2, c, 3, false).disparities, 1)
+        }),
+        ("correlation pyramid + 3 lookups", &|_, f1, f2| {
+            let [b, _, h, w] = f1.dims();
+            let p = CorrPyramid::new(f1.clone(), f2, 4, 3);
+            let base = Tensor::<3>::from_data(
+                TensorData::new(
+                    pattern(b * h * w, 0.7)
+                        .iter()
+                        .map(|v| 2.0 + 3.0 * v)
+                        .collect(),
+                    [b, h, w],
+                ),
+                &f1.device(),
+            );
+            p.lookup(base.clone())
+                + p.lookup(base.clone().add_scalar(0.5))
+                + p.lookup(base.add_scalar(1.25))
+        }),
+        ("correlation volume (matmul)", &|_, f1, f2| {
+            let a = f1.permute([0, 2, 3, 1]);
+            let b = f2.permute([0, 2, 1, 3]);
+            a.matmul(b)
+        }),
+        ("the features themselves", &|_, f1, f2| {
+            Tensor::cat(vec![f1, f2], 1)
+        }),
+    ];
+    let mut bad = vec![];
+    for (name, tail) in tails {
+        let rows = feature_weight_rows(name, tail);
+        if !rows.is_empty() {
+            bad.push((name, rows.len(), rows[0].clone()));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "tails after which weight gradients differ: {bad:?}"
     );
 }
