@@ -718,10 +718,35 @@ fn feature_weight_gradients_through_each_tail_match_flex_on_wgpu() {
     let tails: [(
         &str,
         &dyn Fn(&RaftStereo, Tensor<4>, Tensor<4>) -> Tensor<4>,
-    ); 4] = [
+    ); 7] = [
+        (
+            "lookups at integer positions + the context encoder",
+            &|net, f1, f2| {
+                let [b, _, h, w] = f1.dims();
+                let dev = f1.device();
+                let c = ctx(net, &dev);
+                let p = CorrPyramid::new(f1, f2, 4, 3);
+                let coords = Tensor::<1, burn::tensor::Int>::arange(0..w as i64, &dev)
+                    .float()
+                    .reshape([1, 1, w])
+                    .expand([b, h, w]);
+                let hidden: Tensor<4> = c.net[0].clone().tanh();
+                let [_, ch, hh, hw] = hidden.dims();
+                p.lookup(coords).sum().reshape([1, 1, 1, 1])
+                    + hidden.reshape([1, 1, 1, b * ch * hh * hw]).sum_dim(3)
+            },
+        ),
         ("refine, 3 iterations", &|net, f1, f2| {
             let c = ctx(net, &f1.device());
             Tensor::cat(net.refine(f1, f2, c, 3, false).disparities, 1)
+        }),
+        ("refine, 1 iteration", &|net, f1, f2| {
+            let c = ctx(net, &f1.device());
+            Tensor::cat(net.refine(f1, f2, c, 1, false).disparities, 1)
+        }),
+        ("refine, 2 iterations, last answer only", &|net, f1, f2| {
+            let c = ctx(net, &f1.device());
+            net.refine(f1, f2, c, 2, false).disparities.pop().unwrap()
         }),
         ("correlation pyramid + 3 lookups", &|_, f1, f2| {
             let [b, _, h, w] = f1.dims();
