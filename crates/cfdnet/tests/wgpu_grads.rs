@@ -9,7 +9,8 @@
 //! agree with flex (input gradients ≤ 4e-6); the full student step does not (fnet and converter
 //! weight gradients 0.1–0.7 relative off), so `every_student_parameter_…`, the encoder row of
 //! `student_parts_…` and the refine tail of `feature_weight_gradients_…` (the smallest graph
-//! that shows it) fail on wgpu until the cause is found and fixed.
+//! that shows it) fail on wgpu until the cause is found and fixed; finite differences say that
+//! wgpu is the wrong side (`finite_differences_…`).
 #![cfg(feature = "wgpu")]
 
 use burn::module::{Module, ModuleVisitor, Param};
@@ -784,5 +785,102 @@ fn feature_weight_gradients_through_each_tail_match_flex_on_wgpu() {
     assert!(
         bad.is_empty(),
         "tails after which weight gradients differ: {bad:?}"
+    );
+}
+
+/// Adds `eps` to element `index` of the parameter at `path`.
+struct Nudge {
+    path: PathStack,
+    target: String,
+    index: usize,
+    eps: f32,
+}
+
+impl burn::module::ModuleMapper for Nudge {
+    fn enter_module(&mut self, name: &str, container_type: &str) {
+        self.path.enter(name, container_type);
+    }
+    fn exit_module(&mut self, _: &str, container_type: &str) {
+        self.path.exit(container_type);
+    }
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        if self.path.path() != self.target {
+            return param;
+        }
+        let (index, eps) = (self.index, self.eps);
+        param.map(|old| {
+            let dims = old.dims();
+            let mut v: Vec<f32> = old.clone().into_data().try_to_vec().unwrap();
+            v[index] += eps;
+            Tensor::from_data(TensorData::new(v, dims), &old.device())
+        })
+    }
+}
+
+/// Which backend is right: central differences (f64 sums of the loss, steps of 1e-2) of the
+/// encoder and converter weights where the backends differ most, through the one-iteration
+/// refine tail, beside flex's and wgpu's gradients of the same entries. Both must be within 5 %
+/// of the differences (their own error at this step: flex was within 3 % on 2026-12-22, wgpu
+/// 3–5× off, some of the wrong sign).
+#[test]
+fn finite_differences_say_which_backend_has_the_encoder_gradient() {
+    let dev = flex();
+    dev.seed(9);
+    let start = RaftStereo::new(&RaftStereoConfig::preset("tiny").unwrap(), &dev);
+    let graph = |net: &RaftStereo, d: &Device| {
+        let f = net.features(cfdnet::model::normalize(images(4, 32, 64, 0.3, d)));
+        let side = |i: usize| f.converted.clone().narrow(0, i, 1);
+        let f1 = Tensor::cat(vec![side(0), side(2)], 0);
+        let f2 = Tensor::cat(vec![side(1), side(3)], 0);
+        let c = net.context(cfdnet::model::normalize(images(2, 32, 64, 0.0, d)));
+        let out = Tensor::cat(net.refine(f1, f2, c, 1, false).disparities, 1);
+        let r = Tensor::<4>::from_data(data(out.dims(), 1.7), d);
+        out * r
+    };
+    let grads = |device: &Device| {
+        let ad = device.clone().autodiff();
+        let net = start.clone().fork(&ad).train();
+        let g = GradientsParams::from_grads(graph(&net, &ad).sum().backward(), &net);
+        collect(&net, Some(&g))
+    };
+    let (gf, gg) = (grads(&flex()), grads(&gpu()));
+    let loss = |net: &RaftStereo| -> f64 {
+        let v: Vec<f32> = graph(net, &dev).into_data().try_to_vec().unwrap();
+        v.iter().map(|x| f64::from(*x)).sum()
+    };
+    let nudged = |target: &str, index: usize, eps: f32| {
+        start.clone().map(&mut Nudge {
+            path: PathStack::default(),
+            target: target.into(),
+            index,
+            eps,
+        })
+    };
+    let (mut worst_flex, mut worst_wgpu) = (0f64, 0f64);
+    for target in [
+        "converter.pa.weight",
+        "converter.conv.weight",
+        "fnet.conv2.weight",
+    ] {
+        // The entries where the backends differ most.
+        let (a, b) = (&gf[target], &gg[target]);
+        let mut order: Vec<usize> = (0..a.len()).collect();
+        order.sort_by(|i, j| (a[*j] - b[*j]).abs().total_cmp(&(a[*i] - b[*i]).abs()));
+        for &i in order.iter().take(3) {
+            let eps = 1e-2f32;
+            let fd = (loss(&nudged(target, i, eps)) - loss(&nudged(target, i, -eps)))
+                / (2.0 * f64::from(eps));
+            println!(
+                "{target}[{i}]: finite differences {fd:12.5e}  flex {:12.5e}  wgpu {:12.5e}",
+                a[i], b[i]
+            );
+            let off = |g: f32| (f64::from(g) - fd).abs() / fd.abs().max(1e-3);
+            worst_flex = worst_flex.max(off(a[i]));
+            worst_wgpu = worst_wgpu.max(off(b[i]));
+        }
+    }
+    assert!(
+        worst_flex < 0.05 && worst_wgpu < 0.05,
+        "relative distance to the finite differences: flex {worst_flex:.3}, wgpu {worst_wgpu:.3}"
     );
 }
