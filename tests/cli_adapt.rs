@@ -95,6 +95,25 @@ fn adapted_weights_load_and_an_interrupted_run_resumes_to_the_same_bytes() {
         std::fs::read(halves.join("model.cfd")).unwrap(),
         "resumed weights differ"
     );
+    // Adapting OUT's own weights into OUT again is refused: the source would be replaced.
+    let source = std::fs::read(whole.join("model.cfd")).unwrap();
+    let spec = format!("cfdnet:{}", whole.join("model.cfd").display());
+    let mut args = vec![
+        "adapt",
+        "--model",
+        &spec,
+        "--root",
+        s(&fs),
+        "--out",
+        s(&whole),
+        "--overwrite",
+        "--steps",
+        "1",
+    ];
+    args.extend(FAST);
+    let e = fails(&args);
+    assert!(e.contains("model.cfd"), "{e}");
+    assert_eq!(std::fs::read(whole.join("model.cfd")).unwrap(), source);
     // The adapted network predicts through the registry like any student, and differs from
     // the source.
     let fs_root = dir.path().join("clean");

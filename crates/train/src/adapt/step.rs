@@ -121,6 +121,10 @@ pub fn prepare_adaptation(
             run.cfg.data.source
         )));
     }
+    // Adapting OUT's own weights into OUT would replace the source the run reads.
+    for written in [run.weights_path(), run.checkpoint_path()] {
+        stereo_io::atomic::ensure_not_input(&written, &[source])?;
+    }
     let labels = labeler.as_ref().map(|l| l.identity()).unwrap_or_default();
     run.config_sha256 = stereo_io::provenance::hash_files(
         &[source],
