@@ -2,7 +2,8 @@
 //! name is partial, the cache holds only whole entries, and the rerun is byte-identical to an
 //! undisturbed run. Disk full (a file-size limit, RLIMIT_FSIZE, with SIGXFSZ ignored so writes
 //! fail with EFBIG) during `synth`, `bench` and `train`; SIGTERM and SIGINT during `bench` and
-//! `synth`; an output folder made read-only halfway; two shards claiming the same entries.
+//! `synth`; an output folder made read-only halfway; two shards claiming the same entries or the same
+//! fog folder.
 
 mod common;
 use common::*;
@@ -501,4 +502,39 @@ fn two_shards_claiming_the_same_entries_at_once_give_one_runs_tables() {
     let o = ok(&bench_args(&cfg, &out, &cache));
     assert!(!err(&o).contains("warning"), "{}", err(&o));
     assert_same_tables(&out, &want);
+}
+
+#[test]
+fn synth_runs_writing_one_folder_at_once_leave_one_runs_tree() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("fs");
+    generate_flyingshapes(&root, 16, "96x64", 11);
+    let want = dir.path().join("want");
+    ok(&synth_args(&root, &want));
+    // Shard 1/2 twice (a requeued task beside its first attempt), 2/2 and an unsharded run, all
+    // at once; a few rounds, since the interleavings that lost rows were a matter of timing.
+    for round in 0..4 {
+        let out = dir.path().join(format!("out{round}"));
+        let outs: Vec<Output> = std::thread::scope(|sc| {
+            let hs: Vec<_> = [Some("1/2"), Some("1/2"), Some("2/2"), None]
+                .into_iter()
+                .map(|shard| {
+                    let out = &out;
+                    let root = &root;
+                    sc.spawn(move || {
+                        let mut args = synth_args(root, out);
+                        if let Some(sh) = shard {
+                            args.extend(["--shard", sh]);
+                        }
+                        Command::new(bin()).args(&args).output().unwrap()
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for o in &outs {
+            assert!(o.status.success(), "round {round}: {}", err(o));
+        }
+        assert_same_tree(&out, &want);
+    }
 }

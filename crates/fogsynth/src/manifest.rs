@@ -166,6 +166,58 @@ pub fn read_all(out: &Path) -> Result<BTreeMap<String, Row>> {
     for r in read_rows(&out.join(MANIFEST), true)? {
         map.insert(r.sample_id.clone(), r);
     }
+    for j in journals(out) {
+        for r in read_rows(&j, false)? {
+            map.insert(r.sample_id.clone(), r);
+        }
+    }
+    Ok(map)
+}
+
+/// A new journal of this run under `out`, held (locked) while the run lasts. Its name is the
+/// run's own (start time, process, shard), so runs writing `out` at once never share one, and
+/// names sort by start (a later run's row wins in [`read_all`]).
+pub(crate) fn open_journal(
+    out: &Path,
+    shard: Option<stereo_io::Shard>,
+) -> Result<stereo_io::lock::HeldFile> {
+    let started = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let shard = shard.map_or_else(String::new, |s| format!(".{}-of-{}", s.index(), s.count()));
+    // Runs of one process (a library caller's threads) differ by their count.
+    static RUNS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = format!(
+        "{JOURNAL_PREFIX}.{started:020}.{}-{n}{shard}.csv",
+        std::process::id()
+    );
+    Ok(stereo_io::lock::HeldFile::create(&out.join(name))?)
+}
+
+/// Removes the journals under `out` that no live run holds and whose rows `merged` (the
+/// manifest just written) keeps; a journal with a row of a sample killed half-way (one view
+/// written) stays, so that view is still known as fog a run wrote.
+pub(crate) fn remove_ended_journals(out: &Path, merged: &BTreeMap<String, Row>) {
+    for j in journals(out) {
+        if stereo_io::lock::is_held(&j) {
+            continue;
+        }
+        let Ok(rows) = read_rows(&j, false) else {
+            continue;
+        };
+        let settled = rows.iter().all(|r| {
+            merged.contains_key(&r.sample_id)
+                || (!out.join(&r.out_left).exists() && !out.join(&r.out_right).exists())
+        });
+        if settled {
+            let _ = std::fs::remove_file(&j);
+        }
+    }
+}
+
+/// The journal files under `out`, sorted by name.
+fn journals(out: &Path) -> Vec<std::path::PathBuf> {
     let mut journals: Vec<_> = std::fs::read_dir(out)
         .map(|rd| {
             rd.filter_map(|e| e.ok().map(|e| e.path()))
@@ -177,12 +229,7 @@ pub fn read_all(out: &Path) -> Result<BTreeMap<String, Row>> {
         })
         .unwrap_or_default();
     journals.sort();
-    for j in journals {
-        for r in read_rows(&j, false)? {
-            map.insert(r.sample_id.clone(), r);
-        }
-    }
-    Ok(map)
+    journals
 }
 
 /// Writes the manifest (sorted by id) atomically.

@@ -2,7 +2,7 @@
 //! manifest with parameters and hashes, resume, shards, and parallelism across samples.
 
 use crate::error::{FogError, Result};
-use crate::manifest::{self, JOURNAL_PREFIX, Row};
+use crate::manifest::{self, Row};
 use crate::pair::{PairInput, RightDisparity, fog_pair};
 use crate::params::{FogParams, visibility_from_beta};
 use crate::params_list::ParamsList;
@@ -467,37 +467,26 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         .filter(|&(i, _)| job.shard.is_none_or(|s| s.contains(i)))
         .map(|(_, s)| s)
         .collect();
-    let existing = manifest::read_all(job.out)?;
-    if !job.overwrite {
-        crate::synth_guard::ensure_ours(job, &samples, &existing)?;
-    }
     std::fs::create_dir_all(job.out).map_err(|e| stereo_io::IoError::Write {
         path: job.out.to_path_buf(),
         source: e,
     })?;
-    let journal_name = match job.shard {
-        Some(s) => format!("{JOURNAL_PREFIX}.{}-of-{}.csv", s.index(), s.count()),
-        None => format!("{JOURNAL_PREFIX}.csv"),
+    // Other runs may write OUT at the same time (shards, a requeued task beside its first
+    // attempt): reading the records, the check and the manifest's rewrite hold OUT's lock;
+    // rendering does not, and each run appends to its own journal.
+    let (existing, journal) = {
+        let _lock = stereo_io::lock::FolderLock::acquire(job.out)?;
+        let mut existing = manifest::read_all(job.out)?;
+        if !job.overwrite && crate::synth_guard::ensure_ours(job, &samples, &existing).is_err() {
+            // A file found after the records were read is another run's whose intent row
+            // (written before its views) a second reading sees.
+            existing = manifest::read_all(job.out)?;
+            crate::synth_guard::ensure_ours(job, &samples, &existing)?;
+        }
+        (existing, manifest::open_journal(job.out, job.shard)?)
     };
-    let journal_path = job.out.join(&journal_name);
-    let mut journal_file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&journal_path)
-        .map_err(|e| stereo_io::IoError::Write {
-            path: journal_path.clone(),
-            source: e,
-        })?;
-    // A run killed mid-line leaves a torn record; end it so the next row starts clean.
-    if std::fs::read(&journal_path).is_ok_and(|b| b.last().is_some_and(|&c| c != b'\n')) {
-        journal_file
-            .write_all(b"\n")
-            .map_err(|e| stereo_io::IoError::Write {
-                path: journal_path.clone(),
-                source: e,
-            })?;
-    }
-    let journal = Mutex::new(journal_file);
+    let journal_path = journal.path.clone();
+    let journal = Mutex::new(journal.file);
     let stop = AtomicBool::new(false);
     #[derive(PartialEq)]
     enum Outcome {
@@ -549,6 +538,7 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
         ..Default::default()
     };
     let mut first_error = None;
+    let lock = stereo_io::lock::FolderLock::acquire(job.out)?;
     let mut rows = manifest::read_all(job.out)?;
     for (id, r) in results {
         match r {
@@ -576,10 +566,14 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
             }
         }
     }
-    // Keep only rows whose outputs exist, then replace the journal by the manifest.
+    // Keep only rows whose outputs exist, then replace the journals by the manifest: this
+    // run's, and those of runs that ended without doing so (killed ones).
     rows.retain(|_, r| job.out.join(&r.out_left).is_file() && job.out.join(&r.out_right).is_file());
     manifest::write_manifest(job.out, &rows)?;
+    drop(journal);
     let _ = std::fs::remove_file(&journal_path);
+    manifest::remove_ended_journals(job.out, &rows);
+    drop(lock);
     if !job.keep_going
         && let Some(e) = first_error
     {

@@ -13,7 +13,8 @@
 //! a generator fixed by this code), because every crate that draws numbers already reads data
 //! through this one and must draw them the same way. For the same reason it holds the two
 //! small rules that several crates must apply alike: which samples a `--shard K/N` takes
-//! (`shard`) and how a SHA-256 is written (`hash`).
+//! (`shard`), how a SHA-256 is written (`hash`) and how processes writing one folder at once
+//! take turns (`lock`).
 //!
 //! It is not for processing: fog, metrics and matching live in their own crates.
 #![warn(missing_docs)]
@@ -31,6 +32,7 @@ pub mod hash;
 pub mod image;
 pub mod info;
 pub mod layout;
+pub mod lock;
 pub mod memory;
 pub mod provenance;
 pub mod seed;
