@@ -5,12 +5,12 @@
 //! clipped AdamW step. A difference names the op or the parameter. Built only with the `wgpu`
 //! feature; without a GPU, Debian's software Vulkan driver runs it (`.ci/wgpu`).
 //!
-//! State (docs/cfdnet.md, "Backends"): every single op and the three cuts of the student's graph
-//! agree with flex (input gradients ≤ 4e-6); the full student step does not (fnet and converter
-//! weight gradients 0.1–0.7 relative off), so `every_student_parameter_…`, the encoder row of
-//! `student_parts_…` and the refine tail of `feature_weight_gradients_…` (the smallest graph
-//! that shows it) fail on wgpu until the cause is found and fixed; finite differences say that
-//! wgpu is the wrong side (`finite_differences_…`).
+//! State (docs/cfdnet.md, "Backends"): with netcore's matrix-product path for 1×1 convolutions
+//! on wgpu, the full student step's fnet and converter weight gradients were 0.1–0.7 relative
+//! off (finite differences: wgpu the wrong side). Since other backends take burn's conv2d for
+//! every layer, the whole step, every tail and the finite differences agree, but one cut,
+//! `features + narrow + refine (1 domain)` in `student_graph_cut_in_three_…`, now has an input
+//! gradient 0.5 relative off (2.6e-6 before): the fault moves with the graph and is not found.
 #![cfg(feature = "wgpu")]
 
 use burn::module::{Module, ModuleVisitor, Param};
@@ -564,9 +564,15 @@ fn student_parts_at_training_sizes_have_flex_gradients_on_wgpu() {
         let scale = gf[k].iter().fold(0f32, |m, x| m.max(x.abs()));
         println!("encoder gradient {k:<44} {d:9.2e} (max |g| {scale:9.2e})");
     }
-    let worst = diffs[0].clone();
+    // Biases are printed but not judged: those ahead of an instance norm have a true gradient
+    // of 0 (the norm removes any per-channel constant), so only rounding is left to compare.
+    let worst = diffs
+        .iter()
+        .find(|(_, k)| !k.ends_with(".bias"))
+        .cloned()
+        .unwrap_or_default();
     println!(
-        "feature encoder + converter: worst {} {:9.2e}",
+        "feature encoder + converter: worst weight {} {:9.2e}",
         worst.1, worst.0
     );
     rows.push(("feature encoder + converter".into(), 0.0, worst.0));
@@ -883,4 +889,135 @@ fn finite_differences_say_which_backend_has_the_encoder_gradient() {
         worst_flex < 0.05 && worst_wgpu < 0.05,
         "relative distance to the finite differences: flex {worst_flex:.3}, wgpu {worst_wgpu:.3}"
     );
+}
+
+/// The refine tail of `feature_weight_gradients_…` under each `CpuConv` setting. Before other
+/// backends took burn's conv2d for every layer, the default setting (1×1 convolutions as
+/// matrix products on every backend) gave converter.pa.weight 1.35 relative off on wgpu and
+/// `CpuConv::Burn` (no matrix products) agreed: the run that found the fault's trigger.
+#[test]
+fn refine_tail_weight_gradients_under_each_convolution_path() {
+    let ctx = |net: &RaftStereo, dev: &Device| {
+        net.context(cfdnet::model::normalize(images(2, 32, 64, 0.0, dev)))
+    };
+    let mut bad = vec![];
+    for conv in [
+        netcore::conv::CpuConv::WinogradF2,
+        netcore::conv::CpuConv::Burn,
+    ] {
+        netcore::conv::set_cpu_conv(conv);
+        let name = format!("refine, 1 iteration, {conv:?}");
+        let rows = feature_weight_rows(&name, &|net, f1, f2| {
+            let c = ctx(net, &f1.device());
+            Tensor::cat(net.refine(f1, f2, c, 1, false).disparities, 1)
+        });
+        if !rows.is_empty() {
+            bad.push((conv, rows.len(), rows[0].clone()));
+        }
+    }
+    netcore::conv::set_cpu_conv(netcore::conv::CpuConv::WinogradF2);
+    assert!(
+        bad.is_empty(),
+        "paths under which weight gradients differ: {bad:?}"
+    );
+}
+
+/// Candidates for the smallest graph that shows the difference: a 1×1 convolution as
+/// netcore's matrix-product path writes it (the weight expanded over the batch times a
+/// reshaped view of the input), with the input then used again by element-wise ops that
+/// burn's fusion may run in place.
+#[test]
+fn matrix_product_convolution_with_its_input_reused_has_flex_gradients_on_wgpu() {
+    let (b, c, o, h, w) = (2usize, 16usize, 8usize, 16usize, 32usize);
+    let flat = |t: Tensor<4>| {
+        let n: usize = t.dims().iter().product();
+        t.reshape([1, 1, 1, n])
+    };
+    type Case<'a> = (&'a str, Box<Op<'a>>);
+    let cases: Vec<Case<'_>> = vec![
+        (
+            "expand·matmul(reshape(x)), then x·2+1",
+            Box::new(move |xs| {
+                let x = xs[1].clone() * 1.5;
+                let cols = x.clone().reshape([b, c, h * w]);
+                let y = xs[0]
+                    .clone()
+                    .reshape([1, o, c])
+                    .expand([b, o, c])
+                    .matmul(cols);
+                let x2 = x * 2.0 + 1.0;
+                Tensor::cat(vec![flat(y.reshape([b, o, h, w])), flat(x2)], 3)
+            }),
+        ),
+        (
+            "expand·matmul(reshape(x)), x·2+1 first",
+            Box::new(move |xs| {
+                let x = xs[1].clone() * 1.5;
+                let x2 = x.clone() * 2.0 + 1.0;
+                let cols = x.reshape([b, c, h * w]);
+                let y = xs[0]
+                    .clone()
+                    .reshape([1, o, c])
+                    .expand([b, o, c])
+                    .matmul(cols);
+                Tensor::cat(vec![flat(y.reshape([b, o, h, w])), flat(x2)], 3)
+            }),
+        ),
+        (
+            "expand·matmul(reshape(x)) alone",
+            Box::new(move |xs| {
+                let x = xs[1].clone() * 1.5;
+                let cols = x.reshape([b, c, h * w]);
+                let y = xs[0]
+                    .clone()
+                    .reshape([1, o, c])
+                    .expand([b, o, c])
+                    .matmul(cols);
+                y.reshape([b, o, h, w])
+            }),
+        ),
+        (
+            "matmul(reshape(x)) without expand (batch 1), then x·2+1",
+            Box::new(move |xs| {
+                let x = xs[1].clone().narrow(0, 0, 1) * 1.5;
+                let cols = x.clone().reshape([1, c, h * w]);
+                let y = xs[0].clone().reshape([1, o, c]).matmul(cols);
+                let x2 = x * 2.0 + 1.0;
+                Tensor::cat(vec![flat(y.reshape([1, o, h, w])), flat(x2)], 3)
+            }),
+        ),
+        (
+            "expand·matmul(x) of a 4-D x (no reshape), then x·2+1",
+            Box::new(move |xs| {
+                let x = xs[1].clone().reshape([1, b, c, h * w]) * 1.5;
+                let y = xs[0]
+                    .clone()
+                    .reshape([1, 1, o, c])
+                    .expand([1, b, o, c])
+                    .matmul(x.clone());
+                let x2 = x * 2.0 + 1.0;
+                Tensor::cat(vec![flat(y), flat(x2)], 3)
+            }),
+        ),
+        (
+            "im2col_conv 1×1, then relu(x)·3 and a second 1×1",
+            Box::new(move |xs| {
+                let x = xs[1].clone() * 1.5;
+                let wt = xs[0].clone().reshape([o, c, 1, 1]);
+                let y = netcore::conv::im2col_conv(x.clone(), wt, None, 1, 0);
+                let x2 = burn::tensor::activation::relu(x) * 3.0;
+                let w2 = xs[0].clone().reshape([o, c, 1, 1]) * 0.5;
+                let y2 = netcore::conv::im2col_conv(x2, w2, None, 1, 0);
+                Tensor::cat(vec![flat(y), flat(y2)], 3)
+            }),
+        ),
+    ];
+    let mut bad = vec![];
+    for (name, op) in &cases {
+        let (n, fwd, bwd) = compare(name, &[[1, o, c, 1], [b, c, h, w]], op.as_ref());
+        if fwd > REL || bwd > REL {
+            bad.push((n, fwd, bwd));
+        }
+    }
+    assert!(bad.is_empty(), "graphs whose gradients differ: {bad:?}");
 }

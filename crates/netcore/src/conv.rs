@@ -1,9 +1,10 @@
-//! The 2-D convolution every network uses: the backend's conv2d, except
-//! - on burn's CPU backend (flex), in inference and training, where 3×3 stride-1 convolutions
-//!   with at least [`WINOGRAD_MIN_CHANNELS`] input channels (and as many outputs, in
-//!   inference) run the `kernels` crate's Winograd convolution and its gradients ([`CpuConv`]: 4 multiply-adds per output and
-//!   channel pair instead of 9; [`crate::winograd`] is burn's side; docs/cfdnet.md has the
-//!   timings), and
+//! The 2-D convolution every network uses: the backend's conv2d, except on burn's CPU backend
+//! (flex), where some of burn-flex's own paths are slow:
+//! - in inference and training, 3×3 stride-1 convolutions with at least
+//!   [`WINOGRAD_MIN_CHANNELS`] input channels (and as many outputs, in inference) run the
+//!   `kernels` crate's Winograd convolution and its gradients ([`CpuConv`]: 4 multiply-adds per
+//!   output and channel pair instead of 9; [`crate::winograd`] is burn's side; docs/cfdnet.md
+//!   has the timings), and
 //! - in training for 1×1 stride-1 convolutions, which are one matrix product per image (unless
 //!   [`CpuConv::Burn`] asks for burn's conv2d), and
 //! - in training for convs with at most 16 output channels on a batch of at most 4, which are
@@ -12,6 +13,8 @@
 //!   output map; with a batch ≤ 4 and ≤ 16 outputs burn-flex runs that on its direct
 //!   "small-channel" path, which made the backward pass 4–5× the forward on the tiny network
 //!   here (see docs/cfdnet.md).
+//!
+//! Other backends (wgpu, cuda) always take their own conv2d.
 
 use burn::module::Param;
 use burn::nn::conv::Conv2dConfig;
@@ -174,7 +177,15 @@ impl Conv {
         // convolution for it; `conv_speed -- train`: 1.6–2.4× faster). In inference burn's
         // conv2d is faster than the product (`conv_speed`: 0.6–0.9×), so it stays.
         let training = self.weight.is_require_grad() && x.device().is_autodiff();
-        if training && (k, self.stride, self.padding) == (1, 1, 0) && cpu_conv() != CpuConv::Burn {
+        // Both are burn-flex's workarounds, and on burn-wgpu the matrix-product path made the
+        // weight gradients of the layers ahead of CFDNet's correlation wrong (issue 43,
+        // docs/cfdnet.md): other backends take their own conv2d.
+        if x.device() != Device::flex() {
+            Path::Burn
+        } else if training
+            && (k, self.stride, self.padding) == (1, 1, 0)
+            && cpu_conv() != CpuConv::Burn
+        {
             Path::Matmul
         } else if self.narrow_training(x, w) {
             Path::Im2col
