@@ -28,11 +28,13 @@ pub enum Model {
     Preds,
     /// A command run per pair.
     Cmd,
+    /// A stereo network exported to ONNX, run in-process on the CPU.
+    Onnx,
 }
 
 impl Model {
     /// Every model, in the order `fogbench models` lists them.
-    pub const ALL: [Model; 9] = [
+    pub const ALL: [Model; 10] = [
         Model::Sgm,
         Model::Bm,
         Model::Cfdnet,
@@ -40,6 +42,7 @@ impl Model {
         Model::Sdnet,
         Model::Ssmdnet,
         Model::FoggyStereo,
+        Model::Onnx,
         Model::Preds,
         Model::Cmd,
     ];
@@ -56,6 +59,7 @@ impl Model {
             Model::FoggyStereo => "foggystereo",
             Model::Preds => "preds",
             Model::Cmd => "cmd",
+            Model::Onnx => "onnx",
         }
     }
 
@@ -87,6 +91,7 @@ impl Model {
             Model::Sdnet | Model::Ssmdnet | Model::FoggyStereo => &["device"],
             Model::Preds => &[],
             Model::Cmd => &["timeout", "ext", "files"],
+            Model::Onnx => &["left", "right", "output", "range", "flow", "pad"],
         }
     }
 
@@ -99,7 +104,7 @@ impl Model {
             | Model::Sdnet
             | Model::Ssmdnet
             | Model::FoggyStereo => true,
-            Model::Sgm | Model::Bm | Model::Preds | Model::Cmd => false,
+            Model::Sgm | Model::Bm | Model::Preds | Model::Cmd | Model::Onnx => false,
         }
     }
 
@@ -115,7 +120,8 @@ impl Model {
             | Model::Sdnet
             | Model::Ssmdnet
             | Model::FoggyStereo
-            | Model::Cmd => true,
+            | Model::Cmd
+            | Model::Onnx => true,
         }
     }
 
@@ -127,7 +133,7 @@ impl Model {
             Model::Sdnet => Some(Family::Sdnet),
             Model::Ssmdnet => Some(Family::Ssmdnet),
             Model::FoggyStereo => Some(Family::FoggyStereo),
-            Model::Sgm | Model::Bm | Model::Preds | Model::Cmd => None,
+            Model::Sgm | Model::Bm | Model::Preds | Model::Cmd | Model::Onnx => None,
         }
     }
 
@@ -180,6 +186,10 @@ impl Model {
             }
             Model::Preds => "preds:DIR".into(),
             Model::Cmd => "cmd[timeout=S,ext=E,files=F,…]:COMMAND".into(),
+            Model::Onnx => {
+                "onnx:MODEL.onnx[,left=NAME,right=NAME,output=NAME,range=255|1|imagenet,flow=0|1,pad=32]"
+                    .into()
+            }
         }
     }
 
@@ -195,6 +205,7 @@ impl Model {
             Model::FoggyStereo => "foggystereo:WEIGHTS",
             Model::Preds => "preds:DIR",
             Model::Cmd => "cmd[timeout=S,ext=E,files=F,…]:COMMAND",
+            Model::Onnx => "onnx:MODEL.onnx",
         }
     }
 
@@ -221,6 +232,9 @@ impl Model {
             Model::Preds => "predictions from another program: DIR/<sample id>.{pfm,png,npy,exr}",
             Model::Cmd => {
                 "runs COMMAND per pair with {left} {right} {out} substituted (default timeout 600 s, out .pfm); files= lists what it reads (modules, weights) so caches notice edits"
+            }
+            Model::Onnx => {
+                "a stereo network exported to ONNX, run in-process on the CPU: inputs left, right (default: the first two) as NCHW floats in 0–255, 0–1 or ImageNet-normalised, both padded to a multiple of pad; output (default: the one at the input's size) a disparity, or with flow=1 a horizontal flow (negative disparity, RAFT-Stereo's flow_up); docs/onnx.md"
             }
         }
     }

@@ -382,7 +382,48 @@ pub fn build(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
             }))
         }
         Model::Cmd => command(spec),
+        Model::Onnx => onnx_network(spec),
     }
+}
+
+/// `onnx:MODEL.onnx[,left=…,right=…,output=…,range=…,flow=…,pad=…]`.
+fn onnx_network(spec: &ModelSpec) -> Result<Box<dyn Matcher>, ModelsError> {
+    spec.check_keys(Model::Onnx.keys())?;
+    let Some(file) = spec.arg.as_deref() else {
+        return Err(bad(spec, "onnx:MODEL.onnx needs the model file"));
+    };
+    let inputs = match (spec.params.get("left"), spec.params.get("right")) {
+        (Some(l), Some(r)) => Some((l.clone(), r.clone())),
+        (None, None) => None,
+        _ => return Err(bad(spec, "left= and right= name the two inputs together")),
+    };
+    let range = match spec.params.get("range").map(String::as_str) {
+        None | Some("255") => onnx::InputRange::Bytes,
+        Some("1") => onnx::InputRange::Unit,
+        Some("imagenet") => onnx::InputRange::ImageNet,
+        Some(v) => return Err(bad(spec, format!("range={v}: 255, 1 or imagenet"))),
+    };
+    let kind = match flag(spec, "flow", false)? {
+        true => onnx::OutputKind::Flow,
+        false => onnx::OutputKind::Disparity,
+    };
+    let pad: usize = spec.get("pad", 32usize)?;
+    if pad == 0 || pad > 1024 {
+        return Err(bad(
+            spec,
+            format!("pad={pad}: a multiple from 1 (none) to 1024"),
+        ));
+    }
+    let options = onnx::OnnxOptions {
+        inputs,
+        output: spec.params.get("output").cloned(),
+        range,
+        kind,
+        pad,
+    };
+    let m = onnx::OnnxMatcher::open(&spec.canonical(), std::path::Path::new(file), options)
+        .map_err(|e| load_err(spec, e))?;
+    Ok(Box::new(m))
 }
 
 /// `cmd[timeout=S,ext=E,files=F]:COMMAND`.

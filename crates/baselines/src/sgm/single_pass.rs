@@ -240,12 +240,15 @@ pub fn single_pass_select(
             let start = y0.saturating_sub(WARM_UP);
             // A worker's buffers are reused by its next stripe and call (as the two-sweep
             // mode's volumes are): fresh pages cost more than the aggregation of a stripe.
+            // Boxed: a thread-local's value sits in the static TLS block, which the Python
+            // extension (loaded by dlopen) must keep small (docs/python.md).
             thread_local! {
-                static BUFFERS: std::cell::RefCell<Option<Buffers>> =
+                static BUFFERS: std::cell::RefCell<Option<Box<Buffers>>> =
                     const { std::cell::RefCell::new(None) };
             }
             let (mut st, mut cost, mut acc, mut right) = BUFFERS
                 .with(|b| b.borrow_mut().take())
+                .map(|b| *b)
                 .filter(|(st, cost, _, _)| {
                     // The same W and D (so the same sentinels) and the same paths.
                     cost.len() == w * d
@@ -280,7 +283,7 @@ pub fn single_pass_select(
                     select,
                 );
             }
-            BUFFERS.with(|b| *b.borrow_mut() = Some((st, cost, acc, right)));
+            BUFFERS.with(|b| *b.borrow_mut() = Some(Box::new((st, cost, acc, right))));
         });
     disp
 }
