@@ -234,7 +234,7 @@ impl Model {
                 "runs COMMAND per pair with {left} {right} {out} substituted (default timeout 600 s, out .pfm); files= lists what it reads (modules, weights) so caches notice edits"
             }
             Model::Onnx => {
-                "a stereo network exported to ONNX, run in-process on the CPU: inputs left, right (default: the first two) as NCHW floats in 0–255, 0–1 or ImageNet-normalised, both padded to a multiple of pad; output (default: the one at the input's size) a disparity, or with flow=1 a horizontal flow (negative disparity, RAFT-Stereo's flow_up); docs/onnx.md"
+                "a stereo network exported to ONNX, run in-process on the CPU: inputs left, right (default: the first two) as NCHW floats in 0–255, 0–1 or ImageNet-normalised, both padded to a multiple of pad; output (default: the one output at the input's size) a disparity, or with flow=1 a horizontal flow (negative disparity, RAFT-Stereo's flow_up); docs/onnx.md"
             }
         }
     }

@@ -11,15 +11,25 @@
 use crate::error::OnnxError;
 use prost::Message;
 use std::collections::{BTreeSet, HashMap};
-use std::path::{Component, Path};
+use std::path::{Component, Path, PathBuf};
 use tract_onnx::pb::tensor_proto::DataType;
 use tract_onnx::pb::{GraphProto, ModelProto, NodeProto, TensorProto};
 
 /// How deep subgraphs (If, Loop, Scan bodies) may nest: a bound on recursion.
 const MAX_DEPTH: usize = 32;
 
-/// Reads and checks `path`; the model proto, ready for the runtime.
-pub fn read_model(path: &Path) -> Result<ModelProto, OnnxError> {
+/// A model file that passed the checks.
+#[derive(Debug)]
+pub struct Checked {
+    /// The model, ready for the runtime.
+    pub proto: ModelProto,
+    /// The external-data files its tensors read (resolved, sorted): what its output depends
+    /// on besides the model file.
+    pub external: Vec<PathBuf>,
+}
+
+/// Reads and checks `path`.
+pub fn read_model(path: &Path) -> Result<Checked, OnnxError> {
     let refused = |reason: String| OnnxError::Refused {
         path: path.to_path_buf(),
         reason,
@@ -64,13 +74,17 @@ pub fn read_model(path: &Path) -> Result<ModelProto, OnnxError> {
     }
     stereo_io::memory::ensure_fits(budget.bytes, "the model's weights")
         .map_err(|e| refused(e.to_string()))?;
-    Ok(proto)
+    Ok(Checked {
+        proto,
+        external: budget.external.into_iter().collect(),
+    })
 }
 
-/// The bytes the model's tensors will take once loaded.
+/// The bytes the model's tensors will take once loaded, and the external files they read.
 #[derive(Default)]
 struct Budget {
     bytes: u64,
+    external: BTreeSet<PathBuf>,
 }
 
 /// Checks graph `g`, whose nodes may also read the names `outer` (an enclosing graph's).
@@ -91,7 +105,7 @@ fn check_graph(
     }
     let mut constants: HashMap<&str, &TensorProto> = HashMap::new();
     for t in &g.initializer {
-        budget.bytes = budget.bytes.saturating_add(check_tensor(t, dir)?);
+        check_tensor(t, dir, budget)?;
         constants.insert(&t.name, t);
     }
     for n in &g.node {
@@ -106,7 +120,7 @@ fn check_graph(
         }
         for a in &n.attribute {
             for t in a.t.iter().chain(&a.tensors) {
-                budget.bytes = budget.bytes.saturating_add(check_tensor(t, dir)?);
+                check_tensor(t, dir, budget)?;
             }
             if !a.sparse_tensors.is_empty() || a.sparse_tensor.is_some() {
                 return Err(format!(
@@ -169,8 +183,8 @@ fn element_bytes(data_type: i32) -> Option<u64> {
     }
 }
 
-/// Checks one tensor's size against its data; the bytes it takes once loaded.
-fn check_tensor(t: &TensorProto, dir: &Path) -> Result<u64, String> {
+/// Checks one tensor's size against its data; counts it in `budget`.
+fn check_tensor(t: &TensorProto, dir: &Path, budget: &mut Budget) -> Result<(), String> {
     let name = &t.name;
     let Some(elem) = element_bytes(t.data_type) else {
         return Err(format!(
@@ -198,7 +212,7 @@ fn check_tensor(t: &TensorProto, dir: &Path) -> Result<u64, String> {
             ));
         }
     } else if external {
-        check_external(t, dir, bytes)?;
+        budget.external.insert(check_external(t, dir, bytes)?);
     } else {
         let held = (t.float_data.len()
             + t.int32_data.len()
@@ -215,11 +229,13 @@ fn check_tensor(t: &TensorProto, dir: &Path) -> Result<u64, String> {
             ));
         }
     }
-    Ok(bytes)
+    budget.bytes = budget.bytes.saturating_add(bytes);
+    Ok(())
 }
 
-/// An external tensor: a relative path inside `dir`, its range inside that file, `bytes` long.
-fn check_external(t: &TensorProto, dir: &Path, bytes: u64) -> Result<(), String> {
+/// An external tensor: a relative path inside `dir`, its range inside that file, `bytes` long;
+/// the file, resolved.
+fn check_external(t: &TensorProto, dir: &Path, bytes: u64) -> Result<PathBuf, String> {
     let name = &t.name;
     let entry = |key: &str| {
         t.external_data
@@ -274,7 +290,7 @@ fn check_external(t: &TensorProto, dir: &Path, bytes: u64) -> Result<(), String>
             t.dims
         ));
     }
-    Ok(())
+    Ok(resolved)
 }
 
 /// The integer values of a constant tensor (an initializer or a Constant node's value).

@@ -43,7 +43,7 @@ pub enum OutputKind {
 pub struct OnnxOptions {
     /// Names of the left and right inputs; `None`: the graph's first two inputs.
     pub inputs: Option<(String, String)>,
-    /// Name of the output; `None`: the output at the input's resolution (the last if several).
+    /// Name of the output; `None`: the one output at the padded input's size.
     pub output: Option<String>,
     /// What the inputs' values are.
     pub range: InputRange,
@@ -66,6 +66,9 @@ impl Default for OnnxOptions {
     }
 }
 
+/// Plans kept at once (one per padded size).
+const MAX_PLANS: usize = 8;
+
 /// A plan for one padded size, with the position of the chosen output.
 struct Plan {
     runnable: Arc<TypedRunnableModel>,
@@ -80,6 +83,10 @@ pub struct OnnxMatcher {
     model: InferenceModel,
     /// The graph inputs taking the left and right views, by position.
     inputs: (usize, usize),
+    /// Each input's declared dimensions (`None`: symbolic or absent), by position.
+    declared: Vec<Option<Vec<Option<i64>>>>,
+    /// The external-data files the model reads.
+    external: Vec<PathBuf>,
     plans: Mutex<HashMap<(usize, usize), Arc<Plan>>>,
 }
 
@@ -124,7 +131,8 @@ impl OnnxMatcher {
                 reason: "pad must be at least 1 (1: no padding)".into(),
             });
         }
-        let proto = crate::check::read_model(path)?;
+        let checked = crate::check::read_model(path)?;
+        let proto = checked.proto;
         let dir = path
             .parent()
             .filter(|d| !d.as_os_str().is_empty())
@@ -180,12 +188,15 @@ impl OnnxMatcher {
         if inputs.0 == inputs.1 {
             return Err(interface("left and right name the same input".into()));
         }
+        let declared = names.iter().map(|n| declared_dims(&proto, n)).collect();
         Ok(OnnxMatcher {
             label: label.to_string(),
             path: path.to_path_buf(),
             options,
             model,
             inputs,
+            declared,
+            external: checked.external,
             plans: Mutex::new(HashMap::new()),
         })
     }
@@ -196,6 +207,27 @@ impl OnnxMatcher {
             return Ok(p);
         }
         let stage = format!("preparing {w}×{h}");
+        for (i, side) in [(self.inputs.0, "left"), (self.inputs.1, "right")] {
+            if let Some(Some(dims)) = self.declared.get(i) {
+                let want = [1, 3, h as i64, w as i64];
+                let fits =
+                    dims.len() == 4 && dims.iter().zip(want).all(|(d, w)| d.is_none_or(|d| d == w));
+                if !fits {
+                    let shown: Vec<String> = dims
+                        .iter()
+                        .map(|d| d.map_or_else(|| "?".to_string(), |d| d.to_string()))
+                        .collect();
+                    return Err(OnnxError::Interface {
+                        path: self.path.clone(),
+                        reason: format!(
+                            "the {side} input is declared [{}]; this pair needs [1, 3, {h}, {w}] (NCHW, padded to a multiple of {}): export with dynamic sides, or give pairs of the declared size",
+                            shown.join(", "),
+                            self.options.pad
+                        ),
+                    });
+                }
+            }
+        }
         let fact = f32::fact([1, 3, h, w]);
         let mut model = self.model.clone();
         let (l, r) = self.inputs;
@@ -225,6 +257,10 @@ impl OnnxMatcher {
         let runnable = guarded(&self.path, &stage, move || optimized.into_runnable())?;
         let plan = Arc::new(Plan { runnable, output });
         if let Ok(mut m) = self.plans.lock() {
+            // A dataset of many sizes keeps the latest few plans, not one per size.
+            if m.len() >= MAX_PLANS {
+                m.clear();
+            }
             m.insert((h, w), plan.clone());
         }
         Ok(plan)
@@ -263,12 +299,14 @@ impl OnnxMatcher {
             s.as_ref()
                 .is_some_and(|s| s.len() >= 2 && s[s.len() - 2..] == [h, w] && disparity_plane(s))
         };
-        match &self.options.output {
+        let chosen = match &self.options.output {
             Some(name) => {
                 let i = described
                     .iter()
                     .position(|(n, _)| n == name)
-                    .ok_or_else(|| interface(format!("no output {name:?}: the file has {}", list())))?;
+                    .ok_or_else(|| {
+                        interface(format!("no output {name:?}: the file has {}", list()))
+                    })?;
                 if !full(&described[i].1) {
                     return Err(interface(format!(
                         "output {name:?} is {:?}; expected the disparity at the padded input's size, [1, 1, {h}, {w}] (or [1, {h}, {w}], [{h}, {w}], or a flow [1, 2, {h}, {w}])",
@@ -277,13 +315,34 @@ impl OnnxMatcher {
                 }
                 Ok(i)
             }
-            None => described.iter().rposition(|(_, s)| full(s)).ok_or_else(|| {
-                interface(format!(
-                    "no output is a disparity at the padded input's size {w}×{h} ([1, 1, {h}, {w}] or [1, 2, {h}, {w}]); the file has {}; choose one with output=…",
-                    list()
-                ))
-            }),
+            None => {
+                let at_size: Vec<usize> = (0..described.len())
+                    .filter(|&i| full(&described[i].1))
+                    .collect();
+                match at_size.as_slice() {
+                    [i] => Ok(*i),
+                    [] => Err(interface(format!(
+                        "no output is a disparity at the padded input's size {w}×{h} ([1, 1, {h}, {w}] or [1, 2, {h}, {w}]); the file has {}; choose one with output=…",
+                        list()
+                    ))),
+                    _ => Err(interface(format!(
+                        "several outputs are at the padded input's size ({}); choose the disparity with output=…",
+                        list()
+                    ))),
+                }
+            }
+        }?;
+        let two_planes = described[chosen]
+            .1
+            .as_ref()
+            .is_some_and(|s| s.len() == 4 && s[1] == 2);
+        if two_planes && self.options.kind != OutputKind::Flow {
+            return Err(interface(format!(
+                "output {:?} has two planes: a flow (RAFT-Stereo's flow_up, negative disparity); pass flow=1",
+                described[chosen].0
+            )));
         }
+        Ok(chosen)
     }
 
     /// The padded, converted NCHW tensor of `img`.
@@ -313,6 +372,33 @@ impl OnnxMatcher {
     }
 }
 
+/// The dimensions graph input `name` declares (`None` per symbolic side); `None` when it
+/// declares no shape.
+fn declared_dims(proto: &tract_onnx::pb::ModelProto, name: &str) -> Option<Vec<Option<i64>>> {
+    use tract_onnx::pb::tensor_shape_proto::dimension::Value as Dim;
+    use tract_onnx::pb::type_proto::Value;
+    let input = proto
+        .graph
+        .as_ref()?
+        .input
+        .iter()
+        .find(|i| i.name == name)?;
+    let Some(Value::TensorType(t)) = input.r#type.as_ref()?.value.as_ref() else {
+        return None;
+    };
+    let shape = t.shape.as_ref()?;
+    Some(
+        shape
+            .dim
+            .iter()
+            .map(|d| match d.value {
+                Some(Dim::DimValue(v)) => Some(v),
+                _ => None,
+            })
+            .collect(),
+    )
+}
+
 /// Whether a shape is one disparity plane (or a flow's two): [H, W], [1, H, W], [1, 1|2, H, W].
 fn disparity_plane(s: &[usize]) -> bool {
     match s.len() {
@@ -334,7 +420,9 @@ impl Matcher for OnnxMatcher {
     }
 
     fn files(&self) -> Vec<PathBuf> {
-        vec![self.path.clone()]
+        std::iter::once(self.path.clone())
+            .chain(self.external.iter().cloned())
+            .collect()
     }
 
     fn output_versions(&self) -> Vec<OutputVersion> {

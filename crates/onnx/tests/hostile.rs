@@ -143,10 +143,14 @@ fn external_data_outside_the_models_folder_is_refused() {
             .unwrap_or_default();
         assert!(e.contains(want), "{location}: {e}");
     }
-    // Inside the folder and of the declared size, it loads.
+    // Inside the folder and of the declared size, it loads, and the data file is one of the
+    // files its cache key hashes.
     let p = inner.join("net.onnx");
     std::fs::write(&p, external("w.bin", None)).unwrap();
-    OnnxMatcher::open("onnx:net.onnx", &p, OnnxOptions::default()).unwrap();
+    let m = OnnxMatcher::open("onnx:net.onnx", &p, OnnxOptions::default()).unwrap();
+    let files = matcher::Matcher::files(&m);
+    assert_eq!(files.len(), 2, "{files:?}");
+    assert_eq!(files[1], inner.join("w.bin").canonicalize().unwrap());
 }
 
 #[test]

@@ -121,3 +121,75 @@ fn plans_are_kept_per_size_and_sizes_do_not_mix() {
         assert!((d.data[x] - 255.0 * x as f32 / w as f32).abs() < 1e-4);
     }
 }
+
+#[test]
+fn interfaces_that_do_not_say_which_output_or_size_is_meant_are_refused() {
+    let (l, r) = pair(40, 24);
+    let err = |bytes: Vec<u8>, options: OnnxOptions| {
+        let (_d, m) = open(&bytes, options);
+        m.predict(&StereoInput::new(&l, &r))
+            .unwrap_err()
+            .to_string()
+    };
+    // A fixed-size export given another size: both sizes named.
+    let sized = model(
+        vec![node("Sub", &["left", "right"], &["disp"], vec![])],
+        vec![],
+        vec![
+            fixed("left", &[1, 3, 64, 128]),
+            fixed("right", &[1, 3, 64, 128]),
+        ],
+        vec![output("disp")],
+    );
+    let e = err(sized, OnnxOptions::default());
+    assert!(
+        e.contains("declared [1, 3, 64, 128]") && e.contains("[1, 3, 32, 64]"),
+        "{e}"
+    );
+    // Two outputs at full size: which one is the disparity is not guessed.
+    let two = model(
+        vec![
+            node("Sub", &["left", "right"], &["d"], vec![]),
+            node("ReduceMean", &["d"], &["a"], vec![ints_attr("axes", &[1])]),
+            node("Neg", &["a"], &["b"], vec![]),
+        ],
+        vec![],
+        vec![dynamic("left", 3), dynamic("right", 3)],
+        vec![output("a"), output("b")],
+    );
+    let e = err(two.clone(), OnnxOptions::default());
+    assert!(
+        e.contains("several outputs") && e.contains("output=…"),
+        "{e}"
+    );
+    let options = OnnxOptions {
+        output: Some("b".into()),
+        ..OnnxOptions::default()
+    };
+    let (_d, m) = open(&two, options);
+    m.predict(&StereoInput::new(&l, &r)).unwrap();
+    // A two-plane output is a flow: read as a disparity only with flow=1.
+    let flow = model(
+        vec![node(
+            "Slice",
+            &["left", "s0", "s2", "ax"],
+            &["flow"],
+            vec![],
+        )],
+        vec![ints("s0", &[0]), ints("s2", &[2]), ints("ax", &[1])],
+        vec![dynamic("left", 3), dynamic("right", 3)],
+        vec![output("flow")],
+    );
+    let e = err(flow.clone(), OnnxOptions::default());
+    assert!(e.contains("two planes") && e.contains("flow=1"), "{e}");
+    let options = OnnxOptions {
+        kind: OutputKind::Flow,
+        ..OnnxOptions::default()
+    };
+    let (_d, m) = open(&flow, options);
+    let d = m.predict(&StereoInput::new(&l, &r)).unwrap();
+    assert!(
+        (d.data[39] + 255.0 * 39.0 / 40.0).abs() < 1e-3,
+        "the red plane, negated"
+    );
+}

@@ -1,6 +1,8 @@
 //! Advisory locks between processes that write one folder at once (a cluster's shards, a
 //! requeued task beside its first attempt): the kernel's `flock`, so a lock dies with its
-//! process and a killed run never leaves a folder locked.
+//! process and a killed run never leaves a folder locked. On NFS a folder's lock excludes
+//! only the processes of one machine (NFS has no directory locks); a journal's lock, taken on
+//! a regular file, is seen by every machine where the server runs a lock service.
 
 use crate::error::{IoError, Result};
 use std::fs::File;
@@ -57,16 +59,23 @@ impl HeldFile {
     }
 }
 
-/// True when some live process holds `path`'s lock (a [`HeldFile`]); false for a file no one
-/// holds (its writer ended) and for a file that cannot be opened.
+/// True when some live process may hold `path`'s lock (a [`HeldFile`]); false only for a file
+/// that is gone or that this process could lock (its writer ended). In doubt (the file cannot
+/// be opened for writing, the file system cannot lock: NFS without a lock service) it is held,
+/// so a caller never removes a live writer's file.
 pub fn is_held(path: &Path) -> bool {
-    let Ok(f) = File::open(path) else {
-        return false;
+    // Opened for writing: NFS emulates these locks as write locks, refused on a read-only file.
+    let f = match std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)
+    {
+        Ok(f) => f,
+        Err(e) => return e.kind() != std::io::ErrorKind::NotFound,
     };
     match f.try_lock() {
         Ok(()) => false,
-        Err(std::fs::TryLockError::WouldBlock) => true,
-        Err(std::fs::TryLockError::Error(_)) => false,
+        Err(_) => true,
     }
 }
 

@@ -175,3 +175,20 @@ pub fn difference_model() -> Vec<u8> {
         vec![output("diff")],
     )
 }
+
+/// A float value of fixed dimensions (an export without dynamic axes).
+pub fn fixed(name: &str, dims: &[i64]) -> ValueInfoProto {
+    let mut v = dynamic(name, 3);
+    if let Some(Value::TensorType(t)) = v.r#type.as_mut().and_then(|t| t.value.as_mut()) {
+        t.shape = Some(TensorShapeProto {
+            dim: dims
+                .iter()
+                .map(|&d| Dimension {
+                    value: Some(dimension::Value::DimValue(d)),
+                    ..Default::default()
+                })
+                .collect(),
+        });
+    }
+    v
+}
