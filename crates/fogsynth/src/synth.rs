@@ -476,13 +476,13 @@ pub fn run_synth(job: &SynthJob, progress: &(dyn Fn(&str) + Sync)) -> Result<Syn
     // rendering does not, and each run appends to its own journal.
     let (existing, journal) = {
         let _lock = stereo_io::lock::FolderLock::acquire(job.out)?;
-        let mut existing = manifest::read_all(job.out)?;
-        if !job.overwrite && crate::synth_guard::ensure_ours(job, &samples, &existing).is_err() {
-            // A file found after the records were read is another run's whose intent row
-            // (written before its views) a second reading sees.
-            existing = manifest::read_all(job.out)?;
-            crate::synth_guard::ensure_ours(job, &samples, &existing)?;
-        }
+        // The files first, then the records (see `synth_guard::present`).
+        let present = match job.overwrite {
+            true => Vec::new(),
+            false => crate::synth_guard::present(job, &samples),
+        };
+        let existing = manifest::read_all(job.out)?;
+        crate::synth_guard::ensure_ours(job, &present, &existing)?;
         (existing, manifest::open_journal(job.out, job.shard)?)
     };
     let journal_path = journal.path.clone();
