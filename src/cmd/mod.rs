@@ -17,6 +17,7 @@ mod densify;
 mod eval;
 mod eval_fog;
 mod eval_quality;
+mod export;
 mod fit_fog;
 mod fog;
 mod fogargs;
@@ -87,6 +88,8 @@ pub enum Command {
     Train(train::Args),
     /// Adapt a network to your own stereo pairs without ground truth (self-supervised).
     Adapt(Box<adapt::Args>),
+    /// Write a network (RAFT-Stereo, a CFDNet student) as ONNX, for onnx: or any ONNX runtime.
+    Export(export::Args),
     /// Convert an official RAFT-Stereo .pth to fogbench's .cfd weight format.
     ConvertWeights(convert_weights::Args),
     /// Dehaze one image: dark-channel prior, or a trained FFA-Net / AOD-Net (--model ffa:W).
@@ -215,6 +218,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dehaze(a) => dehaze::run(a),
         Command::Train(a) => train::run(a),
         Command::Adapt(a) => adapt::run(*a),
+        Command::Export(a) => export::run(a),
         Command::ConvertWeights(a) => convert_weights::run(a),
         Command::Models => {
             for (name, what) in ::models::describe() {

@@ -55,6 +55,15 @@ pub enum CfdError {
     /// Data a network cannot use (a validation pair it cannot predict).
     #[error("data: {0}")]
     Data(String),
+    /// A network that could not be written as ONNX (`weights` names the file it came from).
+    #[error("{}: {source}", weights.display())]
+    Export {
+        /// The weights being exported.
+        weights: PathBuf,
+        /// What could not be written.
+        #[source]
+        source: onnx::OnnxError,
+    },
     /// A file that cannot be opened or read (the error names it).
     #[error(transparent)]
     Io(#[from] stereo_io::IoError),

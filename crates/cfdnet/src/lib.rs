@@ -18,6 +18,7 @@ pub use netcore::conv;
 pub mod converter;
 pub mod corr;
 pub mod error;
+pub mod export;
 pub mod extractor;
 pub mod inference;
 pub mod loss;

@@ -125,6 +125,19 @@ impl Model {
         }
     }
 
+    /// Whether `fogbench export` writes it as ONNX; the reason where it does not.
+    pub fn exportable(self) -> Result<(), &'static str> {
+        match self {
+            Model::Cfdnet | Model::RaftStereo => Ok(()),
+            Model::Sdnet | Model::Ssmdnet | Model::FoggyStereo => Err(
+                "the joint networks are not exported yet: only RAFT-Stereo and the CFDNet students have an ONNX form (docs/onnx.md)",
+            ),
+            Model::Sgm | Model::Bm => Err("a classical matcher, not a network"),
+            Model::Preds | Model::Cmd => Err("a model defined outside fogbench"),
+            Model::Onnx => Err("already an ONNX file"),
+        }
+    }
+
     /// The network family `fogbench train` trains its weights as (`network = …` in a config);
     /// RAFT-Stereo is CFDNet's teacher network and trains as `cfdnet`.
     pub fn trained_as(self) -> Option<Family> {

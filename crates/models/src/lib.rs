@@ -1,7 +1,8 @@
 //! The model registry: from a name such as `sgm:paths=8`, `dcp+sgm`, `ffa:W+raft-stereo:P`,
 //! `preds:DIR`, `cmd:python run.py {left} {right} {out}` or `cfdnet:WEIGHTS` to a ready
-//! [`Matcher`], from a training config to the crate that trains it ([`training`]), and from a
-//! network and an adaptation config to the crate that adapts it ([`adapt`]).
+//! [`Matcher`], from a training config to the crate that trains it ([`training`]), from a
+//! network and an adaptation config to the crate that adapts it ([`adapt`]), and from a network
+//! to the crate that writes it as ONNX ([`export`]).
 //!
 //! It also holds the models defined outside fogbench: predictions computed by another program
 //! (`preds:`) and a command run per pair (`cmd:`). The models themselves live in their crates
@@ -18,6 +19,7 @@
 
 pub mod adapt;
 pub mod catalogue;
+pub mod export;
 mod external;
 mod identity;
 mod registry;

@@ -48,4 +48,10 @@ pub enum OnnxError {
         /// The runtime's error, with its causes.
         reason: String,
     },
+    /// A network could not be written as ONNX.
+    #[error("export: {reason}")]
+    Export {
+        /// What could not be written, and why.
+        reason: String,
+    },
 }

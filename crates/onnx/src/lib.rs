@@ -9,11 +9,15 @@
 //! output a disparity or a negative horizontal flow). The runtime is `tract` (pure Rust:
 //! nothing is downloaded at build time, and it runs wherever fogbench builds).
 //!
-//! It is not an ONNX exporter, nor a general ONNX runtime: one stereo pair in, one disparity
-//! map out.
+//! The other way, [`export`] writes ONNX graphs (a builder, netcore's layers in it) for the
+//! network crates, which write their own forward passes with it (`cfdnet::export`).
+//!
+//! It is not a general ONNX runtime (one stereo pair in, one disparity map out), nor a tracer:
+//! nothing here knows a network's architecture.
 
 pub mod check;
 pub mod error;
+pub mod export;
 pub mod matcher;
 
 pub use error::OnnxError;

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use stereo_io::{DisparityMap, Image};
+use tract_linalg::multithread::{Executor, multithread_tract_scope};
 use tract_onnx::prelude::*;
 
 /// The version of what this adapter does around the runtime (conversion, padding, cropping,
@@ -443,7 +444,13 @@ impl Matcher for OnnxMatcher {
         feed[self.inputs.0] = Some(self.tensor(input.left, h, w, top, left).into());
         feed[self.inputs.1] = Some(self.tensor(input.right, h, w, top, left).into());
         let feed: TVec<TValue> = feed.into_iter().flatten().collect();
-        let outputs = guarded(&self.path, "running", || plan.runnable.run(feed)).map_err(fail)?;
+        // On rayon's global pool, the one `--threads` sizes: tract's matrix products split
+        // their output panels over it (each value is still one thread's sum, so the bytes do
+        // not depend on the thread count).
+        let outputs = guarded(&self.path, "running", || {
+            multithread_tract_scope(Executor::RayonGlobal, || plan.runnable.run(feed))
+        })
+        .map_err(fail)?;
         let out = outputs.get(plan.output).ok_or_else(|| MatchError::Model {
             model: self.label.clone(),
             reason: format!("{}: the chosen output is missing", self.path.display()),

@@ -1,0 +1,50 @@
+//! Which crate writes a model as ONNX (`fogbench export`): the spec's network and weights
+//! resolved as every command resolves them, then the network's own exporter.
+
+use crate::catalogue::Model;
+use crate::training::BoxError;
+use matcher::ModelSpec;
+use std::path::PathBuf;
+
+/// An exported network.
+pub struct Exported {
+    /// The ONNX model's bytes.
+    pub bytes: Vec<u8>,
+    /// The iterations unrolled in it.
+    pub iters: usize,
+    /// The weights it was written from.
+    pub weights: PathBuf,
+    /// The ONNX operator set it declares.
+    pub opset: i64,
+}
+
+/// The network `spec` names (`cfdnet`, `cfdnet:realistic`, `cfdnet:W.cfd`,
+/// `raft-stereo:W.pth[,iters=N]`) as ONNX, its inputs `size` = (height, width) or dynamic.
+pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxError> {
+    let s = ModelSpec::parse(spec)?;
+    if !s.stages.is_empty() {
+        return Err(format!(
+            "{spec}: export writes one network (NAME:W), not a pipeline of stages"
+        )
+        .into());
+    }
+    let model = Model::from_name(&s.name)
+        .ok_or_else(|| format!("{spec}: unknown model (fogbench models lists them)"))?;
+    model
+        .exportable()
+        .map_err(|why| format!("{spec}: cannot export {}: {why}", model.name()))?;
+    s.check_keys(&["iters"])?;
+    let iters: usize = s.get("iters", 0usize)?;
+    if s.params.contains_key("iters") && iters == 0 {
+        return Err(format!("{spec}: iters must be at least 1").into());
+    }
+    let weights = crate::registry::weights(&s, &s.name, s.arg.as_deref())?;
+    let (bytes, iters) =
+        cfdnet::export::export_file(&weights, &cfdnet::export::ExportOptions { iters, size })?;
+    Ok(Exported {
+        bytes,
+        iters,
+        weights,
+        opset: onnx::export::OPSET,
+    })
+}

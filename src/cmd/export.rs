@@ -1,0 +1,47 @@
+//! `fogbench export --model SPEC --out FILE.onnx [--height H --width W | --dynamic]`: writes a
+//! network as ONNX (opset 17, iterations unrolled), loadable by `onnx:FILE.onnx`, onnxruntime
+//! or any ONNX runtime (docs/onnx.md).
+
+use clap::Parser;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+pub struct Args {
+    /// The network and its weights: cfdnet (the shipped student), cfdnet:realistic,
+    /// cfdnet:W.cfd, raft-stereo:W.pth; iters=N unrolls N iterations (default: the weights').
+    #[arg(long)]
+    pub model: String,
+    /// The ONNX file to write (written whole or not at all).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Input height the graph declares (a multiple of 32; with --width).
+    #[arg(long, requires = "width", conflicts_with = "dynamic")]
+    pub height: Option<usize>,
+    /// Input width the graph declares (a multiple of 32; with --height).
+    #[arg(long, requires = "height", conflicts_with = "dynamic")]
+    pub width: Option<usize>,
+    /// Symbolic sides (`height`, `width`): one file for every size (the default).
+    #[arg(long)]
+    pub dynamic: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let size = a.height.zip(a.width);
+    let e = models::export::export(&a.model, size).map_err(|e| anyhow::anyhow!("{e}"))?;
+    stereo_io::atomic::ensure_not_input(&a.out, &[e.weights.as_path()])?;
+    stereo_io::atomic::write_bytes_atomic(&a.out, &e.bytes)?;
+    let sides = match size {
+        Some((h, w)) => format!("{w}x{h}"),
+        None => "dynamic sides".into(),
+    };
+    println!(
+        "{}: {} from {} ({:.1} MB, ONNX opset {}, {} iterations unrolled, {sides}); inputs left, right [1, 3, H, W] RGB 0-255, output disparity [1, 1, H, W]",
+        a.out.display(),
+        a.model,
+        e.weights.display(),
+        e.bytes.len() as f64 / 1e6,
+        e.opset,
+        e.iters,
+    );
+    Ok(())
+}
