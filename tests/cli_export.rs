@@ -86,6 +86,8 @@ fn bad_exports_name_the_problem_and_write_nothing() {
             "multiples of 32",
         ),
         (vec!["--model", "sgm"], "not a network"),
+        (vec!["--model", "dcp"], "dcp is no network"),
+        (vec!["--model", "ffa"], "needs the dehazer's weights"),
         (
             vec!["--model", "sdnet"],
             "joint networks are not exported yet",

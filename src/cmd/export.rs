@@ -8,16 +8,17 @@ use std::path::PathBuf;
 #[derive(Parser, Debug)]
 pub struct Args {
     /// The network and its weights: cfdnet (the shipped student), cfdnet:realistic,
-    /// cfdnet:W.cfd, raft-stereo:W.pth; iters=N unrolls N iterations (default: the weights').
+    /// cfdnet:W.cfd, raft-stereo:W.pth (iters=N unrolls N iterations; default: the weights'),
+    /// or a dehazer: ffa:W, ffa:tiny, aod:W, aod:realistic.
     #[arg(long)]
     pub model: String,
     /// The ONNX file to write (written whole or not at all).
     #[arg(long)]
     pub out: PathBuf,
-    /// Input height the graph declares (a multiple of 32; with --width).
+    /// Input height the graph declares (for a stereo network a multiple of 32; with --width).
     #[arg(long, requires = "width", conflicts_with = "dynamic")]
     pub height: Option<usize>,
-    /// Input width the graph declares (a multiple of 32; with --height).
+    /// Input width the graph declares (for a stereo network a multiple of 32; with --height).
     #[arg(long, requires = "height", conflicts_with = "dynamic")]
     pub width: Option<usize>,
     /// Symbolic sides (`height`, `width`): one file for every size (the default).
@@ -34,14 +35,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Some((h, w)) => format!("{w}x{h}"),
         None => "dynamic sides".into(),
     };
+    let unrolled = match e.iters {
+        0 => String::new(),
+        n => format!(", {n} iterations unrolled"),
+    };
     println!(
-        "{}: {} from {} ({:.1} MB, ONNX opset {}, {} iterations unrolled, {sides}); inputs left, right [1, 3, H, W] RGB 0-255, output disparity [1, 1, H, W]",
+        "{}: {} from {} ({:.1} MB, ONNX opset {}{unrolled}, {sides}); {}",
         a.out.display(),
         a.model,
         e.weights.display(),
         e.bytes.len() as f64 / 1e6,
         e.opset,
-        e.iters,
+        e.interface,
     );
     Ok(())
 }

@@ -28,6 +28,15 @@ pub enum DehazeError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A dehazer that could not be written as ONNX (`weights` names the file it came from).
+    #[error("{}: {source}", weights.display())]
+    Export {
+        /// The weights being exported.
+        weights: PathBuf,
+        /// What could not be written.
+        #[source]
+        source: onnx::OnnxError,
+    },
     /// A weight file's container that cannot be read or written.
     #[error(transparent)]
     Record(#[from] netcore::RecordError),

@@ -4,7 +4,7 @@
 //! `netcore::attention` holds), trained on the shared loop (`crates/train`) with the clean image
 //! as target, stored as `.cfd` files of their own family,
 //! and run on both views before any stereo model ([`inference`]); FFA-Net's official PyTorch
-//! weights load too ([`official`]).
+//! weights load too ([`official`]); both write themselves as ONNX ([`export`]).
 //!
 //! It holds no stereo matching and no training loop; PSNR and SSIM come from `metrics`.
 
@@ -14,6 +14,7 @@ pub mod aod;
 pub mod checkpoint;
 pub mod config;
 pub mod error;
+pub mod export;
 pub mod ffa;
 pub mod inference;
 pub mod model;

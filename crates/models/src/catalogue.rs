@@ -130,7 +130,7 @@ impl Model {
         match self {
             Model::Cfdnet | Model::RaftStereo => Ok(()),
             Model::Sdnet | Model::Ssmdnet | Model::FoggyStereo => Err(
-                "the joint networks are not exported yet: only RAFT-Stereo and the CFDNet students have an ONNX form (docs/onnx.md)",
+                "the joint networks are not exported yet: RAFT-Stereo, the CFDNet students and the dehazers have an ONNX form (docs/onnx.md)",
             ),
             Model::Sgm | Model::Bm => Err("a classical matcher, not a network"),
             Model::Preds | Model::Cmd => Err("a model defined outside fogbench"),

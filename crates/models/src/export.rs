@@ -3,7 +3,7 @@
 
 use crate::catalogue::Model;
 use crate::training::BoxError;
-use matcher::ModelSpec;
+use matcher::{ModelSpec, StageKind};
 use std::path::PathBuf;
 
 /// An exported network.
@@ -16,11 +16,40 @@ pub struct Exported {
     pub weights: PathBuf,
     /// The ONNX operator set it declares.
     pub opset: i64,
+    /// Its inputs and outputs, in words.
+    pub interface: &'static str,
 }
 
+const STEREO: &str = "inputs left, right [1, 3, H, W] RGB 0-255 (H, W multiples of 32), output disparity [1, 1, H, W]";
+const DEHAZER: &str = "input hazy [1, 3, H, W] RGB 0-1, output dehazed [1, 3, H, W] RGB 0-1";
+
 /// The network `spec` names (`cfdnet`, `cfdnet:realistic`, `cfdnet:W.cfd`,
-/// `raft-stereo:W.pth[,iters=N]`) as ONNX, its inputs `size` = (height, width) or dynamic.
+/// `raft-stereo:W.pth[,iters=N]`, a dehazer `ffa:W`, `aod:realistic`) as ONNX, its inputs
+/// `size` = (height, width) or dynamic.
 pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxError> {
+    // A dehazer alone (`ffa:W`) is a stage, which a model spec only takes before a model.
+    let head = spec.split([':', ',', '+']).next().unwrap_or_default();
+    if let Some(kind) = StageKind::from_name(head)
+        && !spec.contains('+')
+    {
+        let s = ModelSpec::parse_stage(spec)?;
+        let Some(family) = crate::catalogue::stage_family(kind) else {
+            return Err(format!("{spec}: {} is no network", kind.name()).into());
+        };
+        s.check_keys(&[])?;
+        if s.arg.is_none() {
+            return Err(format!("{spec}: needs the dehazer's weights ({}:W)", kind.name()).into());
+        }
+        let weights = crate::registry::weights(&s, &s.name, s.arg.as_deref())?;
+        let bytes = dehaze::export::export_file(&weights, family.name(), size)?;
+        return Ok(Exported {
+            bytes,
+            iters: 0,
+            weights,
+            opset: onnx::export::OPSET,
+            interface: DEHAZER,
+        });
+    }
     let s = ModelSpec::parse(spec)?;
     if !s.stages.is_empty() {
         return Err(format!(
@@ -46,5 +75,6 @@ pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxE
         iters,
         weights,
         opset: onnx::export::OPSET,
+        interface: STEREO,
     })
 }

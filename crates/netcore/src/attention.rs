@@ -10,8 +10,10 @@ use burn::tensor::activation::{relu, sigmoid};
 /// Channel attention: `x · σ(W2 ReLU(W1 avgpool(x)))`.
 #[derive(Module, Debug)]
 pub struct ChannelAttention {
-    pub(crate) down: Conv,
-    pub(crate) up: Conv,
+    /// The 1×1 conv to the hidden width.
+    pub down: Conv,
+    /// The 1×1 conv back to the input's channels.
+    pub up: Conv,
 }
 
 impl ChannelAttention {
@@ -40,8 +42,10 @@ impl ChannelAttention {
 /// Pixel attention: `x · σ(W2 ReLU(W1 x))`, one weight per pixel.
 #[derive(Module, Debug)]
 pub struct PixelAttention {
-    pub(crate) down: Conv,
-    pub(crate) up: Conv,
+    /// The 1×1 conv to `channels / 8`.
+    pub down: Conv,
+    /// The 1×1 conv to one weight per pixel.
+    pub up: Conv,
 }
 
 impl PixelAttention {
@@ -63,10 +67,14 @@ impl PixelAttention {
 /// FFA-Net's basic block: `x + PA(CA(conv2(x + ReLU(conv1 x))))`.
 #[derive(Module, Debug)]
 pub struct FfaBlock {
-    pub(crate) conv1: Conv,
-    pub(crate) conv2: Conv,
-    pub(crate) calayer: ChannelAttention,
-    pub(crate) palayer: PixelAttention,
+    /// The first 3×3 conv (its ReLU output is added to the input).
+    pub conv1: Conv,
+    /// The second 3×3 conv, before the attention.
+    pub conv2: Conv,
+    /// Channel attention.
+    pub calayer: ChannelAttention,
+    /// Pixel attention.
+    pub palayer: PixelAttention,
 }
 
 impl FfaBlock {

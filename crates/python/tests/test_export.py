@@ -69,3 +69,22 @@ def test_a_fixed_size_export_refuses_other_sizes(tmp_path):
     left, right = pair(130, 64)  # pads to 160 × 64
     with pytest.raises(Exception, match=r"declared \[1, 3, 64, 96\]"):
         fogbench.models.load(f"onnx:{model}").predict(left, right)
+
+
+@pytest.mark.parametrize("spec", ["ffa:tiny", "aod:realistic"])
+def test_exported_dehazers_run_by_onnxruntime_equal_fogbench_dehaze(tmp_path, spec):
+    """The dehazed image onnxruntime computes from the export, quantised to 8 bits, is the
+    image `fogbench dehaze` writes (within one level: both round the same value)."""
+    model = tmp_path / "dehazer.onnx"
+    cli("export", "--model", spec, "--out", model)
+    left, _ = pair(45, 30)
+    hazy = (left.astype(np.float32) * 0.6 + 90).round().astype(np.uint8)
+    src, out = tmp_path / "hazy.png", tmp_path / "dehazed.png"
+    write_png(src, hazy)
+    cli("dehaze", src, out, "--model", spec)
+    want = pngio.read_png(str(out)).astype(np.float32)
+    sess = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"])
+    x = (hazy.astype(np.float32) / 255.0).transpose(2, 0, 1)[None]
+    got = sess.run(["dehazed"], {"hazy": x})[0][0].transpose(1, 2, 0) * 255.0
+    assert np.abs(want - hazy).max() > 2, "the dehazer changes the image"
+    assert np.abs(got - want).max() <= 0.51

@@ -1,10 +1,12 @@
 //! netcore's layers as ONNX operators: a [`Conv`] is one `Conv`, a [`Norm`] the operator
-//! that computes the same (batch norm from its running statistics, as inference uses them).
+//! that computes the same (batch norm from its running statistics, as inference uses them),
+//! and the attention layers FFA-Net's blocks and CFDNet's converter share.
 
 use super::graph::{Attr, Graph};
 use crate::error::OnnxError;
 use burn::module::Param;
 use burn::prelude::*;
+use netcore::attention::{ChannelAttention, FfaBlock, PixelAttention};
 use netcore::conv::Conv;
 use netcore::norm::Norm;
 
@@ -128,4 +130,52 @@ fn affine(
         ),
         _ => (g.floats(&[c], &vec![1.0; c]), g.floats(&[c], &vec![0.0; c])),
     })
+}
+
+/// [`ChannelAttention::weights`]: `σ(up(ReLU(down(mean over W, then H))))`, `[N, C, 1, 1]`.
+pub fn channel_attention_weights(
+    g: &mut Graph,
+    a: &ChannelAttention,
+    x: &str,
+    name: &str,
+) -> Result<String, OnnxError> {
+    let mean = |g: &mut Graph, x: &str, axis: i64| {
+        g.op(
+            "ReduceMean",
+            &[x],
+            vec![Attr::Ints("axes", vec![axis]), Attr::Int("keepdims", 1)],
+        )
+    };
+    let pooled = mean(g, x, 3);
+    let pooled = mean(g, &pooled, 2);
+    let y = conv(g, &a.down, &pooled, &format!("{name}.down"))?;
+    let y = g.relu(&y);
+    let y = conv(g, &a.up, &y, &format!("{name}.up"))?;
+    Ok(g.sigmoid(&y))
+}
+
+/// [`PixelAttention::forward`]: `x · σ(up(ReLU(down x)))`.
+pub fn pixel_attention(
+    g: &mut Graph,
+    a: &PixelAttention,
+    x: &str,
+    name: &str,
+) -> Result<String, OnnxError> {
+    let y = conv(g, &a.down, x, &format!("{name}.down"))?;
+    let y = g.relu(&y);
+    let y = conv(g, &a.up, &y, &format!("{name}.up"))?;
+    let w = g.sigmoid(&y);
+    Ok(g.mul(x, &w))
+}
+
+/// [`FfaBlock::forward`]: `x + PA(CA(conv2(x + ReLU(conv1 x))))`.
+pub fn ffa_block(g: &mut Graph, b: &FfaBlock, x: &str, name: &str) -> Result<String, OnnxError> {
+    let y = conv(g, &b.conv1, x, &format!("{name}.conv1"))?;
+    let y = g.relu(&y);
+    let y = g.add(&y, x);
+    let y = conv(g, &b.conv2, &y, &format!("{name}.conv2"))?;
+    let w = channel_attention_weights(g, &b.calayer, &y, &format!("{name}.calayer"))?;
+    let y = g.mul(&y, &w);
+    let y = pixel_attention(g, &b.palayer, &y, &format!("{name}.palayer"))?;
+    Ok(g.add(&y, x))
 }
