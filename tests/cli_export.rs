@@ -89,8 +89,8 @@ fn bad_exports_name_the_problem_and_write_nothing() {
         (vec!["--model", "dcp"], "dcp is no network"),
         (vec!["--model", "ffa"], "needs the dehazer's weights"),
         (
-            vec!["--model", "sdnet"],
-            "joint networks are not exported yet",
+            vec!["--model", "onnx:/nonexistent.onnx"],
+            "already an ONNX file",
         ),
         (vec!["--model", "dcp+cfdnet"], "not a pipeline"),
         (vec!["--model", "cfdnet,device=cpu"], "device"),

@@ -530,17 +530,7 @@ fn convex_upsample(g: &mut Graph, flow: &str, mask: &str, f: usize) -> String {
     let lead = g.ints(&[1, 9, fi * fi]);
     let shape = g.concat(&[&lead, &hw], 0);
     let m = g.reshape(mask, &shape);
-    // Softmax over the nine neighbours, written out (exp(x − max) / Σ): a softmax along an
-    // inner axis is slow in some runtimes (tract: 0.9 s of a 6 s KITTI-size run).
-    let top = g.op(
-        "ReduceMax",
-        &[&m],
-        vec![Attr::Ints("axes", vec![1]), Attr::Int("keepdims", 1)],
-    );
-    let m = g.sub(&m, &top);
-    let m = g.op("Exp", &[&m], vec![]);
-    let total = g.reduce_sum(&m, &[1], true);
-    let m = g.op("Div", &[&m, &total], vec![]);
+    let m = g.softmax(&m, 1);
     // unfold4d's 3×3 patches (zero padding) as a convolution with one-hot kernels: patch
     // k = 3·ki + kj.
     let mut onehot = vec![0f32; 81];

@@ -55,6 +55,15 @@ pub enum JointError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A network that could not be written as ONNX (`weights` names the file it came from).
+    #[error("{}: {source}", weights.display())]
+    Export {
+        /// The weights being exported.
+        weights: std::path::PathBuf,
+        /// What could not be written.
+        #[source]
+        source: onnx::OnnxError,
+    },
     /// A weight file's container that cannot be read or written (the error names the file).
     #[error(transparent)]
     Record(#[from] netcore::RecordError),

@@ -21,6 +21,7 @@ pub mod correlation;
 pub mod decoder;
 pub mod encoder;
 pub mod error;
+pub mod export;
 pub mod foggystereo;
 pub mod inference;
 pub mod loss;

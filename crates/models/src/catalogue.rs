@@ -128,10 +128,11 @@ impl Model {
     /// Whether `fogbench export` writes it as ONNX; the reason where it does not.
     pub fn exportable(self) -> Result<(), &'static str> {
         match self {
-            Model::Cfdnet | Model::RaftStereo => Ok(()),
-            Model::Sdnet | Model::Ssmdnet | Model::FoggyStereo => Err(
-                "the joint networks are not exported yet: RAFT-Stereo, the CFDNet students and the dehazers have an ONNX form (docs/onnx.md)",
-            ),
+            Model::Cfdnet
+            | Model::RaftStereo
+            | Model::Sdnet
+            | Model::Ssmdnet
+            | Model::FoggyStereo => Ok(()),
             Model::Sgm | Model::Bm => Err("a classical matcher, not a network"),
             Model::Preds | Model::Cmd => Err("a model defined outside fogbench"),
             Model::Onnx => Err("already an ONNX file"),

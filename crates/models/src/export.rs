@@ -21,10 +21,12 @@ pub struct Exported {
 }
 
 const STEREO: &str = "inputs left, right [1, 3, H, W] RGB 0-255 (H, W multiples of 32), output disparity [1, 1, H, W]";
+const JOINT: &str = "inputs left, right [1, 3, H, W] RGB 0-1 (H, W multiples of 64, FoggyStereo 32; onnx:FILE,range=1,pad=64,output=disparity), outputs disparity, transmission [1, 1, H, W], airlight [1, 1]";
 const DEHAZER: &str = "input hazy [1, 3, H, W] RGB 0-1, output dehazed [1, 3, H, W] RGB 0-1";
 
 /// The network `spec` names (`cfdnet`, `cfdnet:realistic`, `cfdnet:W.cfd`,
-/// `raft-stereo:W.pth[,iters=N]`, a dehazer `ffa:W`, `aod:realistic`) as ONNX, its inputs
+/// `raft-stereo:W.pth[,iters=N]`, `sdnet`, `ssmdnet:W`, `foggystereo`, a dehazer `ffa:W`, `aod:realistic`) as
+/// ONNX, its inputs
 /// `size` = (height, width) or dynamic.
 pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxError> {
     // A dehazer alone (`ffa:W`) is a stage, which a model spec only takes before a model.
@@ -62,12 +64,33 @@ pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxE
     model
         .exportable()
         .map_err(|why| format!("{spec}: cannot export {}: {why}", model.name()))?;
+    let weights = crate::registry::weights(&s, &s.name, s.arg.as_deref())?;
+    if matches!(model, Model::Sdnet | Model::Ssmdnet | Model::FoggyStereo) {
+        s.check_keys(&[])?;
+        let holds = joint::inference::JointMatcher::open(spec, &weights, "cpu")?
+            .config
+            .name();
+        if holds != s.name {
+            return Err(format!(
+                "{spec}: {} holds {holds}, not {}",
+                weights.display(),
+                s.name
+            )
+            .into());
+        }
+        return Ok(Exported {
+            bytes: joint::export::export_file(&weights, size)?,
+            iters: 0,
+            weights,
+            opset: onnx::export::OPSET,
+            interface: JOINT,
+        });
+    }
     s.check_keys(&["iters"])?;
     let iters: usize = s.get("iters", 0usize)?;
     if s.params.contains_key("iters") && iters == 0 {
         return Err(format!("{spec}: iters must be at least 1").into());
     }
-    let weights = crate::registry::weights(&s, &s.name, s.arg.as_deref())?;
     let (bytes, iters) =
         cfdnet::export::export_file(&weights, &cfdnet::export::ExportOptions { iters, size })?;
     Ok(Exported {

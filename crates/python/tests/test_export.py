@@ -88,3 +88,29 @@ def test_exported_dehazers_run_by_onnxruntime_equal_fogbench_dehaze(tmp_path, sp
     got = sess.run(["dehazed"], {"hazy": x})[0][0].transpose(1, 2, 0) * 255.0
     assert np.abs(want - hazy).max() > 2, "the dehazer changes the image"
     assert np.abs(got - want).max() <= 0.51
+
+
+@pytest.mark.parametrize("spec,multiple", [("sdnet", 64), ("ssmdnet", 64), ("foggystereo", 32)])
+def test_exported_joint_networks_run_by_onnxruntime_equal_fogbench(tmp_path, spec, multiple):
+    """The joint networks take 0–1 views padded to a multiple of 64 (FoggyStereo 32); their
+    export's disparity under onnxruntime is fogbench's, and
+    `onnx:…,range=1,pad=…,output=disparity` agrees (FoggyStereo's soft-argmin over 48
+    candidates up to 188 px rounds to ~1e-4 px in float32: 2e-4 there)."""
+    tol = 2e-4 if spec == "foggystereo" else 1e-4
+    model = tmp_path / "joint.onnx"
+    cli("export", "--model", spec, "--out", model)
+    left, right = pair(117, 50)
+    want = fogbench.models.load(spec).predict(left, right)
+    assert np.abs(want).max() > 1e-2
+    h, w = left.shape[:2]
+    ph, pw = (-h) % multiple, (-w) % multiple
+    pads = ((ph // 2, ph - ph // 2), (pw // 2, pw - pw // 2), (0, 0))
+    nchw = lambda i: (np.pad(i, pads, mode="edge").astype(np.float32) / 255.0).transpose(2, 0, 1)[None]
+    sess = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"])
+    disp, trans, air = sess.run(["disparity", "transmission", "airlight"],
+                                {"left": nchw(left), "right": nchw(right)})
+    assert trans.shape == disp.shape and air.shape == (1, 1) and 0 < air[0, 0] < 1
+    got = disp[0, 0, ph // 2:ph // 2 + h, pw // 2:pw // 2 + w]
+    np.testing.assert_allclose(got, want, atol=tol, rtol=0)
+    via = fogbench.models.load(f"onnx:{model},range=1,pad={multiple},output=disparity")
+    np.testing.assert_allclose(via.predict(left, right), want, atol=tol, rtol=0)

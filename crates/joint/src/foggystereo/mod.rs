@@ -7,6 +7,7 @@
 //! [`FoggyStereoConfig`] and listed in docs/joint.md.
 
 pub mod cost_volume;
+pub(crate) mod export;
 pub mod features;
 pub mod fog_volume;
 pub mod fusion;

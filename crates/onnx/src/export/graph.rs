@@ -310,6 +310,19 @@ impl Graph {
             vec![Attr::Int("keepdims", i64::from(keep))],
         )
     }
+    /// Softmax along `axis`, written out as `exp(x − max) / Σ`: a Softmax over an inner axis
+    /// is slow in some runtimes (tract: 0.9 s of a 6 s KITTI-size run of the CFDNet student).
+    pub fn softmax(&mut self, x: &str, axis: i64) -> String {
+        let top = self.op(
+            "ReduceMax",
+            &[x],
+            vec![Attr::Ints("axes", vec![axis]), Attr::Int("keepdims", 1)],
+        );
+        let e = self.sub(x, &top);
+        let e = self.op("Exp", &[&e], vec![]);
+        let total = self.reduce_sum(&e, &[axis], true);
+        self.op("Div", &[&e, &total], vec![])
+    }
     /// `x` converted to `to`.
     pub fn cast(&mut self, x: &str, to: Elem) -> String {
         self.op("Cast", &[x], vec![Attr::Int("to", to as i64)])
