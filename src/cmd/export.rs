@@ -1,6 +1,7 @@
 //! `fogbench export --model SPEC --out FILE.onnx [--height H --width W | --dynamic]`: writes a
-//! network as ONNX (opset 17, iterations unrolled), loadable by `onnx:FILE.onnx`, onnxruntime
-//! or any ONNX runtime (docs/onnx.md).
+//! network (RAFT-Stereo, a CFDNet student, a joint network, a dehazer) as ONNX (opset 17,
+//! iterations unrolled), loadable by `onnx:FILE.onnx`, onnxruntime or any ONNX runtime
+//! (docs/onnx.md).
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -9,16 +10,18 @@ use std::path::PathBuf;
 pub struct Args {
     /// The network and its weights: cfdnet (the shipped student), cfdnet:realistic,
     /// cfdnet:W.cfd, raft-stereo:W.pth (iters=N unrolls N iterations; default: the weights'),
-    /// or a dehazer: ffa:W, ffa:tiny, aod:W, aod:realistic.
+    /// a joint network: sdnet, ssmdnet:W, foggystereo, or a dehazer: ffa:W, ffa:tiny, aod:W,
+    /// aod:realistic.
     #[arg(long)]
     pub model: String,
     /// The ONNX file to write (written whole or not at all).
     #[arg(long)]
     pub out: PathBuf,
-    /// Input height the graph declares (for a stereo network a multiple of 32; with --width).
+    /// Input height the graph declares (a multiple of 32 for RAFT-Stereo and the students, of 64
+    /// for SDNet and SSMDNet; with --width).
     #[arg(long, requires = "width", conflicts_with = "dynamic")]
     pub height: Option<usize>,
-    /// Input width the graph declares (for a stereo network a multiple of 32; with --height).
+    /// Input width the graph declares (as --height; with --height).
     #[arg(long, requires = "height", conflicts_with = "dynamic")]
     pub width: Option<usize>,
     /// Symbolic sides (`height`, `width`): one file for every size (the default).

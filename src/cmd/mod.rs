@@ -88,7 +88,7 @@ pub enum Command {
     Train(train::Args),
     /// Adapt a network to your own stereo pairs without ground truth (self-supervised).
     Adapt(Box<adapt::Args>),
-    /// Write a network (RAFT-Stereo, a CFDNet student) as ONNX, for onnx: or any ONNX runtime.
+    /// Write a network (RAFT-Stereo, a CFDNet student, SDNet/SSMDNet/FoggyStereo, FFA-Net/AOD-Net) as ONNX, for onnx: or any ONNX runtime.
     Export(export::Args),
     /// Convert an official RAFT-Stereo .pth to fogbench's .cfd weight format.
     ConvertWeights(convert_weights::Args),
