@@ -61,7 +61,7 @@ pub const SHIPPED: [Shipped; 9] = [
     Shipped {
         spec: "cfdnet:realistic",
         file: "weights/cfdnet-small-realistic/student.cfd",
-        what: "CFDNet small student fine-tuned on realistic scenes (photo textures, streets and rooms, camera effects, RAFT-Stereo's augmentation); the best validated step (2000) of a run still training: a sixth to two fifths of the shipped student's error rates on the real samples, still 1.3–6× SGM's",
+        what: "CFDNet small student fine-tuned on realistic scenes (photo textures, streets and rooms, camera effects, RAFT-Stereo's augmentation); the best validated step (2250) of a run still training: a sixth to two fifths of the shipped student's error rates on the real samples, still 1.3–6× SGM's",
     },
     Shipped {
         spec: "ffa:tiny",
