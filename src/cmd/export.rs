@@ -39,8 +39,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         None => "dynamic sides".into(),
     };
     let unrolled = match e.iters {
-        0 => String::new(),
-        n => format!(", {n} iterations unrolled"),
+        None => String::new(),
+        Some(n) => format!(", {n} iterations unrolled"),
     };
     println!(
         "{}: {} from {} ({:.1} MB, ONNX opset {}{unrolled}, {sides}); {}",

@@ -52,16 +52,17 @@ pub fn open(path: &Path) -> Result<(RaftStereo, usize), CfdError> {
     }
 }
 
-/// `path`'s network as ONNX bytes under `opts` (its own iterations where `opts.iters` is 0).
-pub fn export_file(path: &Path, opts: &ExportOptions) -> Result<(Vec<u8>, usize), CfdError> {
+/// `path`'s network as ONNX bytes, `iters` unrolled (`None`: the weights' own), its inputs
+/// `size` = (height, width) or dynamic; and the iterations unrolled.
+pub fn export_file(
+    path: &Path,
+    iters: Option<usize>,
+    size: Option<(usize, usize)>,
+) -> Result<(Vec<u8>, usize), CfdError> {
     let (net, default_iters) = open(path)?;
     let opts = ExportOptions {
-        iters: if opts.iters == 0 {
-            default_iters
-        } else {
-            opts.iters
-        },
-        size: opts.size,
+        iters: iters.unwrap_or(default_iters),
+        size,
     };
     let bytes = to_onnx(&net, &opts).map_err(|source| CfdError::Export {
         weights: path.to_path_buf(),

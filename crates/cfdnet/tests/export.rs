@@ -5,7 +5,7 @@
 use burn::prelude::*;
 use cfdnet::checkpoint::{self, Meta, Network};
 use cfdnet::config::{ConverterKind, NormKind, RaftStereoConfig};
-use cfdnet::export::{ExportOptions, export_file};
+use cfdnet::export::export_file;
 use cfdnet::inference::NetMatcher;
 use matcher::{Matcher, StereoInput};
 use onnx::{OnnxMatcher, OnnxOptions};
@@ -81,7 +81,7 @@ fn exported_networks_give_their_own_disparities_through_onnx() {
         let own = NetMatcher::open("own", &weights, None, "cpu", true).unwrap();
         for (size, (w, h)) in [(Some((64, 96)), (96, 64)), (None, (90, 61))] {
             let onnx_path = dir.path().join(format!("net{i}-{}.onnx", size.is_some()));
-            let (bytes, iters) = export_file(&weights, &ExportOptions { iters: 0, size }).unwrap();
+            let (bytes, iters) = export_file(&weights, None, size).unwrap();
             assert_eq!(iters, cfg.iters, "{label}: the weights' own iterations");
             std::fs::write(&onnx_path, bytes).unwrap();
             let exported = OnnxMatcher::open("exported", &onnx_path, OnnxOptions::default())
@@ -117,15 +117,9 @@ fn sizes_that_are_no_multiple_of_32_and_teachers_are_refused() {
         None,
     )
     .unwrap();
-    let e = export_file(
-        &weights,
-        &ExportOptions {
-            iters: 0,
-            size: Some((60, 96)),
-        },
-    )
-    .unwrap_err()
-    .to_string();
+    let e = export_file(&weights, None, Some((60, 96)))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("net.cfd") && e.contains("multiples of 32"),
         "{e}"
@@ -135,14 +129,6 @@ fn sizes_that_are_no_multiple_of_32_and_teachers_are_refused() {
     meta.kind = checkpoint::Kind::Teacher;
     let net = Network::init(&meta, &Device::flex());
     checkpoint::save(&teacher, &meta, net, None).unwrap();
-    let e = export_file(
-        &teacher,
-        &ExportOptions {
-            iters: 0,
-            size: None,
-        },
-    )
-    .unwrap_err()
-    .to_string();
+    let e = export_file(&teacher, None, None).unwrap_err().to_string();
     assert!(e.contains("teacher.cfd") && e.contains("four views"), "{e}");
 }

@@ -81,7 +81,8 @@ pub fn export_file(path: &Path, size: Option<(usize, usize)>) -> Result<Vec<u8>,
     })
 }
 
-fn leaky(g: &mut Graph, x: &str) -> String {
+/// LeakyReLU with the joint networks' slope, 0.1.
+pub(crate) fn leaky(g: &mut Graph, x: &str) -> String {
     g.op("LeakyRelu", &[x], vec![Attr::Float("alpha", 0.1)])
 }
 
@@ -156,19 +157,14 @@ fn trunk(
 /// left·right shifted right by d (zeros entering at the left).
 fn correlation(g: &mut Graph, l: &str, r: &str, candidates: usize) -> String {
     let pad = candidates as i64 - 1;
-    let pads = g.ints(&[0, 0, 0, pad, 0, 0, 0, 0]);
-    let padded = g.op("Pad", &[r, &pads], vec![]);
+    let padded = g.pad_axis(r, 4, 3, pad, 0);
     let mut planes = Vec::new();
     for d in 0..candidates as i64 {
         // Columns pad − d … (its width) − d of the padded view: the right view's width.
         let end = if d == 0 { i64::MAX } else { -d };
         let shifted = g.slice(&padded, 3, pad - d, end);
         let prod = g.mul(l, &shifted);
-        planes.push(g.op(
-            "ReduceMean",
-            &[&prod],
-            vec![Attr::Ints("axes", vec![1]), Attr::Int("keepdims", 1)],
-        ));
+        planes.push(g.reduce_mean(&prod, &[1], true));
     }
     let refs: Vec<&str> = planes.iter().map(String::as_str).collect();
     g.concat(&refs, 1)
@@ -265,15 +261,8 @@ fn airlight(g: &mut Graph, a: &AirlightHead, x: &str) -> R {
         let y = norm(g, n, &y, &format!("airlight.norms.{i}"))?;
         x = g.relu(&y);
     }
-    let mean = |g: &mut Graph, x: &str, axis: i64| {
-        g.op(
-            "ReduceMean",
-            &[x],
-            vec![Attr::Ints("axes", vec![axis]), Attr::Int("keepdims", 0)],
-        )
-    };
-    let pooled = mean(g, &x, 3);
-    let pooled = mean(g, &pooled, 2); // [1, C]
+    let pooled = g.reduce_mean(&x, &[3], false);
+    let pooled = g.reduce_mean(&pooled, &[2], false); // [1, C]
     let w = param(g, &a.fc.weight, "airlight.fc.weight")?; // [C, 1]
     let y = g.matmul(&pooled, &w);
     let y = match &a.fc.bias {

@@ -10,8 +10,8 @@ use std::path::PathBuf;
 pub struct Exported {
     /// The ONNX model's bytes.
     pub bytes: Vec<u8>,
-    /// The iterations unrolled in it.
-    pub iters: usize,
+    /// The iterations unrolled in it (`None`: a network without iterations).
+    pub iters: Option<usize>,
     /// The weights it was written from.
     pub weights: PathBuf,
     /// The ONNX operator set it declares.
@@ -46,7 +46,7 @@ pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxE
         let bytes = dehaze::export::export_file(&weights, family.name(), size)?;
         return Ok(Exported {
             bytes,
-            iters: 0,
+            iters: None,
             weights,
             opset: onnx::export::OPSET,
             interface: DEHAZER,
@@ -80,22 +80,24 @@ pub fn export(spec: &str, size: Option<(usize, usize)>) -> Result<Exported, BoxE
         }
         return Ok(Exported {
             bytes: joint::export::export_file(&weights, size)?,
-            iters: 0,
+            iters: None,
             weights,
             opset: onnx::export::OPSET,
             interface: JOINT,
         });
     }
     s.check_keys(&["iters"])?;
-    let iters: usize = s.get("iters", 0usize)?;
-    if s.params.contains_key("iters") && iters == 0 {
+    let iters: Option<usize> = match s.params.get("iters") {
+        Some(_) => Some(s.get("iters", 0usize)?),
+        None => None,
+    };
+    if iters == Some(0) {
         return Err(format!("{spec}: iters must be at least 1").into());
     }
-    let (bytes, iters) =
-        cfdnet::export::export_file(&weights, &cfdnet::export::ExportOptions { iters, size })?;
+    let (bytes, iters) = cfdnet::export::export_file(&weights, iters, size)?;
     Ok(Exported {
         bytes,
-        iters,
+        iters: Some(iters),
         weights,
         opset: onnx::export::OPSET,
         interface: STEREO,

@@ -10,35 +10,12 @@ use super::SCALE;
 use super::fog_volume::{LOG_FLOOR, candidate_disparity};
 use super::volume3d::{Aggregation, Block3, Conv3, Hourglass};
 use crate::config::Render;
+use crate::export::leaky;
 use onnx::OnnxError;
 use onnx::export::layers::{conv, norm};
 use onnx::export::{Attr, Graph};
 
 type R = Result<String, OnnxError>;
-
-fn leaky(g: &mut Graph, x: &str) -> String {
-    g.op("LeakyRelu", &[x], vec![Attr::Float("alpha", 0.1)])
-}
-
-fn mean(g: &mut Graph, x: &str, axis: i64, keep: bool) -> String {
-    g.op(
-        "ReduceMean",
-        &[x],
-        vec![
-            Attr::Ints("axes", vec![axis]),
-            Attr::Int("keepdims", i64::from(keep)),
-        ],
-    )
-}
-
-/// `x` padded with zeros along `axis` of a rank-`rank` tensor: `before` and `after` planes.
-fn pad_axis(g: &mut Graph, x: &str, rank: usize, axis: usize, before: i64, after: i64) -> String {
-    let mut pads = vec![0i64; 2 * rank];
-    pads[axis] = before;
-    pads[rank + axis] = after;
-    let p = g.ints(&pads);
-    g.op("Pad", &[x, &p], vec![])
-}
 
 /// [`super::cost_volume::concat_volume`]: `[1, D, 2C, h, w]`, candidate i pairing left column
 /// x (zero where x < i) with right column x − i (zeros entering at the left); a candidate past
@@ -58,7 +35,7 @@ fn cost_volume(g: &mut Graph, l: &str, r: &str, candidates: usize) -> String {
             let keep = g.op("GreaterOrEqual", &[&cols, &at], vec![]);
             let keep = g.cast(&keep, onnx::export::Elem::F32);
             let ls = g.mul(l, &keep);
-            let rs = pad_axis(g, r, 4, 3, i, 0);
+            let rs = g.pad_axis(r, 4, 3, i, 0);
             let rs = g.slice(&rs, 3, 0, -i);
             g.concat(&[&ls, &rs], 1)
         };
@@ -81,8 +58,8 @@ fn scattering(g: &mut Graph, n: &FoggyStereo, left: &str) -> Result<(String, Str
         let y = conv(g, &b.conv, &x, &format!("scattering.{name}.conv"))?;
         let y = leaky(g, &y);
         let y = conv(g, &b.out, &y, &format!("scattering.{name}.out"))?;
-        let y = mean(g, &y, 3, false);
-        Ok(mean(g, &y, 2, false)) // [1, 1]
+        let y = g.reduce_mean(&y, &[3], false);
+        Ok(g.reduce_mean(&y, &[2], false)) // [1, 1]
     };
     let b = branch(g, &s.beta, "beta")?;
     let a = branch(g, &s.airlight, "airlight")?;
@@ -102,7 +79,7 @@ fn fog_volume(g: &mut Graph, n: &FoggyStereo, left: &str, beta: &str, air: &str)
             Attr::Ints("strides", vec![s, s]),
         ],
     );
-    let grey = mean(g, &small, 1, true);
+    let grey = g.reduce_mean(&small, &[1], true);
     let x = g.concat(&[&small, &grey], 1);
     let x = g.unsqueeze(&x, &[1]); // [1, 1, 4, h, w]
     let d = n.candidates;
@@ -156,10 +133,10 @@ fn conv3(
         // out[z] = tap₋₁(x[z − 1]) + tap₀(x[z]) + tap₊₁(x[z + 1]).
         let t0 = tap(g, 0);
         let t0 = g.slice(&t0, 1, 0, d as i64 - 1);
-        let before = pad_axis(g, &t0, 5, 1, 1, 0);
+        let before = g.pad_axis(&t0, 5, 1, 1, 0);
         let t2 = tap(g, 2);
         let t2 = g.slice(&t2, 1, 1, d as i64);
-        let after = pad_axis(g, &t2, 5, 1, 0, 1);
+        let after = g.pad_axis(&t2, 5, 1, 0, 1);
         sum = g.add(&sum, &before);
         sum = g.add(&sum, &after);
     }
@@ -267,10 +244,10 @@ fn aggregation(g: &mut Graph, a: &Aggregation, x: &str, d: usize, name: &str) ->
 
 /// `[1, D, C, h, w]` weighted by its variance over D (`var_bias(1) · v`).
 fn variance_weighted(g: &mut Graph, v: &str) -> String {
-    let m = mean(g, v, 1, true);
+    let m = g.reduce_mean(v, &[1], true);
     let c = g.sub(v, &m);
     let sq = g.mul(&c, &c);
-    let var = mean(g, &sq, 1, true);
+    let var = g.reduce_mean(&sq, &[1], true);
     g.mul(&var, v)
 }
 

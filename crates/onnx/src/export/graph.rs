@@ -310,6 +310,32 @@ impl Graph {
             vec![Attr::Int("keepdims", i64::from(keep))],
         )
     }
+    /// Mean over `axes` (opset 17: an attribute), the axes kept (as size 1) or dropped.
+    pub fn reduce_mean(&mut self, x: &str, axes: &[i64], keep: bool) -> String {
+        self.op(
+            "ReduceMean",
+            &[x],
+            vec![
+                Attr::Ints("axes", axes.to_vec()),
+                Attr::Int("keepdims", i64::from(keep)),
+            ],
+        )
+    }
+    /// `x` (rank `rank`) padded with zeros along `axis`: `before` and `after` entries.
+    pub fn pad_axis(
+        &mut self,
+        x: &str,
+        rank: usize,
+        axis: usize,
+        before: i64,
+        after: i64,
+    ) -> String {
+        let mut pads = vec![0i64; 2 * rank];
+        pads[axis] = before;
+        pads[rank + axis] = after;
+        let p = self.ints(&pads);
+        self.op("Pad", &[x, &p], vec![])
+    }
     /// Softmax along `axis`, written out as `exp(x − max) / Σ`: a Softmax over an inner axis
     /// is slow in some runtimes (tract: 0.9 s of a 6 s KITTI-size run of the CFDNet student).
     pub fn softmax(&mut self, x: &str, axis: i64) -> String {

@@ -139,15 +139,9 @@ pub fn channel_attention_weights(
     x: &str,
     name: &str,
 ) -> Result<String, OnnxError> {
-    let mean = |g: &mut Graph, x: &str, axis: i64| {
-        g.op(
-            "ReduceMean",
-            &[x],
-            vec![Attr::Ints("axes", vec![axis]), Attr::Int("keepdims", 1)],
-        )
-    };
-    let pooled = mean(g, x, 3);
-    let pooled = mean(g, &pooled, 2);
+    // Over W, then H, as `ChannelAttention::weights` averages.
+    let pooled = g.reduce_mean(x, &[3], true);
+    let pooled = g.reduce_mean(&pooled, &[2], true);
     let y = conv(g, &a.down, &pooled, &format!("{name}.down"))?;
     let y = g.relu(&y);
     let y = conv(g, &a.up, &y, &format!("{name}.up"))?;
